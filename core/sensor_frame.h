@@ -1,0 +1,69 @@
+#pragma once
+// What a depth-sensor driver hands to a client: exactly what a real Kinect v2 driver gives
+// (uint16 depth in whole mm with 0 = no return, a device timestamp, a frame counter whose gaps
+// are drops, and the SDK body tracker's joints), whether the sensor is real or simulated.
+#include <cstdint>
+#include <vector>
+
+#include "core/joint.h"
+#include "core/time.h"
+#include "core/vec3.h"
+
+namespace trigait::core {
+
+/// Pinhole intrinsics of the depth camera, in pixels. Pixel (u, v): u to the right, v down,
+/// pixel centres at integer coordinates. Defaults: a Kinect v2 factory calibration
+/// (OpenKinect-for-Processing CameraParams; see SENSOR_MODEL.md), FOV 70.0 x 60.2 deg.
+/// Lens distortion is not modelled yet: simulated images are rendered pinhole.
+struct CameraIntrinsics {
+  int width_px = 512;
+  int height_px = 424;
+  double fx_px = 365.456;
+  double fy_px = 365.456;
+  double cx_px = 254.878;
+  double cy_px = 205.395;
+};
+
+/// One depth image, row-major, row 0 at the top, uint16 millimetres, 0 = no return.
+struct DepthImage {
+  int width_px = 0;
+  int height_px = 0;
+  std::vector<std::uint16_t> depth_mm;
+
+  std::uint16_t At(int u_px, int v_px) const {
+    return depth_mm[static_cast<std::size_t>(v_px) * static_cast<std::size_t>(width_px) +
+                    static_cast<std::size_t>(u_px)];
+  }
+};
+
+/// The Kinect SDK's joint tracking states.
+enum class TrackingState : std::uint8_t { kNotTracked = 0, kInferred = 1, kTracked = 2 };
+
+/// One joint of the body tracker's skeleton.
+struct TrackedJoint {
+  JointId joint = JointId::kHipLeft;
+  TrackingState state = TrackingState::kNotTracked;
+  /// Position in depth-image pixels (sub-pixel, like the SDK's DepthSpacePoint).
+  double u_px = 0.0;
+  double v_px = 0.0;
+  /// Position in the camera frame C (x right, y down, z along the optical axis), metres.
+  Vec3 p_CJ_m;
+};
+
+/// A device timestamp tick: 0.125 ms (libfreenect2; frames are 266 or 267 ticks apart).
+inline constexpr TimeNs kDeviceTickNs = 125'000;
+
+/// One depth frame and the body frame computed from it.
+struct SensorFrame {
+  /// Device frame counter; a gap means frames were dropped.
+  std::uint64_t sequence = 0;
+  /// Device clock in 0.125 ms ticks (independent per sensor, wraps at 2^32).
+  std::uint32_t device_timestamp_ticks = 0;
+  /// When the host received the frame from the device, on the host's clock.
+  TimeNs host_receive_time_ns = 0;
+  DepthImage depth;
+  /// The tracked body's joints (empty when no body is in view).
+  std::vector<TrackedJoint> joints;
+};
+
+}  // namespace trigait::core

@@ -1,0 +1,1 @@
+# End-to-end scenario tests: filled in by the harness work.
