@@ -87,7 +87,10 @@ if(TRIGAIT_BUILD_TESTS)
     if(test_sources)
       add_executable(${folder}_tests ${test_sources})
       target_compile_options(${folder}_tests PRIVATE ${TRIGAIT_WARNINGS})
-      target_link_libraries(${folder}_tests PRIVATE trigait_harness GTest::gtest_main GTest::gmock)
+      # Each folder's tests link only that folder's library (and core, for test utilities),
+      # so one folder's work in progress never blocks another's tests.
+      target_link_libraries(${folder}_tests PRIVATE trigait_${folder} trigait_core
+                            GTest::gtest_main GTest::gmock)
       target_compile_definitions(${folder}_tests PRIVATE
           TRIGAIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TRIGAIT_BINARY="$<TARGET_FILE:trigait>")
       set(label unit)
@@ -106,7 +109,10 @@ if(TRIGAIT_BUILD_BENCHMARKS)
   file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*_bench.cc)
   foreach(bench_source ${bench_sources})
     get_filename_component(bench_name ${bench_source} NAME_WE)
+    # bench/<folder>_bench.cc benchmarks trigait_<folder>.
+    string(REGEX REPLACE "_bench$" "" bench_folder ${bench_name})
     add_executable(${bench_name} ${bench_source})
-    target_link_libraries(${bench_name} PRIVATE trigait_harness benchmark::benchmark)
+    target_link_libraries(${bench_name} PRIVATE trigait_${bench_folder} trigait_core
+                          benchmark::benchmark)
   endforeach()
 endif()

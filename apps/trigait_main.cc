@@ -1,2 +1,163 @@
-// Placeholder until the harness lands.
-int main() { return 0; }
+// trigait: run a scenario in simulation, or run the rig's server and clients as real processes.
+// Exit status: 0 all checks pass, 1 a check failed, 2 bad input (file, key, option), 3 an
+// internal error.
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iostream>
+
+#include "harness/live_run.h"
+#include "harness/results.h"
+#include "harness/scenario.h"
+#include "harness/simulation_run.h"
+
+namespace {
+
+using trigait::harness::Scenario;
+
+constexpr int kExitPass = 0;
+constexpr int kExitCheckFailed = 1;
+constexpr int kExitBadInput = 2;
+constexpr int kExitInternal = 3;
+
+// Parses "host:port" for an option, or exits 2 naming the option.
+std::optional<trigait::core::Endpoint> EndpointOption(const std::string& option,
+                                                      const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  auto endpoint = trigait::core::Endpoint::Parse(text);
+  if (!endpoint) {
+    throw CLI::ValidationError(option, "expected address:port, got '" + text + "'");
+  }
+  return endpoint;
+}
+
+// `trigait run`: the whole rig against the simulated world and network.
+int Run(const std::string& scenario_path, std::string out_dir,
+        const trigait::harness::RunOptions& options) {
+  const Scenario scenario =
+      trigait::harness::WithOptions(trigait::harness::LoadScenario(scenario_path), options);
+  if (out_dir.empty()) out_dir = "out/" + scenario.name;
+  std::filesystem::create_directories(out_dir);
+
+  const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario);
+  nlohmann::json results = trigait::harness::BuildResults(output);
+  const auto outcomes = trigait::harness::EvaluateChecks(scenario.checks, results);
+
+  // results.json first: it is the contract; then the tables.
+  trigait::harness::WriteFileAtomically(out_dir + "/results.json", results.dump(2) + "\n");
+  trigait::harness::WriteFileAtomically(out_dir + "/trajectories.csv",
+                                        trigait::harness::TrajectoriesCsv(output));
+  trigait::harness::WriteFileAtomically(out_dir + "/timing.csv", trigait::harness::TimingCsv(output));
+  std::cout << trigait::harness::SummaryTable(results, outcomes);
+  std::cout << "\nresults: " << out_dir << "/results.json, trajectories.csv, timing.csv\n";
+
+  // A check naming a metric that does not exist is a scenario error; a failed check is 1.
+  int status = kExitPass;
+  for (const auto& outcome : outcomes) {
+    if (!outcome.found) {
+      std::cerr << "error: " << scenario.source_path << ":" << outcome.check.line << ": check '"
+                << outcome.check.name << "': metric '" << outcome.check.metric
+                << "' is not in the results" << std::endl;
+      return kExitBadInput;
+    }
+    if (!outcome.pass) {
+      std::cerr << "check failed: " << outcome.check.name << " = " << outcome.value << std::endl;
+      status = kExitCheckFailed;
+    }
+  }
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"trigait: a multi-Kinect gait tracking rig and its simulation harness"};
+  app.require_subcommand(1);
+
+  // trigait run SCENARIO [--out DIR] [--seed N] [--duration S]
+  std::string scenario_path;
+  std::string out_dir;
+  std::uint64_t seed = 0;
+  double duration_s = 0.0;
+  CLI::App* run = app.add_subcommand("run", "Run a scenario in simulation, faster than real time");
+  run->add_option("scenario", scenario_path, "Scenario file (YAML)")->required();
+  run->add_option("--out", out_dir, "Output folder (default out/<scenario name>)");
+  CLI::Option* seed_option = run->add_option("--seed", seed, "Override the scenario's seed");
+  CLI::Option* duration_option =
+      run->add_option("--duration", duration_s, "Override the simulated duration, s")
+          ->check(CLI::Range(0.1, 3600.0));
+
+  // trigait server --scenario F --out DIR --duration S [--listen A:P]
+  std::string listen_text;
+  CLI::App* server = app.add_subcommand("server", "Run the rig's server over real UDP");
+  server->add_option("--scenario", scenario_path, "Scenario file (YAML)")->required();
+  server->add_option("--out", out_dir, "Output folder")->required();
+  server->add_option("--duration", duration_s, "How long to run, s")->required()
+      ->check(CLI::Range(0.1, 86400.0));
+  server->add_option("--listen", listen_text, "Address:port to listen on (default: scenario)");
+
+  // trigait client --scenario F --sensor NAME [--server A:P] [--bind A:P] [--duration S]
+  std::string sensor_name;
+  std::string server_text;
+  std::string bind_text;
+  CLI::App* client = app.add_subcommand("client", "Run one sensor's client over real UDP");
+  client->add_option("--scenario", scenario_path, "Scenario file (YAML)")->required();
+  client->add_option("--sensor", sensor_name, "Sensor name from the scenario (k1, ...)")->required();
+  client->add_option("--server", server_text, "Server address:port (default: scenario)");
+  client->add_option("--bind", bind_text, "Own address:port (default: scenario)");
+  CLI::Option* client_duration = client->add_option("--duration", duration_s, "Stop after S s")
+                                     ->check(CLI::Range(0.1, 86400.0));
+
+  // trigait check SCENARIO: load and validate only.
+  CLI::App* check = app.add_subcommand("check", "Validate a scenario file and exit");
+  check->add_option("scenario", scenario_path, "Scenario file (YAML)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitPass : kExitBadInput;
+  }
+
+  try {
+    if (*run) {
+      trigait::harness::RunOptions options;
+      if (*seed_option) options.seed = seed;
+      if (*duration_option) options.duration_s = duration_s;
+      return Run(scenario_path, out_dir, options);
+    }
+    if (*check) {
+      const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
+      std::cout << scenario_path << ": ok (" << scenario.name << ", " << scenario.sensors.size()
+                << " sensors, " << scenario.checks.size() << " checks)\n";
+      return kExitPass;
+    }
+    const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
+    if (*server) {
+      trigait::harness::LiveServerOptions options;
+      options.out_dir = out_dir;
+      options.duration_s = duration_s;
+      options.listen = EndpointOption("--listen", listen_text);
+      return trigait::harness::RunLiveServer(scenario, options);
+    }
+    trigait::harness::LiveClientOptions options;
+    options.sensor_name = sensor_name;
+    options.server = EndpointOption("--server", server_text);
+    options.bind = EndpointOption("--bind", bind_text);
+    if (*client_duration) options.duration_s = duration_s;
+    return trigait::harness::RunLiveClient(scenario, options);
+  } catch (const trigait::harness::ScenarioError& e) {
+    std::cerr << "error: " << e.what() << std::endl;
+    return kExitBadInput;
+  } catch (const CLI::Error& e) {
+    std::cerr << "error: " << e.what() << std::endl;
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << e.what() << std::endl;
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    // Missing data files and the like come here with their own message.
+    std::cerr << "error: " << e.what() << std::endl;
+    return kExitInternal;
+  }
+}

@@ -2,6 +2,7 @@
 // A value or a typed failure, for math that can have no answer (C++20 has no std::expected).
 #include <cassert>
 #include <string_view>
+#include <utility>
 #include <variant>
 
 namespace trigait::fusion {
@@ -12,7 +13,7 @@ enum class FusionError {
   kNonFiniteInput,      ///< NaN or infinity among the inputs.
   kDegenerateGeometry,  ///< Coincident or collinear sensors (the triangle has no area).
   kNegativeRadicand,    ///< The spheres do not meet: r1^2 - x^2 - y^2 < 0.
-  kNonFiniteResult,     ///< The computation overflowed.
+  kNonFiniteResult,     ///< The computation overflowed (a result would be infinite or NaN).
 };
 
 /// The name of an error, for logs and results ("negative_radicand").

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 namespace trigait::rig {
 
@@ -32,6 +34,99 @@ core::Vec3 WorldToCamera(const SensorPlacement& sensor, const core::Vec3& p_W_m)
   // p_C = R_WC^T (p_W - p_WC).
   return {R[0] * d.x + R[3] * d.y + R[6] * d.z, R[1] * d.x + R[4] * d.y + R[7] * d.z,
           R[2] * d.x + R[5] * d.y + R[8] * d.z};
+}
+
+}  // namespace trigait::rig
+
+namespace trigait::rig {
+namespace {
+
+double Dot(const core::Vec3& a, const core::Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+core::Vec3 Cross(const core::Vec3& a, const core::Vec3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+std::string Name(const RigGeometry& g, std::size_t i) {
+  return g.sensors[i].name.empty() ? "sensor #" + std::to_string(i) : g.sensors[i].name;
+}
+
+}  // namespace
+
+double SensorDistance(const RigGeometry& geometry, int i, int j) {
+  return (geometry.sensors.at(static_cast<std::size_t>(i)).p_WC_m -
+          geometry.sensors.at(static_cast<std::size_t>(j)).p_WC_m)
+      .Norm();
+}
+
+void ValidateRigGeometry(const RigGeometry& g) {
+  // Count and finiteness.
+  if (g.sensors.size() < 3) {
+    throw std::invalid_argument("rig geometry: trilateration needs at least 3 sensors, got " +
+                                std::to_string(g.sensors.size()));
+  }
+  for (std::size_t i = 0; i < g.sensors.size(); ++i) {
+    if (!g.sensors[i].p_WC_m.IsFinite() || !std::isfinite(g.sensors[i].yaw_deg)) {
+      throw std::invalid_argument("rig geometry: " + Name(g, i) + " has a non-finite pose");
+    }
+  }
+  // One horizontal plane within 1 mm, pairs in (1 mm, 10 m).
+  constexpr double kPlaneToleranceM = 1e-3;
+  for (std::size_t i = 0; i < g.sensors.size(); ++i) {
+    for (std::size_t j = i + 1; j < g.sensors.size(); ++j) {
+      const double dz = std::abs(g.sensors[i].p_WC_m.z - g.sensors[j].p_WC_m.z);
+      if (dz > kPlaneToleranceM) {
+        throw std::invalid_argument("rig geometry: " + Name(g, i) + " and " + Name(g, j) +
+                                    " are not on one horizontal plane (heights differ by " +
+                                    std::to_string(dz * 1e3) + " mm > 1 mm)");
+      }
+      const double d = (g.sensors[i].p_WC_m - g.sensors[j].p_WC_m).Norm();
+      if (d >= 10.0) {
+        throw std::invalid_argument("rig geometry: " + Name(g, i) + " and " + Name(g, j) + " are " +
+                                    std::to_string(d) + " m apart (must be < 10 m)");
+      }
+      if (d <= 1e-3) {
+        throw std::invalid_argument("rig geometry: " + Name(g, i) + " and " + Name(g, j) +
+                                    " coincide");
+      }
+    }
+  }
+  // The first three span a triangle: height of k3 over the line k1-k2 at least 1 mm.
+  const core::Vec3 a = g.sensors[1].p_WC_m - g.sensors[0].p_WC_m;
+  const core::Vec3 b = g.sensors[2].p_WC_m - g.sensors[0].p_WC_m;
+  const double height = Cross(a, b).Norm() / a.Norm();
+  if (height < 1e-3) {
+    throw std::invalid_argument("rig geometry: " + Name(g, 0) + ", " + Name(g, 1) + " and " +
+                                Name(g, 2) + " are collinear (triangle height " +
+                                std::to_string(height * 1e3) + " mm)");
+  }
+}
+
+PlaneFrame MakePlaneFrame(const RigGeometry& g) {
+  // x toward k2; y: the part of k1->k3 orthogonal to x; z = x cross y.
+  PlaneFrame f;
+  f.p_WT_m = g.sensors.at(0).p_WC_m;
+  const core::Vec3 a = g.sensors.at(1).p_WC_m - f.p_WT_m;
+  const core::Vec3 b = g.sensors.at(2).p_WC_m - f.p_WT_m;
+  f.x_W = (1.0 / a.Norm()) * a;
+  const core::Vec3 b_perp = b - Dot(b, f.x_W) * f.x_W;
+  f.y_W = (1.0 / b_perp.Norm()) * b_perp;
+  f.z_W = Cross(f.x_W, f.y_W);
+  return f;
+}
+
+core::Vec3 PlaneFrame::ToWorld(const core::Vec3& p_T_m) const {
+  return p_WT_m + p_T_m.x * x_W + p_T_m.y * y_W + p_T_m.z * z_W;
+}
+
+core::Vec3 PlaneFrame::ToFrame(const core::Vec3& p_W_m) const {
+  const core::Vec3 d = p_W_m - p_WT_m;
+  return {Dot(d, x_W), Dot(d, y_W), Dot(d, z_W)};
+}
+
+bool PointsOnPositiveZ(const RigGeometry& geometry, const PlaneFrame& frame) {
+  // T's z is world up when z_W.z > 0; points above the plane are then on +z.
+  const bool z_up = frame.z_W.z > 0.0;
+  const bool above = geometry.point_side == PointSide::kAbovePlane;
+  return z_up == above;
 }
 
 }  // namespace trigait::rig

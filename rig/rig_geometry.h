@@ -40,3 +40,32 @@ core::Vec3 WorldToCamera(const SensorPlacement& sensor, const core::Vec3& p_W_m)
 void CameraRotation(const SensorPlacement& sensor, double R_WC[9]);
 
 }  // namespace trigait::rig
+
+namespace trigait::rig {
+
+/// Checks that `geometry` can be trilaterated: at least 3 sensors, finite positions, all on
+/// one horizontal plane (heights within 1 mm), every pair less than 10 m apart (the paper) and
+/// more than 1 mm apart, the first three not collinear (the triangle's height over k1-k2 at
+/// least 1 mm). (k3 may lie behind k1 along k1->k2: fusion's frame uses the signed x3.)
+/// Throws std::invalid_argument naming the sensors at fault.
+void ValidateRigGeometry(const RigGeometry& geometry);
+
+/// Distance between sensors i and j of `geometry`, metres.
+double SensorDistance(const RigGeometry& geometry, int i, int j);
+
+/// The trilateration frame T of the first three sensors, in W: origin at k1, x toward k2, y
+/// toward k3's side within the sensor plane, z = x cross y (world up or down).
+struct PlaneFrame {
+  core::Vec3 p_WT_m;  ///< Origin (k1's position).
+  core::Vec3 x_W, y_W, z_W;  ///< T's unit axes expressed in W.
+  /// p_W = p_WT + R_WT p_T.
+  core::Vec3 ToWorld(const core::Vec3& p_T_m) const;
+  /// p_T = R_WT^T (p_W - p_WT).
+  core::Vec3 ToFrame(const core::Vec3& p_W_m) const;
+};
+/// Builds T from the first three sensors (call ValidateRigGeometry first).
+PlaneFrame MakePlaneFrame(const RigGeometry& geometry);
+/// True if the points are on T's +z side (T's z axis points to the side the geometry names).
+bool PointsOnPositiveZ(const RigGeometry& geometry, const PlaneFrame& frame);
+
+}  // namespace trigait::rig

@@ -1,0 +1,137 @@
+#include "harness/live_run.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/os/poll_event_loop.h"
+#include "core/os/steady_clock.h"
+#include "core/os/udp_transport.h"
+#include "harness/results.h"
+#include "rig/client.h"
+#include "rig/server.h"
+#include "sim/depth_renderer.h"
+#include "sim/simulated_sensor.h"
+#include "sim/world.h"
+
+namespace trigait::harness {
+namespace {
+
+// A steady clock that reads 0 when the process starts: the simulated world's true time.
+class ProcessClock : public core::Clock {
+ public:
+  explicit ProcessClock(const core::Clock& base) : base_(base), start_ns_(base.NowNs()) {}
+  core::TimeNs NowNs() const override { return base_.NowNs() - start_ns_; }
+
+ private:
+  const core::Clock& base_;
+  core::TimeNs start_ns_;
+};
+
+}  // namespace
+
+int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
+  core::os::SteadyClock clock;
+  core::os::PollEventLoop loop(clock);
+  loop.EnableSignalStop();
+  const core::Endpoint listen = options.listen.value_or(scenario.server_address);
+  core::os::UdpTransport transport(loop, listen);
+
+  rig::ServerConfig config;
+  config.listen = transport.local_endpoint();
+  config.geometry = scenario.Geometry();
+  config.schedule = scenario.schedule;
+  rig::RigServer server(config, loop, transport);
+  server.Start();
+  std::cout << "trigait server listening on " << transport.local_endpoint().ToString() << " for "
+            << options.duration_s << " s" << std::endl;
+  const core::TimeNs start_ns = clock.NowNs();
+  loop.RunUntil(start_ns + core::SecondsToNs(options.duration_s));
+
+  // What the server made, in the results format (no ground truth in a real run).
+  RunOutput output;
+  output.scenario_name = scenario.name;
+  output.seed = scenario.seed;
+  output.simulated_s = core::NsToSeconds(clock.NowNs() - start_ns);
+  output.wall_s = output.simulated_s;
+  for (const SensorSetup& sensor : scenario.sensors) output.sensor_names.push_back(sensor.placement.name);
+  output.designed_interval_ms = core::NsToMs(rig::Schedule(scenario.schedule,
+      static_cast<int>(scenario.sensors.size())).cycle_ns());
+  output.estimates = server.estimates();
+  output.receptions = server.receptions();
+  output.server_stats = server.stats();
+  output.rejected_datagrams = server.rejected_total();
+  nlohmann::json results = BuildResults(output);
+  results["mode"] = "live";
+  nlohmann::json positions = nlohmann::json::array();
+  for (const rig::FusedEstimate& e : output.estimates) {
+    positions.push_back({{"time_s", core::NsToSeconds(e.time_ns)},
+                         {"joint", std::string(core::JointName(e.joint))},
+                         {"method", e.method},
+                         {"p_mm", {e.p_W_m.x * 1000.0, e.p_W_m.y * 1000.0, e.p_W_m.z * 1000.0}}});
+  }
+  results["positions"] = positions;
+  std::filesystem::create_directories(options.out_dir);
+  WriteFileAtomically(options.out_dir + "/results.json", results.dump(2) + "\n");
+  WriteFileAtomically(options.out_dir + "/timing.csv", TimingCsv(output));
+  std::cout << SummaryTable(results, {}) << "results: " << options.out_dir << "/results.json"
+            << std::endl;
+  return 0;
+}
+
+int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
+  // Which sensor this process is.
+  int index = -1;
+  for (std::size_t i = 0; i < scenario.sensors.size(); ++i) {
+    if (scenario.sensors[i].placement.name == options.sensor_name) index = static_cast<int>(i);
+  }
+  if (index < 0) {
+    std::cerr << "error: " << scenario.source_path << ": no sensor named '" << options.sensor_name
+              << "' in rig.sensors" << std::endl;
+    return 2;
+  }
+  const SensorSetup& setup = scenario.sensors[static_cast<std::size_t>(index)];
+
+  core::os::SteadyClock clock;
+  core::os::PollEventLoop loop(clock);
+  loop.EnableSignalStop();
+  core::os::UdpTransport transport(loop, options.bind.value_or(setup.address));
+
+  // The simulated Kinect, rendered in real time on this process's clock.
+  ProcessClock world_clock(clock);
+  sim::World world(scenario.scene);
+  sim::DepthRenderer renderer(world, setup.placement.intrinsics.width_px,
+                              setup.placement.intrinsics.height_px);
+  sim::SimulatedSensor sensor(world, renderer, setup.placement, setup.device, scenario.depth_noise,
+                              scenario.tracker, world_clock, clock,
+                              core::Fnv1a64(setup.placement.name, scenario.seed));
+
+  rig::ClientConfig config;
+  config.sensor_name = setup.placement.name;
+  config.sensor_index = index;
+  config.client_count = static_cast<int>(scenario.sensors.size());
+  config.server = options.server.value_or(scenario.server_address);
+  config.schedule = scenario.schedule;
+  config.sync = scenario.sync;
+  config.measurement = scenario.measurement;
+  rig::RigClient client(config, loop, transport, sensor);
+  client.Start();
+  std::cout << "trigait client " << setup.placement.name << " on "
+            << transport.local_endpoint().ToString() << " -> " << config.server.ToString()
+            << std::endl;
+  if (options.duration_s) {
+    loop.RunUntil(clock.NowNs() + core::SecondsToNs(*options.duration_s));
+  } else {
+    loop.Run();
+  }
+  client.Stop();
+  const rig::RigClient::Stats stats = client.stats();
+  std::cout << "client " << setup.placement.name << ": sent " << stats.sent << " measurements, "
+            << stats.sync_responses << " sync replies, " << sensor.frames_rendered()
+            << " frames rendered" << std::endl;
+  return 0;
+}
+
+}  // namespace trigait::harness

@@ -1,0 +1,32 @@
+#pragma once
+// Real-time runs of the production rig as separate processes over real UDP sockets, on the
+// OS clock: `trigait server` and `trigait client`. The client still uses the simulated sensor
+// driver (rendered in real time) until real drivers land.
+#include <optional>
+#include <string>
+
+#include "harness/scenario.h"
+
+namespace trigait::harness {
+
+struct LiveServerOptions {
+  std::string out_dir;
+  double duration_s = 10.0;
+  std::optional<core::Endpoint> listen;  ///< overrides the scenario's server address
+};
+
+/// Runs the server for `duration_s` of real time (or until SIGINT/SIGTERM), then writes
+/// out_dir/results.json with the fused positions it made. Returns the process exit status.
+int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options);
+
+struct LiveClientOptions {
+  std::string sensor_name;
+  std::optional<core::Endpoint> server;  ///< overrides the scenario's server address
+  std::optional<core::Endpoint> bind;    ///< overrides the sensor's own address
+  std::optional<double> duration_s;      ///< run until a signal if absent
+};
+
+/// Runs one sensor's client against the simulated driver in real time.
+int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options);
+
+}  // namespace trigait::harness

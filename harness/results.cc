@@ -1,0 +1,355 @@
+#include "harness/results.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "fusion/error_stats.h"
+
+namespace trigait::harness {
+namespace {
+
+using nlohmann::json;
+
+// Rounds for output: keeps files readable and free of noise digits.
+double Round(double value, int decimals) {
+  if (!std::isfinite(value)) return 0.0;
+  const double scale = std::pow(10.0, decimals);
+  return std::round(value * scale) / scale;
+}
+
+json VectorMm(const Eigen::Vector3d& v_m) {
+  return json::array({Round(v_m.x() * 1000.0, 3), Round(v_m.y() * 1000.0, 3),
+                      Round(v_m.z() * 1000.0, 3)});
+}
+
+std::string Format(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+Eigen::Vector3d ToEigen(const core::Vec3& v) { return {v.x, v.y, v.z}; }
+
+// Timing figures of a set of receptions (those with a previous datagram to measure from).
+json TimingFigures(const std::vector<const rig::ReceptionRecord*>& records) {
+  std::size_t frames = 0;
+  std::size_t within_1ms = 0;
+  double max_error_ms = 0.0;
+  double sum_abs_error_ms = 0.0;
+  for (const rig::ReceptionRecord* record : records) {
+    if (!std::isfinite(record->error_ms)) continue;
+    ++frames;
+    const double abs_error_ms = std::abs(record->error_ms);
+    if (abs_error_ms <= 1.0) ++within_1ms;
+    max_error_ms = std::max(max_error_ms, abs_error_ms);
+    sum_abs_error_ms += abs_error_ms;
+  }
+  json figures;
+  figures["frames"] = frames;
+  figures["within_1ms_pct"] =
+      frames == 0 ? 0.0 : Round(100.0 * static_cast<double>(within_1ms) / static_cast<double>(frames), 3);
+  figures["max_error_ms"] = Round(max_error_ms, 4);
+  figures["mean_abs_error_ms"] =
+      frames == 0 ? 0.0 : Round(sum_abs_error_ms / static_cast<double>(frames), 4);
+  return figures;
+}
+
+}  // namespace
+
+json BuildResults(const RunOutput& output) {
+  json results;
+  results["scenario"] = output.scenario_name;
+  results["seed"] = output.seed;
+  results["simulated_s"] = Round(output.simulated_s, 6);
+  results["wall_s"] = Round(output.wall_s, 3);
+  results["realtime_factor"] = output.wall_s > 0.0 ? Round(output.simulated_s / output.wall_s, 3) : 0.0;
+
+  // Fused positions per joint (trilateration), in the fixed joint order.
+  std::map<core::JointId, std::int64_t> fused_counts;
+  for (const rig::FusedEstimate& estimate : output.estimates) {
+    if (estimate.method == "trilateration") ++fused_counts[estimate.joint];
+  }
+  json fused = json::object();
+  for (const auto& [joint, count] : fused_counts) fused[std::string(core::JointName(joint))] = count;
+  results["fused"] = fused;
+
+  // Accuracy against ground truth, per method and joint.
+  if (!output.truths_W_m.empty()) {
+    std::map<std::string, std::map<core::JointId, fusion::ErrorStats>> stats;
+    std::map<std::string, fusion::ErrorStats> method_stats;
+    for (std::size_t i = 0; i < output.estimates.size(); ++i) {
+      const rig::FusedEstimate& estimate = output.estimates[i];
+      const Eigen::Vector3d p_est = ToEigen(estimate.p_W_m);
+      const Eigen::Vector3d p_true = ToEigen(output.truths_W_m[i]);
+      stats[estimate.method][estimate.joint].Add(p_est, p_true);
+      method_stats[estimate.method].Add(p_est, p_true);
+    }
+    json accuracy = json::object();
+    for (const auto& [method, per_joint] : stats) {
+      json entry;
+      entry["rmse_mm"] = Round(method_stats[method].rmse() * 1000.0, 4);
+      entry["n"] = method_stats[method].count();
+      json joints = json::object();
+      for (const auto& [joint, joint_stats] : per_joint) {
+        joints[std::string(core::JointName(joint))] = {
+            {"rmse_mm", Round(joint_stats.rmse() * 1000.0, 4)},
+            {"n", joint_stats.count()},
+            {"bias_mm", VectorMm(joint_stats.bias())},
+            {"std_mm", VectorMm(joint_stats.stddev())}};
+      }
+      entry["per_joint"] = joints;
+      accuracy[method] = entry;
+    }
+    results["accuracy"] = accuracy;
+  }
+
+  // Timing: the paper's per-frame time error, and the sync error.
+  std::vector<const rig::ReceptionRecord*> all_records;
+  std::map<std::string, std::vector<const rig::ReceptionRecord*>> by_sensor;
+  for (const rig::ReceptionRecord& record : output.receptions) {
+    if (!record.has_interval) continue;
+    all_records.push_back(&record);
+    by_sensor[record.sensor].push_back(&record);
+  }
+  json timing = TimingFigures(all_records);
+  timing["designed_interval_ms"] = Round(output.designed_interval_ms, 6);
+  json per_sensor = json::object();
+  for (const std::string& name : output.sensor_names) per_sensor[name] = TimingFigures(by_sensor[name]);
+  timing["per_sensor"] = per_sensor;
+  std::vector<double> abs_sync_ms;
+  json sync_per_sensor = json::object();
+  for (std::size_t i = 0; i < output.sync_error_ms.size(); ++i) {
+    std::vector<double> sensor_abs_ms;
+    for (const double error_ms : output.sync_error_ms[i]) sensor_abs_ms.push_back(std::abs(error_ms));
+    abs_sync_ms.insert(abs_sync_ms.end(), sensor_abs_ms.begin(), sensor_abs_ms.end());
+    if (i < output.sensor_names.size()) {
+      sync_per_sensor[output.sensor_names[i]] = {
+          {"p50", Round(fusion::Percentile(sensor_abs_ms, 50.0), 6)},
+          {"max", Round(sensor_abs_ms.empty() ? 0.0 : *std::max_element(sensor_abs_ms.begin(), sensor_abs_ms.end()), 6)},
+          {"samples", sensor_abs_ms.size()}};
+    }
+  }
+  timing["sync_error_ms"] = {
+      {"p50", Round(fusion::Percentile(abs_sync_ms, 50.0), 6)},
+      {"p99", Round(fusion::Percentile(abs_sync_ms, 99.0), 6)},
+      {"max", Round(abs_sync_ms.empty() ? 0.0 : *std::max_element(abs_sync_ms.begin(), abs_sync_ms.end()), 6)},
+      {"per_sensor", sync_per_sensor}};
+  results["timing"] = timing;
+
+  // What the server refused, and run bookkeeping.
+  results["rejected_datagrams"] = output.rejected_datagrams;
+  const rig::RigServer::Stats& s = output.server_stats;
+  results["server"] = {{"received", s.received},
+                       {"rejected_malformed", s.rejected_malformed},
+                       {"rejected_unknown_sensor", s.rejected_unknown_sensor},
+                       {"rejected_duplicate", s.rejected_duplicate},
+                       {"rejected_stale", s.rejected_stale},
+                       {"fusion_failures", s.fusion_failures}};
+  results["frames_rendered"] = output.frames_rendered;
+  results["events_run"] = output.events_run;
+  char hash_text[32];
+  std::snprintf(hash_text, sizeof hash_text, "%016llx",
+                static_cast<unsigned long long>(output.trace_hash));
+  results["trace_hash"] = hash_text;
+  return results;
+}
+
+bool LookUpMetric(const json& results, const std::string& metric, double& value) {
+  // Walk the dotted path.
+  const json* node = &results;
+  std::stringstream parts(metric);
+  std::string part;
+  std::vector<std::string> path;
+  while (std::getline(parts, part, '.')) path.push_back(part);
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const std::string& key = path[i];
+    const bool last = i + 1 == path.size();
+    if (node->is_object() && node->contains(key)) {
+      node = &(*node)[key];
+      continue;
+    }
+    // An aggregate over an object of numbers.
+    if (last && node->is_object() && !node->empty() && (key == "min" || key == "max")) {
+      bool first = true;
+      for (const auto& [name, member] : node->items()) {
+        if (!member.is_number()) return false;
+        const double member_value = member.get<double>();
+        if (first || (key == "min" ? member_value < value : member_value > value)) value = member_value;
+        first = false;
+      }
+      return true;
+    }
+    return false;
+  }
+  if (!node->is_number()) return false;
+  value = node->get<double>();
+  return true;
+}
+
+std::vector<CheckOutcome> EvaluateChecks(const std::vector<Check>& checks, json& results) {
+  std::vector<CheckOutcome> outcomes;
+  json list = json::array();
+  for (const Check& check : checks) {
+    CheckOutcome outcome;
+    outcome.check = check;
+    outcome.found = LookUpMetric(results, check.metric, outcome.value);
+    outcome.pass = outcome.found && outcome.value >= check.min && outcome.value <= check.max;
+    json entry = {{"name", check.name}, {"metric", check.metric}, {"pass", outcome.pass}};
+    entry["value"] = outcome.found ? json(outcome.value) : json(nullptr);
+    if (check.max < 1e300) entry["max"] = check.max;
+    if (check.min > -1e300) entry["min"] = check.min;
+    entry["limit"] = check.max < 1e300 ? check.max : check.min;
+    list.push_back(entry);
+    outcomes.push_back(outcome);
+  }
+  results["checks"] = list;
+  return outcomes;
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  const std::string temporary = path + ".partial";
+  {
+    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
+    if (!file) throw std::runtime_error("cannot write " + temporary);
+    file << text;
+    file.flush();
+    if (!file) throw std::runtime_error("cannot write " + temporary + " (disk full?)");
+  }
+  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error("cannot rename " + temporary + " to " + path);
+  }
+}
+
+std::string TrajectoriesCsv(const RunOutput& output) {
+  std::ostringstream csv;
+  csv << "time_s,joint,method,x_mm,y_mm,z_mm,truth_x_mm,truth_y_mm,truth_z_mm\n";
+  char line[256];
+  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
+    const rig::FusedEstimate& e = output.estimates[i];
+    std::snprintf(line, sizeof line, "%.6f,%s,%s,%.3f,%.3f,%.3f", core::NsToSeconds(e.time_ns),
+                  std::string(core::JointName(e.joint)).c_str(), e.method.c_str(),
+                  e.p_W_m.x * 1000.0, e.p_W_m.y * 1000.0, e.p_W_m.z * 1000.0);
+    csv << line;
+    if (i < output.truths_W_m.size()) {
+      const core::Vec3& t = output.truths_W_m[i];
+      std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f\n", t.x * 1000.0, t.y * 1000.0, t.z * 1000.0);
+      csv << line;
+    } else {
+      csv << ",,,\n";
+    }
+  }
+  return csv.str();
+}
+
+std::string TimingCsv(const RunOutput& output) {
+  std::ostringstream csv;
+  csv << "sensor,sequence,receive_time_s,interval_ms,error_ms\n";
+  char line[256];
+  for (const rig::ReceptionRecord& r : output.receptions) {
+    if (r.has_interval) {
+      std::snprintf(line, sizeof line, "%s,%llu,%.6f,%.4f,%.4f\n", r.sensor.c_str(),
+                    static_cast<unsigned long long>(r.sequence), core::NsToSeconds(r.receive_time_ns),
+                    r.interval_ms, r.error_ms);
+    } else {
+      std::snprintf(line, sizeof line, "%s,%llu,%.6f,,\n", r.sensor.c_str(),
+                    static_cast<unsigned long long>(r.sequence), core::NsToSeconds(r.receive_time_ns));
+    }
+    csv << line;
+  }
+  return csv.str();
+}
+
+std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& checks) {
+  std::ostringstream out;
+  char line[512];
+  out << "scenario " << results.value("scenario", "") << "  seed " << results.value("seed", 0)
+      << "  simulated " << results.value("simulated_s", 0.0) << " s  wall "
+      << results.value("wall_s", 0.0) << " s  real-time factor "
+      << results.value("realtime_factor", 0.0) << "x\n\n";
+
+  // Accuracy: a row per method, a column per joint (RMSE in mm, and the count).
+  const std::vector<std::string> joints = {"hip_left", "hip_right", "knee_left", "knee_right",
+                                           "ankle_left", "ankle_right", "target"};
+  if (results.contains("accuracy")) {
+    std::vector<std::string> present;
+    for (const std::string& joint : joints) {
+      for (const auto& [method, entry] : results["accuracy"].items()) {
+        if (entry["per_joint"].contains(joint)) {
+          present.push_back(joint);
+          break;
+        }
+      }
+    }
+    out << "RMSE (mm) vs ground truth\n";
+    std::snprintf(line, sizeof line, "  %-15s", "method");
+    out << line;
+    for (const std::string& joint : present) {
+      std::snprintf(line, sizeof line, " %11s", joint.c_str());
+      out << line;
+    }
+    out << "         all       n\n";
+    for (const auto& [method, entry] : results["accuracy"].items()) {
+      std::snprintf(line, sizeof line, "  %-15s", method.c_str());
+      out << line;
+      for (const std::string& joint : present) {
+        if (entry["per_joint"].contains(joint)) {
+          std::snprintf(line, sizeof line, " %11.2f", entry["per_joint"][joint]["rmse_mm"].get<double>());
+        } else {
+          std::snprintf(line, sizeof line, " %11s", "-");
+        }
+        out << line;
+      }
+      std::snprintf(line, sizeof line, " %11.2f %7lld\n", entry["rmse_mm"].get<double>(),
+                    static_cast<long long>(entry["n"].get<std::int64_t>()));
+      out << line;
+    }
+    out << "\n";
+  }
+  out << "fused positions:";
+  for (const auto& [joint, count] : results["fused"].items()) out << " " << joint << " " << count;
+  out << "\n";
+
+  // Timing, next to the paper's figures.
+  const json& timing = results["timing"];
+  std::snprintf(line, sizeof line,
+                "timing: %lld frames, %.2f %% within 1 ms of the %.0f ms design, max error %.3f ms"
+                " (paper: 98.37 %%, max 8 ms)\n",
+                static_cast<long long>(timing["frames"].get<std::int64_t>()),
+                timing["within_1ms_pct"].get<double>(), timing["designed_interval_ms"].get<double>(),
+                timing["max_error_ms"].get<double>());
+  out << line;
+  for (const auto& [sensor, figures] : timing["per_sensor"].items()) {
+    std::snprintf(line, sizeof line, "  %-6s %6lld frames  %7.2f %% within 1 ms  max %.3f ms\n",
+                  sensor.c_str(), static_cast<long long>(figures["frames"].get<std::int64_t>()),
+                  figures["within_1ms_pct"].get<double>(), figures["max_error_ms"].get<double>());
+    out << line;
+  }
+  std::snprintf(line, sizeof line, "sync error |synced - server| ms: p50 %.4f  p99 %.4f  max %.4f\n",
+                timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
+                timing["sync_error_ms"]["max"].get<double>());
+  out << line;
+  out << "rejected datagrams: " << results.value("rejected_datagrams", 0) << "\n";
+
+  // Checks.
+  if (!checks.empty()) out << "\nchecks:\n";
+  for (const CheckOutcome& outcome : checks) {
+    if (!outcome.found) {
+      std::snprintf(line, sizeof line, "  ERROR %-32s metric '%s' is not in the results\n",
+                    outcome.check.name.c_str(), outcome.check.metric.c_str());
+    } else {
+      std::string bounds;
+      if (outcome.check.min > -1e300) bounds += ">= " + Format(outcome.check.min);
+      if (outcome.check.max < 1e300) bounds += std::string(bounds.empty() ? "" : ", ") + "<= " + Format(outcome.check.max);
+      std::snprintf(line, sizeof line, "  %-5s %-32s %12.4f  (%s)\n", outcome.pass ? "pass" : "FAIL",
+                    outcome.check.name.c_str(), outcome.value, bounds.c_str());
+    }
+    out << line;
+  }
+  return out.str();
+}
+
+}  // namespace trigait::harness

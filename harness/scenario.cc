@@ -1,0 +1,394 @@
+#include "harness/scenario.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "rig/geometry_check.h"
+
+namespace trigait::harness {
+namespace {
+
+std::string FormatError(const std::string& file, int line, const std::string& key,
+                        const std::string& message) {
+  std::ostringstream text;
+  text << file;
+  if (line > 0) text << ":" << line;
+  text << ": ";
+  if (!key.empty()) text << "'" << key << "': ";
+  text << message;
+  return text.str();
+}
+
+// A YAML mapping being read: every key must be taken exactly once; what is left at the end is
+// an unknown key, which is an error (a typo must not silently fall back to a default).
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string path, const std::string& file)
+      : node_(node), path_(std::move(path)), file_(file) {
+    if (!node_.IsMap()) Fail(path_, node_, "expected a mapping of keys");
+  }
+
+  int Line(const YAML::Node& node) const { return node.Mark().line + 1; }
+
+  [[noreturn]] void Fail(const std::string& key, const YAML::Node& node,
+                         const std::string& message) const {
+    throw ScenarioError(file_, Line(node), key, message);
+  }
+
+  std::string KeyPath(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  // The node at `key`, or an invalid node if absent.
+  YAML::Node Take(const std::string& key) {
+    taken_.insert(key);
+    return node_[key];
+  }
+
+  bool Has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+
+  // Reads a scalar of type T into `out` if the key is present.
+  template <class T>
+  void Read(const std::string& key, T& out) {
+    const YAML::Node value = Take(key);
+    if (!value) return;
+    if (!value.IsScalar()) Fail(KeyPath(key), value, "expected a single value");
+    try {
+      out = value.as<T>();
+    } catch (const YAML::Exception&) {
+      Fail(KeyPath(key), value, std::string("expected ") + TypeName<T>() + ", got '" +
+                                    value.Scalar() + "'");
+    }
+  }
+
+  // Reads a number and checks it lies in [low, high].
+  void ReadNumber(const std::string& key, double& out, double low, double high) {
+    Read(key, out);
+    const YAML::Node value = node_[key];
+    if (value && (!std::isfinite(out) || out < low || out > high)) {
+      std::ostringstream message;
+      message << "must be between " << low << " and " << high << ", got " << value.Scalar();
+      Fail(KeyPath(key), value, message.str());
+    }
+  }
+
+  void ReadInt(const std::string& key, int& out, int low, int high) {
+    Read(key, out);
+    const YAML::Node value = node_[key];
+    if (value && (out < low || out > high)) {
+      std::ostringstream message;
+      message << "must be an integer between " << low << " and " << high;
+      Fail(KeyPath(key), value, message.str());
+    }
+  }
+
+  // Reads [x, y, z] in metres.
+  void ReadVec3(const std::string& key, core::Vec3& out) {
+    const YAML::Node value = Take(key);
+    if (!value) return;
+    if (!value.IsSequence() || value.size() != 3) {
+      Fail(KeyPath(key), value, "expected a list of three numbers [x, y, z]");
+    }
+    double xyz[3];
+    for (std::size_t i = 0; i < 3; ++i) {
+      try {
+        xyz[i] = value[i].as<double>();
+      } catch (const YAML::Exception&) {
+        Fail(KeyPath(key), value[i], "expected a number, got '" + value[i].Scalar() + "'");
+      }
+      if (!std::isfinite(xyz[i]) || std::abs(xyz[i]) > 1000.0) {
+        Fail(KeyPath(key), value[i], "coordinates must be finite and within 1000 m");
+      }
+    }
+    out = {xyz[0], xyz[1], xyz[2]};
+  }
+
+  // Reads one of `choices` (a string) and returns its index, or -1 if absent.
+  int ReadChoice(const std::string& key, const std::vector<std::string>& choices) {
+    std::string text;
+    const YAML::Node value = node_[key];
+    Read(key, text);
+    if (!value) return -1;
+    for (std::size_t i = 0; i < choices.size(); ++i) {
+      if (choices[i] == text) return static_cast<int>(i);
+    }
+    std::string allowed;
+    for (const std::string& choice : choices) allowed += (allowed.empty() ? "" : ", ") + choice;
+    Fail(KeyPath(key), value, "must be one of: " + allowed + "; got '" + text + "'");
+  }
+
+  // A nested mapping, or nullopt.
+  std::optional<MapReader> Child(const std::string& key) {
+    const YAML::Node value = Take(key);
+    if (!value) return std::nullopt;
+    return MapReader(value, KeyPath(key), file_);
+  }
+
+  // Every key not taken is an error.
+  void RejectUnknown() const {
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.Scalar();
+      if (!taken_.count(key)) {
+        Fail(KeyPath(key), entry.first, "unknown key (see scenarios/README.md for the keys)");
+      }
+    }
+  }
+
+  const YAML::Node& node() const { return node_; }
+  const std::string& file() const { return file_; }
+
+ private:
+  template <class T>
+  static const char* TypeName() {
+    if constexpr (std::is_same_v<T, bool>) return "true or false";
+    if constexpr (std::is_integral_v<T>) return "an integer";
+    if constexpr (std::is_floating_point_v<T>) return "a number";
+    return "a string";
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  const std::string& file_;
+  std::set<std::string> taken_;
+};
+
+void ReadEndpoint(MapReader& map, const std::string& key, core::Endpoint& out) {
+  std::string text;
+  const YAML::Node value = map.node()[key];
+  map.Read(key, text);
+  if (!value) return;
+  const auto endpoint = core::Endpoint::Parse(text);
+  if (!endpoint) map.Fail(map.KeyPath(key), value, "expected \"address:port\", got '" + text + "'");
+  out = *endpoint;
+}
+
+void ReadClock(MapReader& map, netsim::ClockConfig& clock) {
+  map.ReadNumber("offset_ms", clock.offset_ms, -1e7, 1e7);
+  map.ReadNumber("drift_ppm", clock.drift_ppm, -1000.0, 1000.0);
+  map.ReadNumber("read_granularity_us", clock.read_granularity_us, 0.0, 100000.0);
+  map.ReadNumber("wakeup_latency_us_mean", clock.wakeup_latency_us_mean, 0.0, 1e6);
+  map.ReadNumber("wakeup_latency_us_std", clock.wakeup_latency_us_std, 0.0, 1e6);
+  map.RejectUnknown();
+}
+
+void ReadIntrinsics(MapReader& map, core::CameraIntrinsics& k) {
+  map.ReadInt("width_px", k.width_px, 16, 4096);
+  map.ReadInt("height_px", k.height_px, 16, 4096);
+  map.ReadNumber("fx_px", k.fx_px, 1.0, 1e5);
+  map.ReadNumber("fy_px", k.fy_px, 1.0, 1e5);
+  map.ReadNumber("cx_px", k.cx_px, 0.0, 4096.0);
+  map.ReadNumber("cy_px", k.cy_px, 0.0, 4096.0);
+  map.RejectUnknown();
+}
+
+SensorSetup ReadSensor(MapReader& map) {
+  SensorSetup sensor;
+  map.Read("name", sensor.placement.name);
+  if (sensor.placement.name.empty()) map.Fail(map.KeyPath("name"), map.node(), "every sensor needs a name");
+  if (!map.Has("position_m")) map.Fail(map.KeyPath("position_m"), map.node(), "every sensor needs a position");
+  map.ReadVec3("position_m", sensor.placement.p_WC_m);
+  map.ReadNumber("yaw_deg", sensor.placement.yaw_deg, -360.0, 720.0);
+  if (auto k = map.Child("intrinsics")) ReadIntrinsics(*k, sensor.placement.intrinsics);
+  if (auto clock = map.Child("clock")) ReadClock(*clock, sensor.host_clock);
+  if (auto device = map.Child("device")) {
+    device->ReadNumber("frame_period_ms", sensor.device.frame_period_ms, 1.0, 1000.0);
+    sensor.frame_phase_from_seed = !device->Has("frame_phase_ms");
+    device->ReadNumber("frame_phase_ms", sensor.device.frame_phase_ms, 0.0, 1000.0);
+    device->ReadNumber("drift_ppm", sensor.device.device_drift_ppm, -1000.0, 1000.0);
+    device->ReadNumber("clock_offset_s", sensor.device.device_clock_offset_s, 0.0, 1e6);
+    device->ReadNumber("transfer_latency_ms", sensor.device.transfer_latency_ms, 0.0, 1000.0);
+    device->RejectUnknown();
+  }
+  ReadEndpoint(map, "address", sensor.address);
+  map.RejectUnknown();
+  return sensor;
+}
+
+void ReadScene(MapReader& map, sim::SceneConfig& scene) {
+  const int kind = map.ReadChoice("kind", {"walk", "static_board"});
+  if (kind == 1) scene.kind = sim::SceneConfig::Kind::kStaticBoard;
+  if (auto walk = map.Child("walk")) {
+    sim::WalkConfig& w = scene.walk;
+    walk->Read("clip", w.clip_path);
+    walk->ReadNumber("subject_height_m", w.subject_height_m, 1.0, 2.3);
+    walk->ReadVec3("line_start_m", w.line_start_m);
+    walk->ReadVec3("line_end_m", w.line_end_m);
+    const YAML::Node steps = walk->Take("script_steps");
+    if (steps) {
+      if (!steps.IsSequence() || steps.size() == 0) {
+        walk->Fail(walk->KeyPath("script_steps"), steps, "expected a list of step counts, e.g. [3, -4, 4]");
+      }
+      w.script_steps.clear();
+      for (const YAML::Node& step : steps) {
+        int count = 0;
+        try {
+          count = step.as<int>();
+        } catch (const YAML::Exception&) {
+          walk->Fail(walk->KeyPath("script_steps"), step, "expected an integer, got '" + step.Scalar() + "'");
+        }
+        if (count == 0 || std::abs(count) > 100) {
+          walk->Fail(walk->KeyPath("script_steps"), step, "a step count must be non-zero and within +/-100");
+        }
+        w.script_steps.push_back(count);
+      }
+    }
+    walk->Read("repeat_script", w.repeat_script);
+    walk->ReadNumber("turn_duration_s", w.turn_duration_s, 0.0, 10.0);
+    walk->ReadNumber("start_offset_s", w.start_offset_s, 0.0, 3600.0);
+    walk->RejectUnknown();
+  }
+  if (auto board = map.Child("board")) {
+    sim::BoardConfig& b = scene.board;
+    board->ReadVec3("center_m", b.p_W_center_m);
+    board->ReadNumber("width_m", b.width_m, 0.05, 5.0);
+    board->ReadNumber("height_m", b.height_m, 0.05, 5.0);
+    board->ReadNumber("thickness_m", b.thickness_m, 0.001, 0.5);
+    board->ReadNumber("yaw_deg", b.yaw_deg, -360.0, 360.0);
+    board->RejectUnknown();
+  }
+  map.RejectUnknown();
+}
+
+void ReadChecks(MapReader& map, std::vector<Check>& checks) {
+  const YAML::Node list = map.Take("checks");
+  if (!list) return;
+  if (!list.IsSequence()) map.Fail("checks", list, "expected a list of checks");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    MapReader item(list[i], "checks[" + std::to_string(i) + "]", map.file());
+    Check check;
+    check.line = item.Line(list[i]);
+    item.Read("name", check.name);
+    item.Read("metric", check.metric);
+    if (check.metric.empty()) item.Fail(item.KeyPath("metric"), list[i], "every check needs a metric");
+    if (check.name.empty()) check.name = check.metric;
+    if (!item.Has("min") && !item.Has("max")) {
+      item.Fail(item.KeyPath("min"), list[i], "a check needs a min, a max or both");
+    }
+    item.ReadNumber("min", check.min, -1e300, 1e300);
+    item.ReadNumber("max", check.max, -1e300, 1e300);
+    item.RejectUnknown();
+    checks.push_back(check);
+  }
+}
+
+}  // namespace
+
+ScenarioError::ScenarioError(const std::string& file, int line, const std::string& key,
+                             const std::string& message)
+    : std::runtime_error(FormatError(file, line, key, message)),
+      file_(file),
+      line_(line),
+      key_(key) {}
+
+rig::RigGeometry Scenario::Geometry() const {
+  rig::RigGeometry geometry;
+  for (const SensorSetup& sensor : sensors) geometry.sensors.push_back(sensor.placement);
+  geometry.point_side = point_side;
+  return geometry;
+}
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(source_name, e.mark.line + 1, "", "not valid YAML: " + e.msg);
+  }
+  if (!root || root.IsNull()) throw ScenarioError(source_name, 0, "", "the file is empty");
+  Scenario scenario;
+  scenario.source_path = source_name;
+  MapReader top(root, "", source_name);
+
+  // Identity and run length.
+  top.Read("name", scenario.name);
+  top.Read("description", scenario.description);
+  top.Read("seed", scenario.seed);
+  top.ReadNumber("duration_s", scenario.duration_s, 0.1, 3600.0);
+
+  // The rig.
+  auto rig_map = top.Child("rig");
+  if (!rig_map) throw ScenarioError(source_name, 0, "rig", "missing: a scenario needs a rig");
+  const int side = rig_map->ReadChoice("point_side", {"below", "above"});
+  if (side == 1) scenario.point_side = rig::PointSide::kAbovePlane;
+  const YAML::Node sensor_list = rig_map->Take("sensors");
+  if (!sensor_list || !sensor_list.IsSequence()) {
+    rig_map->Fail("rig.sensors", sensor_list ? sensor_list : rig_map->node(),
+                  "expected a list of sensors");
+  }
+  for (std::size_t i = 0; i < sensor_list.size(); ++i) {
+    MapReader sensor(sensor_list[i], "rig.sensors[" + std::to_string(i) + "]", source_name);
+    scenario.sensors.push_back(ReadSensor(sensor));
+  }
+  rig_map->RejectUnknown();
+  if (const std::string problem = rig::CheckGeometry(scenario.Geometry()); !problem.empty()) {
+    throw ScenarioError(source_name, rig_map->Line(sensor_list), "rig.sensors",
+                        "impossible rig geometry: " + problem);
+  }
+
+  // The server and the network.
+  if (auto server = top.Child("server")) {
+    ReadEndpoint(*server, "address", scenario.server_address);
+    if (auto clock = server->Child("clock")) ReadClock(*clock, scenario.server_clock);
+    server->RejectUnknown();
+  }
+  if (auto network = top.Child("network")) {
+    if (auto link = network->Child("link")) {
+      link->ReadNumber("delay_ms_mean", scenario.link.delay_ms_mean, 0.0, 10000.0);
+      link->ReadNumber("delay_ms_jitter", scenario.link.delay_ms_jitter, 0.0, 10000.0);
+      link->ReadNumber("loss_pct", scenario.link.loss_pct, 0.0, 100.0);
+      link->RejectUnknown();
+    }
+    network->RejectUnknown();
+  }
+
+  // The production rig's parameters.
+  if (auto schedule = top.Child("schedule")) {
+    schedule->ReadNumber("slot_ms", scenario.schedule.slot_ms, 1.0, 1000.0);
+    schedule->ReadInt("fusion_slots", scenario.schedule.fusion_slots, 0, 16);
+    schedule->RejectUnknown();
+  }
+  if (auto sync = top.Child("sync")) {
+    sync->ReadInt("burst_count", scenario.sync.burst_count, 1, 64);
+    sync->ReadNumber("burst_interval_ms", scenario.sync.burst_interval_ms, 1.0, 10000.0);
+    sync->ReadNumber("poll_interval_s", scenario.sync.poll_interval_s, 0.01, 3600.0);
+    sync->ReadInt("window_size", scenario.sync.window_size, 1, 1024);
+    sync->RejectUnknown();
+  }
+  if (auto measurement = top.Child("measurement")) {
+    measurement->ReadInt("patch_px", scenario.measurement.patch_px, 1, 200);
+    const int source = measurement->ReadChoice("depth_source", {"depth_patch", "tracker_joint"});
+    if (source == 1) {
+      scenario.measurement.depth_source = rig::MeasurementConfig::DepthSource::kTrackerJoint;
+    }
+    measurement->RejectUnknown();
+  }
+
+  // The simulated world.
+  if (auto scene = top.Child("scene")) ReadScene(*scene, scenario.scene);
+  if (auto model = top.Child("sensor_model")) {
+    model->Read("depth_noise", scenario.depth_noise.enabled);
+    const int tracker = model->ReadChoice("tracker", {"occlusion", "ideal"});
+    if (tracker == 1) scenario.tracker.mode = sim::TrackerConfig::Mode::kIdeal;
+    model->ReadNumber("occlusion_margin_m", scenario.tracker.occlusion_margin_m, 0.0, 5.0);
+    model->RejectUnknown();
+  }
+
+  ReadChecks(top, scenario.checks);
+  top.RejectUnknown();
+  return scenario;
+}
+
+Scenario LoadScenario(const std::string& path) {
+  std::ifstream file(path);
+  if (!file) throw ScenarioError(path, 0, "", "cannot open the scenario file");
+  std::stringstream text;
+  text << file.rdbuf();
+  return ParseScenario(text.str(), path);
+}
+
+}  // namespace trigait::harness

@@ -1,0 +1,93 @@
+#pragma once
+// A scenario: one reproducible experiment (rig geometry, clocks, network, the simulated world,
+// the run's length and its pass/fail checks). Plain configuration, every field defaulted; the
+// run state lives elsewhere. Loaded from YAML by LoadScenario (scenarios/README.md lists every
+// key).
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "netsim/network.h"
+#include "rig/client.h"
+#include "rig/rig_geometry.h"
+#include "rig/server.h"
+#include "sim/simulated_sensor.h"
+#include "sim/world.h"
+
+namespace trigait::harness {
+
+/// One sensor's PC and device, beyond its placement.
+struct SensorSetup {
+  rig::SensorPlacement placement;
+  netsim::ClockConfig host_clock;   ///< the client PC's clock
+  sim::SensorTimingConfig device;   ///< the Kinect's frame timing
+  core::Endpoint address{"127.0.0.1", 0};  ///< real runs: the client's UDP address (0 = any)
+  /// When the scenario gives no frame phase, the run draws one from its seed (free-running
+  /// Kinects start at unrelated instants).
+  bool frame_phase_from_seed = true;
+};
+
+/// A check on a run's results: the number at `metric` (a dotted path into results.json, e.g.
+/// "accuracy.trilateration.rmse_mm"; "fused.min" is the smallest per-joint count) must lie in
+/// [min, max].
+struct Check {
+  std::string name;
+  std::string metric;
+  double min = -1e300;
+  double max = 1e300;
+  int line = 0;  ///< where the check is in the scenario file (1-based), for messages
+};
+
+struct Scenario {
+  std::string name = "unnamed";
+  std::string description;
+  std::string source_path;
+  std::uint64_t seed = 1;
+  double duration_s = 10.0;
+
+  std::vector<SensorSetup> sensors;
+  rig::PointSide point_side = rig::PointSide::kBelowPlane;
+
+  netsim::ClockConfig server_clock;
+  core::Endpoint server_address{"127.0.0.1", 7600};
+  netsim::LinkConfig link;
+
+  rig::ScheduleConfig schedule;
+  rig::ClockSyncConfig sync;
+  rig::MeasurementConfig measurement;
+
+  sim::SceneConfig scene;
+  sim::DepthNoiseConfig depth_noise;
+  sim::TrackerConfig tracker;
+
+  std::vector<Check> checks;
+
+  /// The rig geometry the server is calibrated with.
+  rig::RigGeometry Geometry() const;
+};
+
+/// A scenario file that cannot be used: names the file, the line (1-based, 0 if unknown) and
+/// the key.
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(const std::string& file, int line, const std::string& key,
+                const std::string& message);
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string file_;
+  int line_;
+  std::string key_;
+};
+
+/// Reads and validates a scenario file. Unknown keys, wrong types, out-of-range values and
+/// impossible rig geometries are ScenarioErrors.
+Scenario LoadScenario(const std::string& path);
+
+/// Parses scenario text (`source_name` is used in messages).
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name);
+
+}  // namespace trigait::harness

@@ -1,0 +1,134 @@
+#include "harness/simulation_run.h"
+
+#include <chrono>
+#include <memory>
+
+#include "core/random.h"
+#include "netsim/network.h"
+#include "netsim/simulator.h"
+#include "rig/client.h"
+#include "sim/depth_renderer.h"
+#include "sim/simulated_sensor.h"
+#include "sim/world.h"
+
+namespace trigait::harness {
+namespace {
+
+constexpr char kServerHostName[] = "server";
+constexpr std::uint16_t kClientPort = 7601;
+
+}  // namespace
+
+Scenario WithOptions(Scenario scenario, const RunOptions& options) {
+  if (options.seed) scenario.seed = *options.seed;
+  if (options.duration_s) scenario.duration_s = *options.duration_s;
+  return scenario;
+}
+
+RunOutput RunSimulation(const Scenario& scenario) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  RunOutput output;
+  output.scenario_name = scenario.name;
+  output.seed = scenario.seed;
+  const int sensor_count = static_cast<int>(scenario.sensors.size());
+
+  // The simulated world and one renderer shared by every sensor. The scene is input: what
+  // stops it from being built (a missing clip, a line too short for the script) is reported
+  // as a scenario error.
+  std::unique_ptr<sim::World> world_storage;
+  try {
+    world_storage = std::make_unique<sim::World>(scenario.scene);
+  } catch (const std::exception& e) {
+    throw ScenarioError(scenario.source_path, 0, "scene", e.what());
+  }
+  sim::World& world = *world_storage;
+  sim::DepthRenderer renderer(world, scenario.sensors[0].placement.intrinsics.width_px,
+                              scenario.sensors[0].placement.intrinsics.height_px);
+
+  // The network: one host for the server, one per sensor PC.
+  netsim::Simulator simulator;
+  netsim::Network network(simulator, scenario.seed);
+  network.SetDefaultLink(scenario.link);
+  netsim::Host& server_host = network.AddHost(kServerHostName, scenario.server_clock);
+
+  // The production server.
+  rig::ServerConfig server_config;
+  server_config.listen = {kServerHostName, scenario.server_address.port};
+  server_config.geometry = scenario.Geometry();
+  server_config.schedule = scenario.schedule;
+  rig::RigServer server(server_config, server_host.loop(),
+                        server_host.OpenTransport(scenario.server_address.port));
+
+  // The sensor PCs: a simulated Kinect each, and the production client.
+  std::vector<std::unique_ptr<sim::SimulatedSensor>> sensors;
+  std::vector<std::unique_ptr<rig::RigClient>> clients;
+  for (int i = 0; i < sensor_count; ++i) {
+    const SensorSetup& setup = scenario.sensors[static_cast<std::size_t>(i)];
+    const std::string& name = setup.placement.name;
+    output.sensor_names.push_back(name);
+    netsim::Host& host = network.AddHost(name, setup.host_clock);
+
+    sim::SensorTimingConfig timing = setup.device;
+    if (setup.frame_phase_from_seed) {
+      core::Rng phase_rng = core::Rng::Derive(scenario.seed, "frame_phase/" + name);
+      timing.frame_phase_ms = phase_rng.Uniform(0.0, timing.frame_period_ms);
+    }
+    sensors.push_back(std::make_unique<sim::SimulatedSensor>(
+        world, renderer, setup.placement, timing, scenario.depth_noise, scenario.tracker,
+        simulator.true_clock(), host.clock(), core::Fnv1a64(name, scenario.seed)));
+
+    rig::ClientConfig client_config;
+    client_config.sensor_name = name;
+    client_config.sensor_index = i;
+    client_config.client_count = sensor_count;
+    client_config.server = {kServerHostName, scenario.server_address.port};
+    client_config.schedule = scenario.schedule;
+    client_config.sync = scenario.sync;
+    client_config.measurement = scenario.measurement;
+    clients.push_back(std::make_unique<rig::RigClient>(client_config, host.loop(),
+                                                       host.OpenTransport(kClientPort),
+                                                       *sensors.back()));
+  }
+
+  // Start everything at true time 0, then sample the clients' sync error once per cycle.
+  server.Start();
+  for (auto& client : clients) client->Start();
+  const rig::Schedule schedule(scenario.schedule, sensor_count);
+  output.designed_interval_ms = core::NsToMs(schedule.cycle_ns());
+  output.sync_error_ms.resize(static_cast<std::size_t>(sensor_count));
+  std::function<void()> sample_sync = [&]() {
+    for (int i = 0; i < sensor_count; ++i) {
+      const rig::RigClient& client = *clients[static_cast<std::size_t>(i)];
+      if (!client.synchronized()) continue;
+      output.sync_error_ms[static_cast<std::size_t>(i)].push_back(
+          core::NsToMs(client.SyncedNowNs() - server_host.clock().NowNs()));
+    }
+    simulator.ScheduleAt(simulator.now_ns() + schedule.cycle_ns(), sample_sync);
+  };
+  simulator.ScheduleAt(schedule.cycle_ns() / 2, sample_sync);
+
+  const core::TimeNs end_ns = core::SecondsToNs(scenario.duration_s);
+  simulator.RunUntil(end_ns);
+  for (auto& client : clients) client->Stop();
+
+  // Collect what the rig produced, and the ground truth at each estimate's time: the estimate
+  // says "this point was here at time T on the server's clock", so the truth is taken at the
+  // true time the server's clock read T.
+  output.estimates = server.estimates();
+  output.receptions = server.receptions();
+  output.server_stats = server.stats();
+  output.rejected_datagrams = server.rejected_total();
+  output.truths_W_m.reserve(output.estimates.size());
+  for (const rig::FusedEstimate& estimate : output.estimates) {
+    const core::TimeNs true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);
+    output.truths_W_m.push_back(world.TruePointAt(estimate.joint, true_time_ns));
+  }
+  for (const auto& sensor : sensors) output.frames_rendered += sensor->frames_rendered();
+  output.events_run = simulator.events_run();
+  output.trace_hash = simulator.trace_hash();
+  output.simulated_s = scenario.duration_s;
+  output.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return output;
+}
+
+}  // namespace trigait::harness

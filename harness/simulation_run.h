@@ -1,0 +1,55 @@
+#pragma once
+// The composition root of a simulated run: the unchanged production rig (clients, server)
+// wired to the simulated world (sim/) and the simulated network and clocks (netsim/).
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/vec3.h"
+#include "harness/scenario.h"
+#include "rig/server.h"
+
+namespace trigait::harness {
+
+/// What the command line may override in a scenario.
+struct RunOptions {
+  std::optional<std::uint64_t> seed;
+  std::optional<double> duration_s;
+};
+
+/// Applies the overrides of `options` to `scenario`.
+Scenario WithOptions(Scenario scenario, const RunOptions& options);
+
+/// Everything a run produced, before it is turned into files.
+struct RunOutput {
+  std::string scenario_name;
+  std::uint64_t seed = 0;
+  double simulated_s = 0.0;
+  double wall_s = 0.0;
+  std::vector<std::string> sensor_names;
+  /// The designed interval between two datagrams of one client (the schedule's cycle), ms.
+  double designed_interval_ms = 0.0;
+
+  /// Every estimate the server made, and the ground truth at the estimate's time
+  /// (`truths[i]` belongs to `estimates[i]`; empty when the truth is unknown, in real runs).
+  std::vector<rig::FusedEstimate> estimates;
+  std::vector<core::Vec3> truths_W_m;
+  std::vector<rig::ReceptionRecord> receptions;
+  /// Per sensor (in scenario order): the client's synchronized clock minus the server's clock,
+  /// sampled once per cycle while the client is synchronized, ms.
+  std::vector<std::vector<double>> sync_error_ms;
+
+  rig::RigServer::Stats server_stats;
+  std::uint64_t rejected_datagrams = 0;
+  std::uint64_t frames_rendered = 0;
+  std::uint64_t events_run = 0;
+  /// A hash over the simulator's event trace: equal for equal seeds.
+  std::uint64_t trace_hash = 0;
+};
+
+/// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a
+/// message naming the problem) when the world cannot be built, e.g. a missing motion clip.
+RunOutput RunSimulation(const Scenario& scenario);
+
+}  // namespace trigait::harness

@@ -1,0 +1,104 @@
+#include "netsim/host_clock.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "netsim/simulator.h"
+
+namespace trigait::netsim {
+namespace {
+
+// Throws unless `value` is finite and within [low, high].
+void CheckRange(const char* field, double value, double low, double high) {
+  if (!std::isfinite(value) || value < low || value > high) {
+    throw std::invalid_argument("netsim::ClockConfig: " + std::string(field) + " = " +
+                                std::to_string(value) + " is outside [" + std::to_string(low) +
+                                ", " + std::to_string(high) + "]");
+  }
+}
+
+core::TimeNs Clamp(core::TimeNs time_ns) {
+  return std::clamp(time_ns, -HostClock::kTimeLimitNs, HostClock::kTimeLimitNs);
+}
+
+}  // namespace
+
+void ClockConfig::Validate() const {
+  CheckRange("offset_ms", offset_ms, -1e9, 1e9);
+  CheckRange("drift_ppm", drift_ppm, -1e5, 1e5);
+  CheckRange("read_granularity_us", read_granularity_us, 0.0, 1e9);
+  CheckRange("wakeup_latency_us_mean", wakeup_latency_us_mean, 0.0, 1e9);
+  CheckRange("wakeup_latency_us_std", wakeup_latency_us_std, 0.0, 1e9);
+  CheckRange("timer_tick_us", timer_tick_us, 0.0, 1e9);
+  CheckRange("stall_pct", stall_pct, 0.0, 100.0);
+  CheckRange("stall_ms_mean", stall_ms_mean, 0.0, 1e6);
+  CheckRange("stall_ms_std", stall_ms_std, 0.0, 1e6);
+  if (stall_ms_mean == 0.0 && stall_ms_std > 0.0) {
+    throw std::invalid_argument("netsim::ClockConfig: stall_ms_std > 0 needs stall_ms_mean > 0");
+  }
+  if (wakeup_latency_us_mean == 0.0 && wakeup_latency_us_std > 0.0) {
+    throw std::invalid_argument(
+        "netsim::ClockConfig: wakeup_latency_us_std > 0 needs wakeup_latency_us_mean > 0");
+  }
+}
+
+core::TimeNs FloorToStep(core::TimeNs time_ns, core::TimeNs step_ns) {
+  const core::TimeNs remainder = ((time_ns % step_ns) + step_ns) % step_ns;
+  return time_ns - remainder;
+}
+
+core::TimeNs CeilToStep(core::TimeNs time_ns, core::TimeNs step_ns) {
+  const core::TimeNs floor = FloorToStep(time_ns, step_ns);
+  return floor == time_ns ? floor : floor + step_ns;
+}
+
+HostClock::HostClock(const Simulator& simulator, const ClockConfig& config)
+    : simulator_(simulator), config_(config) {
+  config_.Validate();
+  offset_ns_ = core::MsToNs(config_.offset_ms);
+  rate_error_ = config_.drift_ppm * 1e-6;
+  granularity_ns_ = std::max<core::TimeNs>(1, std::llround(config_.read_granularity_us * 1e3));
+}
+
+core::TimeNs HostClock::NowTrueNs() const { return simulator_.now_ns(); }
+
+core::TimeNs HostClock::TrueToHost(core::TimeNs true_time_ns) const {
+  // offset + t + round(t * drift): the drift term is at most 1e17 within the clamp, so the
+  // double product is exact to well below a ns and nothing overflows.
+  const core::TimeNs t = Clamp(true_time_ns);
+  return offset_ns_ + t + std::llround(static_cast<double>(t) * rate_error_);
+}
+
+core::TimeNs HostClock::HostToTrue(core::TimeNs host_time_ns) const {
+  // Outside the range the model covers: clamp.
+  if (host_time_ns >= TrueToHost(kTimeLimitNs)) return kTimeLimitNs;
+  if (host_time_ns <= TrueToHost(-kTimeLimitNs)) return -kTimeLimitNs;
+  // Estimate t = (h - offset) / (1 + drift) in double, then step to the exact answer: the
+  // smallest integer t with TrueToHost(t) >= h. TrueToHost is non-decreasing (slope
+  // 1 + drift > 0), and the estimate is within a few ns, so the loops run a step or two.
+  const double estimate =
+      (static_cast<double>(host_time_ns) - static_cast<double>(offset_ns_)) / (1.0 + rate_error_);
+  core::TimeNs t = Clamp(std::llround(estimate));
+  while (t < kTimeLimitNs && TrueToHost(t) < host_time_ns) ++t;
+  while (t > -kTimeLimitNs && TrueToHost(t - 1) >= host_time_ns) --t;
+  return t;
+}
+
+core::TimeNs HostClock::ReadAt(core::TimeNs true_time_ns) const {
+  const core::TimeNs host_ns = TrueToHost(true_time_ns);
+  return granularity_ns_ == 1 ? host_ns : FloorToStep(host_ns, granularity_ns_);
+}
+
+core::TimeNs HostClock::FirstTrueTimeReading(core::TimeNs host_time_ns) const {
+  // floor_g(host(t)) >= d  <=>  host(t) >= ceil_g(d), since multiples of g are the only
+  // values a read takes.
+  // Beyond the modelled range first, so rounding up cannot overflow.
+  if (host_time_ns >= TrueToHost(kTimeLimitNs)) return kTimeLimitNs;
+  if (host_time_ns <= TrueToHost(-kTimeLimitNs)) return -kTimeLimitNs;
+  return HostToTrue(granularity_ns_ == 1 ? host_time_ns
+                                         : CeilToStep(host_time_ns, granularity_ns_));
+}
+
+}  // namespace trigait::netsim

@@ -1,0 +1,96 @@
+#pragma once
+// One simulated host's event loop: core::EventLoop timers on the host's clock, driven by the
+// simulator. It behaves like a real single-threaded poll() loop: it sleeps until the earliest
+// timer is due, wakes up late by a sampled latency, then runs every timer that is due in
+// (deadline, insertion) order before sleeping again.
+//   earliest true wake = first true time at which clock.NowNs() >= ceil_tick(deadline)
+//   actual true wake   = earliest + latency (+ stall with probability stall_pct / 100),
+//   latency ~ LogNormal(wakeup_latency_us_mean, _std), stall ~ LogNormal(stall_ms_mean, _std)
+// Latency is only added when the loop has to sleep: a timer that is already due when it is
+// added (a deadline in the past) runs at the current true time, after events already queued.
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "core/event_loop.h"
+#include "core/random.h"
+#include "netsim/host_clock.h"
+#include "netsim/lognormal.h"
+
+namespace trigait::netsim {
+
+class Simulator;
+
+/// core::EventLoop on a HostClock. Never fires a timer early (the callback always sees
+/// clock().NowNs() >= its deadline). Timer callbacks may add and cancel timers and send
+/// datagrams. Thread: the simulator's.
+class HostEventLoop final : public core::EventLoop {
+ public:
+  /// The most timers that may be pending at once; CallAt throws std::runtime_error beyond.
+  static constexpr std::size_t kMaxPendingTimers = 1'000'000;
+  /// The most timer callbacks one wake-up runs; the rest run in a new event at the same true
+  /// time, so a callback that keeps adding due timers cannot stall a single event forever.
+  static constexpr int kMaxTimersPerWakeup = 10'000;
+
+  /// `simulator` and `clock` must outlive the loop; the wake-up latency and timer tick come
+  /// from clock.config(); `wakeup_rng` is this loop's own random stream.
+  HostEventLoop(Simulator& simulator, const HostClock& clock, core::Rng wakeup_rng);
+  HostEventLoop(const HostEventLoop&) = delete;
+  HostEventLoop& operator=(const HostEventLoop&) = delete;
+
+  const core::Clock& clock() const override { return clock_; }
+  core::TimerId CallAt(core::TimeNs deadline_ns, std::function<void()> callback) override;
+  bool Cancel(core::TimerId timer_id) override;
+
+  /// Timers added and not yet fired or cancelled.
+  std::size_t pending_timers() const { return pending_count_; }
+  /// Timer callbacks run so far.
+  std::uint64_t timers_fired() const { return timers_fired_; }
+  /// Entries in the timer heap, cancelled ones not yet cleaned up included (bounded to about
+  /// 4 x pending_timers() + 1024).
+  std::size_t queued_entries() const { return heap_.size(); }
+
+ private:
+  // A queued timer; `id` tells whether the slot still holds this timer (else: cancelled).
+  struct Entry {
+    core::TimeNs deadline_ns;
+    std::uint64_t sequence;
+    core::TimerId id;
+  };
+  struct Slot {
+    core::TimerId id = 0;  // 0 = free
+    std::uint32_t generation = 0;
+    std::function<void()> callback;
+  };
+
+  void DropStaleTop();
+  void CompactIfMostlyStale();
+  void Arm();
+  void OnWakeup(std::uint64_t wake_generation);
+  core::TimeNs SampleLatencyNs();
+
+  Simulator& simulator_;
+  const HostClock& clock_;
+  core::Rng wakeup_rng_;
+  LogNormal latency_us_;
+  double stall_probability_;
+  LogNormal stall_ms_;
+  core::TimeNs tick_ns_;  // 0 = no tick
+  // Timers: a min-heap on (deadline, sequence) plus slots holding the callbacks. A TimerId is
+  // (generation << 32) | slot, with generation >= 1, so ids are never 0 and a reused slot
+  // never matches an old id.
+  std::vector<Entry> heap_;
+  std::vector<Slot> slots_;
+  std::vector<std::uint32_t> free_slots_;
+  std::uint64_t next_sequence_ = 0;
+  std::size_t pending_count_ = 0;
+  std::uint64_t timers_fired_ = 0;
+  // The wake-up scheduled in the simulator: valid while armed_; a wake-up event whose
+  // generation is not wake_generation_ is stale and does nothing.
+  bool armed_ = false;
+  core::TimeNs armed_true_ns_ = 0;
+  std::uint64_t wake_generation_ = 0;
+  bool running_timers_ = false;
+};
+
+}  // namespace trigait::netsim

@@ -1,0 +1,214 @@
+#include "rig/clock_sync.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace trigait::rig {
+namespace {
+
+void RequireNonNegative(double value, const char* name) {
+  if (!std::isfinite(value) || value < 0.0) {
+    throw std::invalid_argument(std::string("clock sync: ") + name +
+                                " must be a finite number >= 0, got " + std::to_string(value));
+  }
+}
+
+}  // namespace
+
+ClockSyncEstimator::ClockSyncEstimator(ClockSyncConfig config) : config_(config) {
+  // Validate the window and the filter parameters.
+  if (config_.window_size < 2 || config_.window_size > 4096) {
+    throw std::invalid_argument("clock sync: window_size must be in [2, 4096], got " +
+                                std::to_string(config_.window_size));
+  }
+  if (config_.min_samples < 1 || config_.min_samples > config_.window_size) {
+    throw std::invalid_argument("clock sync: min_samples must be in [1, window_size], got " +
+                                std::to_string(config_.min_samples));
+  }
+  if (config_.step_after_samples < 1 || config_.step_after_samples > config_.window_size) {
+    throw std::invalid_argument("clock sync: step_after_samples must be in [1, window_size], got " +
+                                std::to_string(config_.step_after_samples));
+  }
+  RequireNonNegative(config_.reject_excess_factor, "reject_excess_factor");
+  RequireNonNegative(config_.reject_excess_floor_ms, "reject_excess_floor_ms");
+  RequireNonNegative(config_.weight_floor_us, "weight_floor_us");
+  RequireNonNegative(config_.min_drift_span_s, "min_drift_span_s");
+  RequireNonNegative(config_.max_drift_ppm, "max_drift_ppm");
+  RequireNonNegative(config_.step_threshold_ms, "step_threshold_ms");
+  if (config_.weight_floor_us <= 0.0) {
+    throw std::invalid_argument("clock sync: weight_floor_us must be > 0");
+  }
+  if (config_.max_drift_ppm >= 1e5) {
+    throw std::invalid_argument("clock sync: max_drift_ppm must be < 1e5");
+  }
+}
+
+bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeNs t3,
+                                   core::TimeNs t4) {
+  // Impossible exchanges: time running backward on either host, or a negative round trip. The
+  // differences are formed in unsigned arithmetic so that garbage timestamps cannot overflow.
+  const auto diff = [](core::TimeNs a, core::TimeNs b) {
+    return static_cast<core::TimeNs>(static_cast<std::uint64_t>(a) - static_cast<std::uint64_t>(b));
+  };
+  constexpr core::TimeNs kMaxSpanNs = 1000 * core::kNsPerS;  // one exchange takes < 1000 s
+  const core::TimeNs round_trip = diff(t4, t1);
+  const core::TimeNs hold = diff(t3, t2);
+  if (t4 < t1 || t3 < t2 || round_trip > kMaxSpanNs || hold > kMaxSpanNs || hold > round_trip) {
+    ++rejected_;
+    return false;
+  }
+  const core::TimeNs up = diff(t2, t1);
+  const core::TimeNs down = diff(t4, t3);
+  // Offsets beyond +/- 10 years are garbage (and would overflow the differences below).
+  constexpr core::TimeNs kMaxOffsetNs = 315'576'000LL * core::kNsPerS;
+  if (up > kMaxOffsetNs || up < -kMaxOffsetNs || down > kMaxOffsetNs || down < -kMaxOffsetNs) {
+    ++rejected_;
+    return false;
+  }
+
+  // Eq. 5-6: twice the offset, and the delay, exactly in integer nanoseconds.
+  Sample sample;
+  sample.offset2_ns = up - down;
+  sample.delay_ns = round_trip - hold;
+  sample.mid_host_ns = t1 + round_trip / 2;
+  last_delay_ns_ = sample.delay_ns;
+  last_offset_ns_ = sample.offset2_ns / 2;
+  if (!has_base_) {
+    has_base_ = true;
+    base_offset_ns_ = sample.offset2_ns / 2;
+    ref_host_ns_ = sample.mid_host_ns;
+    a_ns_ = 0.5 * static_cast<double>(sample.offset2_ns - 2 * base_offset_ns_);
+    drift_ = 0.0;
+  }
+
+  // The delay filter: compare with the minimum over the window including this sample.
+  core::TimeNs min_delay = sample.delay_ns;
+  for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
+  const double min_delay_d = static_cast<double>(min_delay);
+  const double threshold_ns =
+      min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
+                             config_.reject_excess_factor * min_delay_d);
+  const bool low_delay = static_cast<double>(sample.delay_ns) <= threshold_ns;
+
+  // The step detector: a low-delay sample far from the current model.
+  if (synchronized_ && low_delay) {
+    const double predicted = a_ns_ + drift_ * static_cast<double>(sample.mid_host_ns - ref_host_ns_);
+    const double measured = 0.5 * static_cast<double>(sample.offset2_ns - 2 * base_offset_ns_);
+    sample.far = std::abs(measured - predicted) > config_.step_threshold_ms * 1e6;
+    consecutive_far_ = sample.far ? consecutive_far_ + 1 : 0;
+  }
+
+  // Slide the window.
+  window_.push_back(sample);
+  while (window_.size() > static_cast<std::size_t>(config_.window_size)) window_.pop_front();
+  if (consecutive_far_ >= config_.step_after_samples) Restart();
+  Fit();
+  if (low_delay && !sample.far) {
+    ++accepted_;
+  } else {
+    ++rejected_;
+  }
+  return low_delay && !sample.far;
+}
+
+void ClockSyncEstimator::Restart() {
+  // Keep only the consecutive far samples: they describe the new clock relation.
+  const std::size_t keep = static_cast<std::size_t>(consecutive_far_);
+  while (window_.size() > keep) window_.pop_front();
+  for (Sample& s : window_) s.far = false;
+  base_offset_ns_ = window_.back().offset2_ns / 2;
+  ref_host_ns_ = window_.back().mid_host_ns;
+  synchronized_ = false;
+  consecutive_far_ = 0;
+  ++restarts_;
+}
+
+double ClockSyncEstimator::min_delay_ms() const {
+  if (window_.empty()) return 0.0;
+  core::TimeNs min_delay = window_.front().delay_ns;
+  for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
+  return core::NsToMs(min_delay);
+}
+
+void ClockSyncEstimator::Fit() {
+  if (window_.empty()) return;
+  // Select the low-delay samples of the window.
+  core::TimeNs min_delay = window_.front().delay_ns;
+  for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
+  const double min_delay_d = static_cast<double>(min_delay);
+  const double threshold_ns =
+      min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
+                             config_.reject_excess_factor * min_delay_d);
+  const double floor_ns = config_.weight_floor_us * 1e3;
+
+  // Weighted means around the newest selected sample's midpoint.
+  core::TimeNs ref = 0;
+  bool have_ref = false;
+  for (auto it = window_.rbegin(); it != window_.rend(); ++it) {
+    if (!it->far && static_cast<double>(it->delay_ns) <= threshold_ns) {
+      ref = it->mid_host_ns;
+      have_ref = true;
+      break;
+    }
+  }
+  if (!have_ref) return;
+  double sw = 0.0, swx = 0.0, swy = 0.0;
+  double x_min = std::numeric_limits<double>::infinity();
+  double x_max = -x_min;
+  int selected = 0;
+  for (const Sample& s : window_) {
+    if (s.far || static_cast<double>(s.delay_ns) > threshold_ns) continue;
+    const double half_excess = 0.5 * static_cast<double>(s.delay_ns - min_delay);
+    const double w = 1.0 / (half_excess * half_excess + floor_ns * floor_ns);
+    const double x = static_cast<double>(s.mid_host_ns - ref);
+    const double y = 0.5 * static_cast<double>(s.offset2_ns - 2 * base_offset_ns_);
+    sw += w;
+    swx += w * x;
+    swy += w * y;
+    x_min = std::min(x_min, x);
+    x_max = std::max(x_max, x);
+    ++selected;
+  }
+  const double x_mean = swx / sw;
+  const double y_mean = swy / sw;
+
+  // The drift: weighted least-squares slope, once the samples span enough time.
+  double slope = 0.0;
+  if (x_max - x_min >= config_.min_drift_span_s * 1e9) {
+    double sxx = 0.0, sxy = 0.0;
+    for (const Sample& s : window_) {
+      if (s.far || static_cast<double>(s.delay_ns) > threshold_ns) continue;
+      const double half_excess = 0.5 * static_cast<double>(s.delay_ns - min_delay);
+      const double w = 1.0 / (half_excess * half_excess + floor_ns * floor_ns);
+      const double dx = static_cast<double>(s.mid_host_ns - ref) - x_mean;
+      const double dy = 0.5 * static_cast<double>(s.offset2_ns - 2 * base_offset_ns_) - y_mean;
+      sxx += w * dx * dx;
+      sxy += w * dx * dy;
+    }
+    if (sxx > 0.0) slope = sxy / sxx;
+    const double max_drift = config_.max_drift_ppm * 1e-6;
+    slope = std::clamp(slope, -max_drift, max_drift);
+  }
+  drift_ = slope;
+  ref_host_ns_ = ref;
+  a_ns_ = y_mean - slope * x_mean;
+  if (selected >= config_.min_samples) synchronized_ = true;
+}
+
+core::TimeNs ClockSyncEstimator::ToSynced(core::TimeNs host_ns) const {
+  if (!has_base_) return host_ns;
+  const double dx = static_cast<double>(host_ns - ref_host_ns_);
+  return host_ns + base_offset_ns_ + std::llround(a_ns_ + drift_ * dx);
+}
+
+core::TimeNs ClockSyncEstimator::ToHost(core::TimeNs synced_ns) const {
+  if (!has_base_) return synced_ns;
+  // s = h + base + a + b (h - ref)  =>  h = ref + (s - ref - base - a) / (1 + b).
+  const double rem = static_cast<double>(synced_ns - ref_host_ns_ - base_offset_ns_) - a_ns_;
+  return ref_host_ns_ + std::llround(rem / (1.0 + drift_));
+}
+
+}  // namespace trigait::rig

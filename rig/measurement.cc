@@ -1,0 +1,92 @@
+#include "rig/measurement.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace trigait::rig {
+
+double PatchMeanDepthMm(const core::DepthImage& depth, int u_px, int v_px, int patch_px,
+                        int& valid_px) {
+  valid_px = 0;
+  // An image whose data does not match its size is treated as having no depth.
+  if (depth.width_px <= 0 || depth.height_px <= 0 ||
+      depth.depth_mm.size() != static_cast<std::size_t>(depth.width_px) *
+                                   static_cast<std::size_t>(depth.height_px)) {
+    return 0.0;
+  }
+  // The patch [c - side/2, c - side/2 + side - 1], clipped to the image.
+  const int half = patch_px / 2;
+  const int u0 = std::max(0, u_px - half);
+  const int v0 = std::max(0, v_px - half);
+  const int u1 = std::min(depth.width_px - 1, u_px - half + patch_px - 1);
+  const int v1 = std::min(depth.height_px - 1, v_px - half + patch_px - 1);
+  // Sum the non-zero pixels.
+  std::uint64_t sum_mm = 0;
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
+      const std::uint16_t d = depth.At(u, v);
+      if (d != 0) {
+        sum_mm += d;
+        ++valid_px;
+      }
+    }
+  }
+  return valid_px == 0 ? 0.0 : static_cast<double>(sum_mm) / valid_px;
+}
+
+std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
+                                            const core::CameraIntrinsics& k,
+                                            const MeasurementConfig& config) {
+  // Validate the configuration and the intrinsics.
+  if (config.patch_px < 1 || config.patch_px > 512) {
+    throw std::invalid_argument("measurement: patch_px must be in [1, 512], got " +
+                                std::to_string(config.patch_px));
+  }
+  if (!(std::isfinite(k.fx_px) && k.fx_px > 0.0 && std::isfinite(k.fy_px) && k.fy_px > 0.0 &&
+        std::isfinite(k.cx_px) && std::isfinite(k.cy_px))) {
+    throw std::invalid_argument("measurement: intrinsics need finite fx, fy > 0 and cx, cy");
+  }
+
+  std::vector<JointMeasurement> result;
+  result.reserve(frame.joints.size());
+  for (const core::TrackedJoint& joint : frame.joints) {
+    JointMeasurement m;
+    m.joint = joint.joint;
+    m.state = joint.state;
+    // The angles need a finite pixel position on (or within half a pixel of) the image.
+    const bool pixel_ok = std::isfinite(joint.u_px) && std::isfinite(joint.v_px) &&
+                          joint.u_px > -0.5 && joint.v_px > -0.5 &&
+                          joint.u_px < frame.depth.width_px - 0.5 &&
+                          joint.v_px < frame.depth.height_px - 0.5;
+    if (m.state == core::TrackingState::kNotTracked || !pixel_ok) {
+      m.state = core::TrackingState::kNotTracked;
+      result.push_back(m);
+      continue;
+    }
+    // D: the depth patch's mean, or the tracker's z.
+    double depth_m = 0.0;
+    if (config.depth_source == MeasurementConfig::DepthSource::kDepthPatch) {
+      const int u = static_cast<int>(std::lround(joint.u_px));
+      const int v = static_cast<int>(std::lround(joint.v_px));
+      depth_m = PatchMeanDepthMm(frame.depth, u, v, config.patch_px, m.patch_valid_px) * 1e-3;
+    } else {
+      depth_m = joint.p_CJ_m.z;
+    }
+    if (!std::isfinite(depth_m) || depth_m <= 0.0) {
+      m.state = core::TrackingState::kNotTracked;
+      m.patch_valid_px = 0;
+      result.push_back(m);
+      continue;
+    }
+    m.depth_m = depth_m;
+    // theta_1 = atan((u - cx) / fx), theta_2 = atan(-(v - cy) / fy).
+    m.theta1_rad = std::atan((joint.u_px - k.cx_px) / k.fx_px);
+    m.theta2_rad = std::atan(-(joint.v_px - k.cy_px) / k.fy_px);
+    result.push_back(m);
+  }
+  return result;
+}
+
+}  // namespace trigait::rig

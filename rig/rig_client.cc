@@ -1,0 +1,188 @@
+#include "rig/rig_client.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+namespace trigait::rig {
+namespace {
+
+ClientConfig Validated(ClientConfig config, const core::SensorDriver& driver) {
+  // Index and counts.
+  if (config.client_count < 1 || config.sensor_index < 0 ||
+      config.sensor_index >= config.client_count || config.sensor_index > 65535) {
+    throw std::invalid_argument("rig client " + config.sensor_name + ": sensor_index " +
+                                std::to_string(config.sensor_index) + " is outside [0, " +
+                                std::to_string(config.client_count) + ")");
+  }
+  if (!std::isfinite(config.max_frame_age_ms) || config.max_frame_age_ms <= 0.0 ||
+      !std::isfinite(config.frame_latency_ms) || config.frame_latency_ms < 0.0 ||
+      config.frame_latency_ms > 1000.0) {
+    throw std::invalid_argument("rig client " + config.sensor_name +
+                                ": max_frame_age_ms must be > 0 and frame_latency_ms in [0, 1000]");
+  }
+  if (config.sync.burst_count < 1 || config.sync.burst_count > 1000 ||
+      !std::isfinite(config.sync.burst_interval_ms) || config.sync.burst_interval_ms <= 0.0 ||
+      !std::isfinite(config.sync.poll_interval_s) || config.sync.poll_interval_s <= 0.0) {
+    throw std::invalid_argument("rig client " + config.sensor_name +
+                                ": sync needs burst_count in [1, 1000] and positive intervals");
+  }
+  if (config.max_outstanding_sync < 1) {
+    throw std::invalid_argument("rig client " + config.sensor_name +
+                                ": max_outstanding_sync must be >= 1");
+  }
+  // The measurement configuration and the driver's intrinsics (MeasureJoints throws on both).
+  (void)MeasureJoints(core::SensorFrame{}, driver.intrinsics(), config.measurement);
+  return config;
+}
+
+}  // namespace
+
+RigClient::RigClient(ClientConfig config, core::EventLoop& loop, core::Transport& transport,
+                     core::SensorDriver& driver)
+    : config_(Validated(std::move(config), driver)),
+      loop_(loop),
+      transport_(transport),
+      driver_(driver),
+      schedule_(config_.schedule, config_.client_count),
+      sync_(config_.sync) {}
+
+RigClient::~RigClient() {
+  if (running_) Stop();
+}
+
+void RigClient::Start() {
+  if (running_) return;
+  running_ = true;
+  transport_.SetReceiveHandler([this](const core::Datagram& datagram) { OnDatagram(datagram); });
+  // The burst, then the regular polls (SendSyncRequest re-arms itself).
+  burst_remaining_ = config_.sync.burst_count;
+  SendSyncRequest();
+}
+
+void RigClient::Stop() {
+  running_ = false;
+  if (sync_timer_ != 0) loop_.Cancel(sync_timer_);
+  if (send_timer_ != 0) loop_.Cancel(send_timer_);
+  sync_timer_ = 0;
+  send_timer_ = 0;
+  transport_.SetReceiveHandler([](const core::Datagram&) {});
+}
+
+void RigClient::SendSyncRequest() {
+  sync_timer_ = 0;
+  if (!running_) return;
+  // T1 is the client clock at send; remember it to match the echo.
+  const core::TimeNs t1 = loop_.clock().NowNs();
+  outstanding_t1_.push_back(t1);
+  while (outstanding_t1_.size() > static_cast<std::size_t>(config_.max_outstanding_sync)) {
+    outstanding_t1_.pop_front();
+  }
+  ++stats_.sync_requests;
+  if (!transport_.SendTo(config_.server, Encode(SyncRequest{t1}))) ++stats_.send_failures;
+  // Next request: within the burst, then every poll interval.
+  if (burst_remaining_ > 0) --burst_remaining_;
+  const core::TimeNs wait_ns = burst_remaining_ > 0
+                                   ? core::MsToNs(config_.sync.burst_interval_ms)
+                                   : core::SecondsToNs(config_.sync.poll_interval_s);
+  sync_timer_ = loop_.CallAfter(wait_ns, [this] { SendSyncRequest(); });
+}
+
+void RigClient::OnDatagram(const core::Datagram& datagram) {
+  if (!running_) return;
+  // Only sync responses are expected, and only to requests still outstanding.
+  const DecodeResult decoded = Decode(datagram.payload);
+  const SyncResponse* response = decoded.ok() ? std::get_if<SyncResponse>(&decoded.message())
+                                              : nullptr;
+  if (response == nullptr) {
+    ++stats_.rejected;
+    return;
+  }
+  const auto match = std::find(outstanding_t1_.begin(), outstanding_t1_.end(), response->t1_ns);
+  if (match == outstanding_t1_.end()) {
+    ++stats_.rejected;
+    return;
+  }
+  outstanding_t1_.erase(match);
+  ++stats_.sync_responses;
+  // T4 is the datagram's receive time on this host.
+  if (!sync_.AddSample(response->t1_ns, response->t2_ns, response->t3_ns,
+                       datagram.receive_time_ns)) {
+    ++stats_.sync_samples_rejected;
+  }
+  if (!sync_.synchronized()) return;
+  // The estimate moved: re-aim a pending send at the same cycle, or start sending.
+  if (send_timer_ != 0) {
+    loop_.Cancel(send_timer_);
+    const std::int64_t cycle = next_cycle_;
+    send_timer_ = loop_.CallAt(sync_.ToHost(schedule_.SlotStart(cycle, config_.sensor_index)),
+                               [this, cycle] { OnSendSlot(cycle); });
+  } else {
+    ScheduleNextSend();
+  }
+}
+
+void RigClient::ScheduleNextSend() {
+  if (!running_ || !sync_.synchronized()) return;
+  // The next slot of this client that has not started yet, never a cycle already handled.
+  std::int64_t cycle = schedule_.NextCycleForClient(SyncedNowNs(), config_.sensor_index);
+  if (has_last_cycle_ && cycle <= last_cycle_) cycle = last_cycle_ + 1;
+  next_cycle_ = cycle;
+  send_timer_ = loop_.CallAt(sync_.ToHost(schedule_.SlotStart(cycle, config_.sensor_index)),
+                             [this, cycle] { OnSendSlot(cycle); });
+}
+
+void RigClient::OnSendSlot(std::int64_t cycle) {
+  send_timer_ = 0;
+  if (!running_) return;
+  has_last_cycle_ = true;
+  last_cycle_ = cycle;
+  const core::TimeNs host_now = loop_.clock().NowNs();
+  const core::TimeNs synced_now = sync_.ToSynced(host_now);
+  // A timer that fired after the server fused this cycle: nothing useful to send.
+  if (synced_now >= schedule_.FusionTime(cycle)) {
+    ++stats_.late_skipped;
+    ScheduleNextSend();
+    return;
+  }
+  // The newest frame the host had by the capture instant, if fresh enough.
+  const core::TimeNs capture_host =
+      std::min(host_now, sync_.ToHost(schedule_.CaptureInstant(cycle)));
+  const std::optional<core::SensorFrame> frame = driver_.NewestFrameReceivedBy(capture_host);
+  if (!frame || frame->host_receive_time_ns < capture_host - core::MsToNs(config_.max_frame_age_ms)) {
+    ++stats_.frames_missing;
+    ScheduleNextSend();
+    return;
+  }
+  // Measure and send one datagram.
+  MeasurementMessage message;
+  message.sensor_index = static_cast<std::uint16_t>(config_.sensor_index);
+  message.cycle = cycle;
+  message.frame_sequence = frame->sequence;
+  message.device_timestamp_ticks = frame->device_timestamp_ticks;
+  message.capture_time_ns =
+      sync_.ToSynced(frame->host_receive_time_ns - core::MsToNs(config_.frame_latency_ms));
+  // Each joint once (the wire rejects repeats), at most kWireMaxJoints.
+  std::uint32_t seen = 0;
+  for (const JointMeasurement& m :
+       MeasureJoints(*frame, driver_.intrinsics(), config_.measurement)) {
+    const std::uint32_t bit = 1U << static_cast<unsigned>(m.joint);
+    if ((seen & bit) != 0 || core::JointFromIndex(static_cast<int>(m.joint)) == std::nullopt) {
+      continue;
+    }
+    seen |= bit;
+    if (message.joints.size() >= kWireMaxJoints) break;
+    message.joints.push_back(ToWire(m));
+  }
+  message.send_time_ns = sync_.ToSynced(loop_.clock().NowNs());
+  if (transport_.SendTo(config_.server, Encode(message))) {
+    ++stats_.sent;
+  } else {
+    ++stats_.send_failures;
+  }
+  ScheduleNextSend();
+}
+
+}  // namespace trigait::rig

@@ -1,0 +1,101 @@
+#pragma once
+// One Kinect PC of the rig: synchronizes its clock to the server's, then in every cycle's send
+// slot measures the newest frame captured by the cycle's capture instant and sends it.
+// Touches the world only through the EventLoop (and its clock), the Transport and the
+// SensorDriver it is given; all protocol decisions are in plain functions of packets and times.
+#include <cstdint>
+#include <deque>
+#include <string>
+
+#include "core/event_loop.h"
+#include "core/sensor_driver.h"
+#include "core/transport.h"
+#include "rig/clock_sync.h"
+#include "rig/measurement.h"
+#include "rig/schedule.h"
+#include "rig/wire_format.h"
+
+namespace trigait::rig {
+
+/// A client's configuration. Plain struct, every field defaulted.
+struct ClientConfig {
+  /// The sensor's name ("k1"), for logs.
+  std::string sensor_name;
+  /// The sensor's position in the rig's order (0 = k1); also its send slot.
+  int sensor_index = 0;
+  /// How many clients share the schedule.
+  int client_count = 3;
+  /// Where the server listens.
+  core::Endpoint server;
+  ScheduleConfig schedule;
+  ClockSyncConfig sync;
+  MeasurementConfig measurement;
+  /// A frame received more than this before the capture instant counts as missing.
+  double max_frame_age_ms = 100.0;
+  /// Known latency from exposure to host reception, subtracted from the receive time to give
+  /// the reported capture time (0: report the host receive time).
+  double frame_latency_ms = 0.0;
+  /// Sync requests kept waiting for their answer (older ones are forgotten).
+  int max_outstanding_sync = 32;
+};
+
+/// One Kinect client. Runs on the event loop's thread; the loop, transport and driver must
+/// outlive it (or Stop() must be called first).
+class RigClient {
+ public:
+  /// Throws std::invalid_argument for a sensor_index outside [0, client_count) or an invalid
+  /// schedule, sync or measurement configuration.
+  RigClient(ClientConfig config, core::EventLoop& loop, core::Transport& transport,
+            core::SensorDriver& driver);
+  ~RigClient();
+  RigClient(const RigClient&) = delete;
+  RigClient& operator=(const RigClient&) = delete;
+
+  /// Installs the receive handler, sends the sync burst, then polls every poll_interval_s; once
+  /// synchronized, sends one Measurement per cycle in its slot.
+  void Start();
+  /// Cancels all timers and detaches from the transport. Start() may be called again.
+  void Stop();
+
+  bool synchronized() const { return sync_.synchronized(); }
+  /// The client's estimate of the server's time now, nanoseconds.
+  core::TimeNs SyncedNowNs() const { return sync_.ToSynced(loop_.clock().NowNs()); }
+  const ClockSyncEstimator& sync() const { return sync_; }
+  const Schedule& schedule() const { return schedule_; }
+
+  struct Stats {
+    std::uint64_t sent = 0;            ///< Measurement datagrams handed to the transport.
+    std::uint64_t frames_missing = 0;  ///< Cycles without a (fresh enough) frame.
+    std::uint64_t sync_requests = 0;
+    std::uint64_t sync_responses = 0;  ///< Responses matched to a request and fed to the filter.
+    std::uint64_t rejected = 0;        ///< Datagrams dropped: malformed, unexpected, unmatched.
+    std::uint64_t sync_samples_rejected = 0;  ///< Matched responses the delay filter rejected.
+    std::uint64_t send_failures = 0;   ///< SendTo returned false.
+    std::uint64_t late_skipped = 0;    ///< Slots missed because the timer fired past the fusion.
+  };
+  Stats stats() const { return stats_; }
+
+ private:
+  void SendSyncRequest();
+  void OnDatagram(const core::Datagram& datagram);
+  void ScheduleNextSend();
+  void OnSendSlot(std::int64_t cycle);
+
+  ClientConfig config_;
+  core::EventLoop& loop_;
+  core::Transport& transport_;
+  core::SensorDriver& driver_;
+  Schedule schedule_;
+  ClockSyncEstimator sync_;
+  bool running_ = false;
+  std::deque<core::TimeNs> outstanding_t1_;
+  core::TimerId sync_timer_ = 0;
+  core::TimerId send_timer_ = 0;
+  std::int64_t next_cycle_ = 0;       // the cycle send_timer_ is for
+  bool has_last_cycle_ = false;
+  std::int64_t last_cycle_ = 0;       // the last cycle whose slot was handled
+  int burst_remaining_ = 0;
+  Stats stats_;
+};
+
+}  // namespace trigait::rig

@@ -1,0 +1,231 @@
+#include "rig/rig_server.h"
+
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+#include <Eigen/Core>
+
+namespace trigait::rig {
+namespace {
+
+// The trilateration frame from the calibrated positions (Eq. 1), or a configuration error.
+fusion::TrilaterationFrame MakeFrame(const RigGeometry& geometry) {
+  const auto frame = fusion::MakeTrilaterationFrame(
+      SensorDistance(geometry, 0, 1), SensorDistance(geometry, 0, 2), SensorDistance(geometry, 1, 2));
+  if (!frame) {
+    throw std::invalid_argument("rig server: the triangle of " + geometry.sensors[0].name + ", " +
+                                geometry.sensors[1].name + ", " + geometry.sensors[2].name +
+                                " has no trilateration frame: " +
+                                std::string(fusion::FusionErrorName(frame.error())));
+  }
+  return frame.value();
+}
+
+fusion::SensorReading Reading(const WireJoint& joint) {
+  return {joint.depth_m, joint.theta1_rad, joint.theta2_rad};
+}
+
+// Mean of int64 times without overflow: the first plus the mean of the differences.
+core::TimeNs MeanTime(const std::vector<core::TimeNs>& times) {
+  core::TimeNs sum = 0;
+  for (const core::TimeNs t : times) sum += t - times.front();
+  return times.front() + sum / static_cast<core::TimeNs>(times.size());
+}
+
+}  // namespace
+
+RigServer::RigServer(ServerConfig config, core::EventLoop& loop, core::Transport& transport)
+    : config_((ValidateRigGeometry(config.geometry), std::move(config))),
+      loop_(loop),
+      transport_(transport),
+      schedule_(config_.schedule, static_cast<int>(config_.geometry.sensors.size())),
+      frame_(MakeFrame(config_.geometry)),
+      plane_(MakePlaneFrame(config_.geometry)),
+      side_(PointsOnPositiveZ(config_.geometry, plane_) ? fusion::PlaneSide::kPositiveZ
+                                                        : fusion::PlaneSide::kNegativeZ),
+      sensor_state_(config_.geometry.sensors.size()) {}
+
+RigServer::~RigServer() {
+  if (running_) Stop();
+}
+
+std::uint64_t RigServer::rejected_total() const {
+  return stats_.rejected_malformed + stats_.rejected_unknown_sensor + stats_.rejected_duplicate +
+         stats_.rejected_stale + stats_.rejected_future;
+}
+
+void RigServer::Start() {
+  if (running_) return;
+  running_ = true;
+  transport_.SetReceiveHandler([this](const core::Datagram& datagram) { OnDatagram(datagram); });
+  // The first fusion: the next cycle whose fusion time has not passed (and not one fused).
+  std::int64_t cycle = schedule_.NextFusionCycle(loop_.clock().NowNs());
+  if (has_fused_ && cycle <= last_fused_cycle_) cycle = last_fused_cycle_ + 1;
+  ArmFusion(cycle);
+}
+
+void RigServer::Stop() {
+  running_ = false;
+  if (fusion_timer_ != 0) loop_.Cancel(fusion_timer_);
+  fusion_timer_ = 0;
+  transport_.SetReceiveHandler([](const core::Datagram&) {});
+}
+
+void RigServer::OnDatagram(const core::Datagram& datagram) {
+  if (!running_) return;
+  ++stats_.received;
+  const DecodeResult decoded = Decode(datagram.payload);
+  if (!decoded.ok()) {
+    ++stats_.rejected_malformed;
+    return;
+  }
+  // Sync: answer at once with t2 = arrival, t3 = now (server clock = synchronized clock).
+  if (const auto* request = std::get_if<SyncRequest>(&decoded.message())) {
+    const SyncResponse response{request->t1_ns, datagram.receive_time_ns, loop_.clock().NowNs()};
+    if (transport_.SendTo(datagram.source, Encode(response))) {
+      ++stats_.sync_answered;
+    } else {
+      ++stats_.send_failures;
+    }
+    return;
+  }
+  if (const auto* measurement = std::get_if<MeasurementMessage>(&decoded.message())) {
+    OnMeasurement(*measurement, datagram.receive_time_ns);
+    return;
+  }
+  // A SyncResponse is never addressed to a server.
+  ++stats_.rejected_malformed;
+}
+
+void RigServer::OnMeasurement(const MeasurementMessage& message, core::TimeNs receive_time_ns) {
+  // Validation: known sensor, a cycle still open, not seen before.
+  if (message.sensor_index >= config_.geometry.sensors.size()) {
+    ++stats_.rejected_unknown_sensor;
+    return;
+  }
+  const std::int64_t current = schedule_.CycleAt(loop_.clock().NowNs());
+  if ((has_fused_ && message.cycle <= last_fused_cycle_) || message.cycle < current - 2) {
+    ++stats_.rejected_stale;
+    return;
+  }
+  if (message.cycle > current + 2) {
+    ++stats_.rejected_future;
+    return;
+  }
+  auto& cycle_measurements = pending_[message.cycle];
+  const int sensor = message.sensor_index;
+  if (cycle_measurements.count(sensor) != 0) {
+    ++stats_.rejected_duplicate;
+    return;
+  }
+  cycle_measurements.emplace(sensor, message);
+  ++stats_.measurements_accepted;
+
+  // The timing record: interval since this sensor's previous datagram vs the design.
+  SensorState& state = sensor_state_[static_cast<std::size_t>(sensor)];
+  ReceptionRecord record;
+  record.sensor = config_.geometry.sensors[static_cast<std::size_t>(sensor)].name;
+  record.sequence = static_cast<std::uint64_t>(message.cycle);
+  record.receive_time_ns = receive_time_ns;
+  if (state.has_previous) {
+    record.has_interval = true;
+    record.interval_ms = core::NsToMs(receive_time_ns - state.previous_receive_ns);
+    const double designed_ms =
+        core::NsToMs(schedule_.cycle_ns() * (message.cycle - state.previous_cycle));
+    record.error_ms = record.interval_ms - designed_ms;
+  }
+  state.has_previous = true;
+  state.previous_cycle = message.cycle;
+  state.previous_receive_ns = receive_time_ns;
+  if (receptions_.size() < config_.max_records) {
+    receptions_.push_back(std::move(record));
+  } else {
+    ++stats_.records_dropped;
+  }
+}
+
+void RigServer::ArmFusion(std::int64_t cycle) {
+  fusion_timer_ = loop_.CallAt(schedule_.FusionTime(cycle), [this, cycle] {
+    fusion_timer_ = 0;
+    if (!running_) return;
+    Fuse(cycle);
+    ArmFusion(cycle + 1);
+  });
+}
+
+void RigServer::Emit(FusedEstimate estimate) {
+  if (on_estimate) on_estimate(estimate);
+  if (estimates_.size() < config_.max_records) {
+    estimates_.push_back(std::move(estimate));
+  } else {
+    ++stats_.records_dropped;
+  }
+}
+
+void RigServer::Fuse(std::int64_t cycle) {
+  has_fused_ = true;
+  last_fused_cycle_ = cycle;
+  ++stats_.cycles_fused;
+  // Take this cycle's measurements; drop anything older (it can no longer be fused).
+  std::map<int, MeasurementMessage> inputs;
+  if (auto it = pending_.find(cycle); it != pending_.end()) inputs = std::move(it->second);
+  pending_.erase(pending_.begin(), pending_.upper_bound(cycle));
+
+  for (int joint_index = 0; joint_index < core::kJointCount; ++joint_index) {
+    const auto joint = static_cast<core::JointId>(joint_index);
+    // Each sensor's tracked reading of this joint (the wire guarantees at most one per joint).
+    std::map<int, std::pair<const WireJoint*, core::TimeNs>> tracked;
+    for (const auto& [sensor, message] : inputs) {
+      for (const WireJoint& w : message.joints) {
+        if (w.joint == joint && w.state != core::TrackingState::kNotTracked) {
+          tracked[sensor] = {&w, message.capture_time_ns};
+        }
+      }
+    }
+    if (tracked.empty()) continue;
+
+    // Trilateration (Eq. 1-4) when k1, k2 and k3 all have it, mapped from T back to W.
+    if (tracked.count(0) != 0 && tracked.count(1) != 0 && tracked.count(2) != 0) {
+      const std::array<fusion::SensorReading, 3> readings = {
+          Reading(*tracked[0].first), Reading(*tracked[1].first), Reading(*tracked[2].first)};
+      const auto p_T = fusion::Trilaterate(frame_, readings, side_);
+      if (p_T && p_T.value().allFinite()) {
+        FusedEstimate estimate;
+        estimate.cycle = cycle;
+        estimate.joint = joint;
+        estimate.method = "trilateration";
+        estimate.time_ns = MeanTime({tracked[0].second, tracked[1].second, tracked[2].second});
+        estimate.p_W_m = plane_.ToWorld({p_T.value().x(), p_T.value().y(), p_T.value().z()});
+        ++stats_.trilaterations;
+        Emit(std::move(estimate));
+      } else {
+        ++stats_.fusion_failures;
+      }
+    }
+
+    // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose.
+    for (const auto& [sensor, entry] : tracked) {
+      const SensorPlacement& placement = config_.geometry.sensors[static_cast<std::size_t>(sensor)];
+      double R[9];
+      CameraRotation(placement, R);
+      Eigen::Matrix3d R_WC;
+      R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
+      const Eigen::Vector3d p_WC(placement.p_WC_m.x, placement.p_WC_m.y, placement.p_WC_m.z);
+      const auto p_W = fusion::SingleSensorPosition(Reading(*entry.first), R_WC, p_WC);
+      if (!p_W || !p_W.value().allFinite()) {
+        ++stats_.fusion_failures;
+        continue;
+      }
+      FusedEstimate estimate;
+      estimate.cycle = cycle;
+      estimate.joint = joint;
+      estimate.method = "single_" + placement.name;
+      estimate.time_ns = entry.second;
+      estimate.p_W_m = {p_W.value().x(), p_W.value().y(), p_W.value().z()};
+      Emit(std::move(estimate));
+    }
+  }
+}
+
+}  // namespace trigait::rig

@@ -1,0 +1,132 @@
+#pragma once
+// The rig's server: answers clock-sync requests at any time (its clock is the synchronized
+// clock), collects each cycle's measurements, and at the cycle's fusion time computes, per joint,
+// one "single_<sensor>" position from every sensor that tracked it (Eq. 8, general form) and one
+// "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4). Records the arrival
+// timing of every accepted measurement (the paper's timing metric: interval minus design).
+// Touches the world only through the EventLoop (and its clock) and the Transport.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/event_loop.h"
+#include "core/transport.h"
+#include "fusion/trilateration.h"
+#include "rig/rig_geometry.h"
+#include "rig/schedule.h"
+#include "rig/wire_format.h"
+
+namespace trigait::rig {
+
+/// One fused (or single-sensor) position.
+struct FusedEstimate {
+  std::int64_t cycle = 0;
+  core::JointId joint = core::JointId::kHipLeft;
+  /// "trilateration" or "single_<sensor name>".
+  std::string method;
+  /// Server clock: the mean capture time of the inputs (a single's own capture time).
+  core::TimeNs time_ns = 0;
+  core::Vec3 p_W_m;
+};
+
+/// The arrival of one accepted Measurement datagram.
+struct ReceptionRecord {
+  std::string sensor;
+  /// The datagram's cycle number.
+  std::uint64_t sequence = 0;
+  /// Server clock.
+  core::TimeNs receive_time_ns = 0;
+  /// Since the previous accepted datagram of that sensor, milliseconds (0 for its first).
+  double interval_ms = 0.0;
+  /// interval_ms minus the designed interval (cycle length x cycle gap); 0 for the first.
+  double error_ms = 0.0;
+  /// False for a sensor's first datagram (interval and error are then 0, not measured).
+  bool has_interval = false;
+};
+
+/// The server's configuration. Plain struct, every field defaulted.
+struct ServerConfig {
+  core::Endpoint listen;
+  RigGeometry geometry;
+  ScheduleConfig schedule;
+  /// Bounds on the recorded receptions and estimates (later ones are counted, not stored).
+  std::size_t max_records = 1'000'000;
+};
+
+/// The server. Runs on the event loop's thread; loop and transport must outlive it.
+class RigServer {
+ public:
+  /// Throws std::invalid_argument for an impossible geometry (see ValidateRigGeometry: fewer
+  /// than 3 sensors, not on one horizontal plane within 1 mm, collinear, a pair >= 10 m apart),
+  /// naming the sensors, or an invalid schedule.
+  RigServer(ServerConfig config, core::EventLoop& loop, core::Transport& transport);
+  ~RigServer();
+  RigServer(const RigServer&) = delete;
+  RigServer& operator=(const RigServer&) = delete;
+
+  /// Installs the receive handler and arms the fusion timer of the next cycle.
+  void Start();
+  /// Cancels the fusion timer and detaches from the transport.
+  void Stop();
+
+  const std::vector<FusedEstimate>& estimates() const { return estimates_; }
+  const std::vector<ReceptionRecord>& receptions() const { return receptions_; }
+  const Schedule& schedule() const { return schedule_; }
+
+  struct Stats {
+    std::uint64_t received = 0;  ///< Every datagram that arrived.
+    std::uint64_t rejected_malformed = 0;  ///< Undecodable, or a message type a server never gets.
+    std::uint64_t rejected_unknown_sensor = 0;
+    std::uint64_t rejected_duplicate = 0;  ///< Same sensor and cycle again.
+    std::uint64_t rejected_stale = 0;      ///< Cycle already fused or older than current - 2.
+    std::uint64_t rejected_future = 0;     ///< Cycle more than 2 ahead of the server's.
+    std::uint64_t fusion_failures = 0;     ///< Readings the math had no answer for.
+    std::uint64_t sync_answered = 0;
+    std::uint64_t send_failures = 0;
+    std::uint64_t measurements_accepted = 0;
+    std::uint64_t cycles_fused = 0;
+    std::uint64_t trilaterations = 0;
+    std::uint64_t records_dropped = 0;  ///< Receptions/estimates beyond max_records.
+  };
+  Stats stats() const { return stats_; }
+  std::uint64_t rejected_total() const;
+
+  /// Called for every estimate as it is produced (optional).
+  std::function<void(const FusedEstimate&)> on_estimate;
+
+ private:
+  void OnDatagram(const core::Datagram& datagram);
+  void OnMeasurement(const MeasurementMessage& message, core::TimeNs receive_time_ns);
+  void ArmFusion(std::int64_t cycle);
+  void Fuse(std::int64_t cycle);
+  void Emit(FusedEstimate estimate);
+
+  struct SensorState {
+    bool has_previous = false;
+    std::int64_t previous_cycle = 0;
+    core::TimeNs previous_receive_ns = 0;
+  };
+
+  ServerConfig config_;
+  core::EventLoop& loop_;
+  core::Transport& transport_;
+  Schedule schedule_;
+  fusion::TrilaterationFrame frame_;
+  PlaneFrame plane_;
+  fusion::PlaneSide side_ = fusion::PlaneSide::kNegativeZ;
+  bool running_ = false;
+  core::TimerId fusion_timer_ = 0;
+  bool has_fused_ = false;
+  std::int64_t last_fused_cycle_ = 0;
+  // Pending measurements by cycle, then by sensor index (bounded: cycles within +/- 2).
+  std::map<std::int64_t, std::map<int, MeasurementMessage>> pending_;
+  std::vector<SensorState> sensor_state_;
+  std::vector<FusedEstimate> estimates_;
+  std::vector<ReceptionRecord> receptions_;
+  Stats stats_;
+};
+
+}  // namespace trigait::rig

@@ -1,0 +1,39 @@
+# paper_static: the paper's static accuracy test (Table II): a planar board whose centre is at
+# O_o = (915, 4055, 410) mm in the paper's frame (k1 at the origin, k2 on +x, z up from the
+# sensor plane), about 4 m from each of the three sensors. Single-sensor positions (Eq. 8) are
+# compared with the trilaterated one. The paper: 18.88 / 17.73 / 22.74 mm for k1 / k2 / k3
+# alone, 12.20 mm for the trilateration.
+#
+# Not stated in the paper, chosen here: k1 and k2 1.83 m apart facing +y (so O_o is 4.16 m from
+# each), k3 4.0 m beyond the board facing -y; the sensor plane 1.0 m above the floor, so the
+# board centre is 1.41 m high; a 0.6 x 0.6 m board, 10 mm thick, facing the sensors.
+name: paper_static
+seed: 1
+duration_s: 10.0
+
+rig:
+  point_side: above
+  sensors:
+    - {name: k1, position_m: [0.0, 0.0, 1.0], yaw_deg: 90.0}
+    - {name: k2, position_m: [1.83, 0.0, 1.0], yaw_deg: 90.0}
+    - {name: k3, position_m: [0.915, 8.055, 1.0], yaw_deg: 270.0}
+
+server:
+  address: "127.0.0.1:7620"
+
+network:
+  link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 0.0}
+
+measurement: {patch_px: 20, depth_source: depth_patch}
+
+scene:
+  kind: static_board
+  board: {center_m: [0.915, 4.055, 1.41], width_m: 0.6, height_m: 0.6, thickness_m: 0.01}
+
+sensor_model:
+  depth_noise: true
+  tracker: occlusion
+
+checks:
+  - {name: fused positions, metric: fused.target, min: 150}
+  - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}

@@ -1,0 +1,181 @@
+#include "sim/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include <mujoco/mujoco.h>
+
+#include "sim/data_paths.h"
+
+namespace trigait::sim {
+namespace {
+
+std::string Fmt(double value) {
+  std::ostringstream out;
+  out.precision(9);
+  out << value;
+  return out.str();
+}
+
+std::string BoardMjcf(const BoardConfig& board) {
+  for (double size : {board.width_m, board.height_m, board.thickness_m}) {
+    if (!(size > 0.0 && size <= 20.0)) {
+      throw std::invalid_argument("board width/height/thickness must be in (0, 20] m");
+    }
+  }
+  if (!board.p_W_center_m.IsFinite() || !std::isfinite(board.yaw_deg)) {
+    throw std::invalid_argument("board centre or yaw is not finite");
+  }
+  const double yaw_rad = board.yaw_deg * std::numbers::pi / 180.0;
+  // Box half sizes: x along the board's width, y its thickness (the face normal), z height.
+  return "<mujoco model=\"trigait_board\">\n"
+         "  <compiler angle=\"radian\"/>\n"
+         "  <worldbody>\n"
+         "    <geom name=\"floor\" type=\"plane\" size=\"0 0 1\" contype=\"0\" conaffinity=\"0\"/>\n"
+         "    <geom name=\"board\" type=\"box\" contype=\"0\" conaffinity=\"0\" pos=\"" +
+         Fmt(board.p_W_center_m.x) + " " + Fmt(board.p_W_center_m.y) + " " +
+         Fmt(board.p_W_center_m.z) + "\" size=\"" + Fmt(0.5 * board.width_m) + " " +
+         Fmt(0.5 * board.thickness_m) + " " + Fmt(0.5 * board.height_m) + "\" euler=\"0 0 " +
+         Fmt(yaw_rad) + "\"/>\n"
+         "  </worldbody>\n"
+         "</mujoco>\n";
+}
+
+}  // namespace
+
+World::World(const SceneConfig& config) : config_(config) {
+  if (config.kind == SceneConfig::Kind::kStaticBoard) {
+    mjcf_ = BoardMjcf(config.board);
+    Load(mjcf_);
+    target_m_ = config.board.p_W_center_m;
+    tracked_points_ = {core::JointId::kTarget};
+    mj_kinematics(model_, data_);
+    posed_ = true;
+    return;
+  }
+
+  // The walk: clip, mannequin, motion.
+  BvhClip clip = LoadBvh(DataPath(config.walk.clip_path));
+  RemoveSingleFrameSpikes(clip);
+  mannequin_ = std::make_unique<Mannequin>(clip, config.walk.subject_height_m);
+  walk_ = std::make_unique<WalkMotion>(clip, *mannequin_, config.walk);
+  mjcf_ = mannequin_->Mjcf();
+  Load(mjcf_);
+
+  // Where each BVH joint's rotation goes in qpos.
+  const BvhClip& hierarchy = mannequin_->clip();
+  joint_qpos_address_.assign(hierarchy.joints.size(), -1);
+  for (std::size_t j = 0; j < hierarchy.joints.size(); ++j) {
+    if (hierarchy.joints[j].end_site) continue;
+    const int id = mj_name2id(model_, mjOBJ_JOINT, hierarchy.joints[j].name.c_str());
+    if (id < 0) throw std::runtime_error("mannequin has no joint " + hierarchy.joints[j].name);
+    joint_qpos_address_[j] = model_->jnt_qposadr[id];
+  }
+  // The tracked joints' bodies.
+  const std::pair<core::JointId, const char*> bodies[] = {
+      {core::JointId::kHipLeft, "LeftUpLeg"},   {core::JointId::kHipRight, "RightUpLeg"},
+      {core::JointId::kKneeLeft, "LeftLeg"},    {core::JointId::kKneeRight, "RightLeg"},
+      {core::JointId::kAnkleLeft, "LeftFoot"},  {core::JointId::kAnkleRight, "RightFoot"}};
+  for (const auto& [joint, name] : bodies) {
+    const int id = mj_name2id(model_, mjOBJ_BODY, name);
+    if (id < 0) throw std::runtime_error(std::string("mannequin has no body ") + name);
+    point_body_[static_cast<int>(joint)] = id;
+  }
+  tracked_points_.assign(core::kGaitJoints.begin(), core::kGaitJoints.end());
+  GroundTheWalk();
+}
+
+World::~World() {
+  if (data_ != nullptr) mj_deleteData(data_);
+  if (model_ != nullptr) mj_deleteModel(model_);
+}
+
+void World::Load(const std::string& xml) {
+  // MuJoCo 2.2.2 loads XML from a file or a virtual file system; the VFS is ~2 MB.
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* kName = "trigait_scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), kName, static_cast<int>(xml.size())) != 0) {
+    throw std::runtime_error("MuJoCo: cannot create the scene file in its VFS");
+  }
+  const int index = mj_findFileVFS(vfs.get(), kName);
+  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
+  char error[1000] = "";
+  model_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (model_ == nullptr) throw std::runtime_error(std::string("MuJoCo cannot load the scene: ") + error);
+  data_ = mj_makeData(model_);
+  if (data_ == nullptr) throw std::runtime_error("MuJoCo: mj_makeData failed");
+}
+
+void World::ApplyPose(const MannequinPose& pose) {
+  mjtNum* qpos = data_->qpos;
+  const int root = joint_qpos_address_[0];
+  qpos[root + 0] = pose.p_W_root_m.x;
+  qpos[root + 1] = pose.p_W_root_m.y;
+  qpos[root + 2] = pose.p_W_root_m.z;
+  for (int i = 0; i < 4; ++i) qpos[root + 3 + i] = pose.q_W_root[static_cast<std::size_t>(i)];
+  for (std::size_t j = 1; j < joint_qpos_address_.size(); ++j) {
+    const int address = joint_qpos_address_[j];
+    if (address < 0) continue;
+    for (int i = 0; i < 4; ++i) qpos[address + i] = pose.q_joint[j][static_cast<std::size_t>(i)];
+  }
+  mj_kinematics(model_, data_);
+}
+
+void World::GroundTheWalk() {
+  // Over one cycle, the lowest point of the soles (foot and toe capsules) must touch z = 0.
+  std::vector<int> geoms;
+  for (const std::string& name : mannequin_->foot_geom_names()) {
+    const int id = mj_name2id(model_, mjOBJ_GEOM, name.c_str());
+    if (id >= 0 && model_->geom_type[id] == mjGEOM_CAPSULE) geoms.push_back(id);
+  }
+  if (geoms.empty()) throw std::runtime_error("mannequin has no foot geoms");
+  walk_->set_ground_offset_m(0.0);
+  const int frames = walk_->cycle().frame_count;
+  const double frame_time_s = walk_->cycle().duration_s / frames;
+  double lowest_m = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < frames; ++k) {
+    ApplyPose(walk_->PoseAt(core::SecondsToNs(k * frame_time_s - config_.walk.start_offset_s)));
+    for (int id : geoms) {
+      // Capsule: centre +/- half-length along its local z, minus the radius.
+      const double centre_z = data_->geom_xpos[3 * id + 2];
+      const double axis_z = data_->geom_xmat[9 * id + 8];
+      const double half_length = model_->geom_size[3 * id + 1];
+      const double radius = model_->geom_size[3 * id + 0];
+      lowest_m = std::min(lowest_m, centre_z - std::abs(axis_z) * half_length - radius);
+    }
+  }
+  walk_->set_ground_offset_m(-lowest_m);
+  posed_ = false;
+  SetTime(0);
+}
+
+void World::SetTime(core::TimeNs true_time_ns) {
+  if (posed_ && true_time_ns == time_ns_) return;
+  time_ns_ = true_time_ns;
+  posed_ = true;
+  if (walk_ == nullptr) return;  // the board never moves
+  ApplyPose(walk_->PoseAt(true_time_ns));
+}
+
+core::Vec3 World::TruePoint(core::JointId joint) const {
+  if (std::find(tracked_points_.begin(), tracked_points_.end(), joint) == tracked_points_.end()) {
+    throw std::invalid_argument("this scene does not track " + std::string(core::JointName(joint)));
+  }
+  if (joint == core::JointId::kTarget) return target_m_;
+  const int body = point_body_[static_cast<int>(joint)];
+  return {data_->xpos[3 * body], data_->xpos[3 * body + 1], data_->xpos[3 * body + 2]};
+}
+
+core::Vec3 World::TruePointAt(core::JointId joint, core::TimeNs true_time_ns) {
+  SetTime(true_time_ns);
+  return TruePoint(joint);
+}
+
+}  // namespace trigait::sim

@@ -1,0 +1,201 @@
+#include "rig/clock_sync.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "core/random.h"
+
+namespace trigait::rig {
+namespace {
+
+using core::kNsPerMs;
+using core::kNsPerS;
+using core::kNsPerUs;
+using core::TimeNs;
+
+// A client clock against true time (= the server clock here):
+//   client = true + offset_client + drift * true, so server - client = -(offset_client + drift t).
+struct Link {
+  TimeNs client_offset_ns = 0;
+  double client_drift_ppm = 0.0;
+  TimeNs ClientAt(TimeNs true_ns) const {
+    return true_ns + client_offset_ns +
+           std::llround(static_cast<double>(true_ns) * client_drift_ppm * 1e-6);
+  }
+  // Feeds one exchange that starts at true time t with the given one-way delays.
+  bool Exchange(ClockSyncEstimator& e, TimeNs t, TimeNs up_ns, TimeNs down_ns,
+                TimeNs hold_ns = 50 * kNsPerUs) const {
+    const TimeNs t1 = ClientAt(t);
+    const TimeNs t2 = t + up_ns;
+    const TimeNs t3 = t2 + hold_ns;
+    const TimeNs t4 = ClientAt(t3 + down_ns);
+    return e.AddSample(t1, t2, t3, t4);
+  }
+  // The true server - client offset at true time t.
+  TimeNs TrueError(const ClockSyncEstimator& e, TimeNs t) const {
+    return e.ToSynced(ClientAt(t)) - t;
+  }
+};
+
+TEST(ClockSyncTest, SingleExchangeFollowsEquations5To7) {
+  ClockSyncEstimator e;
+  // T1 = 1000, T2 = 5000, T3 = 5100, T4 = 1500: t = (4000 - (-3600)) / 2 = 3800, d = 400.
+  EXPECT_TRUE(e.AddSample(1000, 5000, 5100, 1500));
+  EXPECT_EQ(e.last_offset_ns(), 3800);
+  EXPECT_DOUBLE_EQ(e.last_delay_ms(), 400e-6);
+  EXPECT_FALSE(e.synchronized());  // min_samples = 4
+  EXPECT_EQ(e.ToSynced(1250), 1250 + 3800);
+  EXPECT_EQ(e.ToHost(e.ToSynced(777'777)), 777'777);
+}
+
+TEST(ClockSyncTest, ConvergesToOffsetAndDriftWithSymmetricDelay) {
+  // Client 2.5 s ahead and 80 ppm fast; delays symmetric, 300 us each way plus iid jitter of
+  // up to 40 us each way. Bounds: until the samples span min_drift_span_s = 2 s the drift is
+  // taken as 0, so the error grows by up to 80 ppm x 3 s = 240 us (bound 300 us); from then on
+  // the offset error at any point within a poll interval stays below 50 us and the drift within
+  // 5 ppm (jitter <= 40 us, weighted fit over 16 samples).
+  const Link link{2'500 * kNsPerMs, 80.0};
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    core::Rng rng(seed);
+    ClockSyncEstimator e;
+    TimeNs t = 10 * kNsPerS;
+    for (int i = 0; i < 8; ++i, t += 20 * kNsPerMs) {  // the burst
+      const TimeNs jitter_up = static_cast<TimeNs>(rng.Uniform(0, 40e3));
+      const TimeNs jitter_down = static_cast<TimeNs>(rng.Uniform(0, 40e3));
+      link.Exchange(e, t, 300 * kNsPerUs + jitter_up, 300 * kNsPerUs + jitter_down);
+    }
+    ASSERT_TRUE(e.synchronized());
+    EXPECT_LT(std::abs(link.TrueError(e, t)), 50 * kNsPerUs) << "seed " << seed;
+    for (int i = 0; i < 30; ++i, t += kNsPerS) {  // the polls
+      const TimeNs jitter_up = static_cast<TimeNs>(rng.Uniform(0, 40e3));
+      const TimeNs jitter_down = static_cast<TimeNs>(rng.Uniform(0, 40e3));
+      link.Exchange(e, t, 300 * kNsPerUs + jitter_up, 300 * kNsPerUs + jitter_down);
+      // Check the estimate throughout the next poll interval (extrapolated with the drift).
+      const TimeNs bound = i < 3 ? 300 * kNsPerUs : 50 * kNsPerUs;
+      for (TimeNs dt = 0; dt <= kNsPerS; dt += 250 * kNsPerMs) {
+        EXPECT_LT(std::abs(link.TrueError(e, t + dt)), bound) << "seed " << seed << " i " << i;
+      }
+    }
+    // The server clock runs slow against the client: drift = 1/(1 + 80e-6) - 1 ~ -80 ppm.
+    EXPECT_NEAR(e.drift_ppm(), -80.0, 5.0) << "seed " << seed;
+  }
+}
+
+TEST(ClockSyncTest, ExactSymmetricDelayGivesExactOffset) {
+  const Link link{-123 * kNsPerMs, 0.0};
+  ClockSyncEstimator e;
+  for (int i = 0; i < 8; ++i) link.Exchange(e, kNsPerS + i * 20 * kNsPerMs, 400'000, 400'000);
+  EXPECT_LE(std::abs(link.TrueError(e, 2 * kNsPerS)), 1);
+  EXPECT_NEAR(e.min_delay_ms(), 0.8, 1e-9);
+}
+
+// The limit of any two-way exchange (TIMING.md): a constant path asymmetry biases the offset
+// by (d_up - d_down) / 2, and no filter can see it.
+TEST(ClockSyncTest, AsymmetricDelayBiasIsHalfTheDifference) {
+  const Link link{5 * kNsPerS, 0.0};
+  ClockSyncEstimator e;
+  const TimeNs up = 900 * kNsPerUs;
+  const TimeNs down = 100 * kNsPerUs;
+  for (int i = 0; i < 16; ++i) link.Exchange(e, kNsPerS + i * 200 * kNsPerMs, up, down);
+  ASSERT_TRUE(e.synchronized());
+  EXPECT_NEAR(static_cast<double>(link.TrueError(e, 5 * kNsPerS)),
+              static_cast<double>(up - down) / 2.0, 2.0);
+}
+
+TEST(ClockSyncTest, HighDelaySamplesAreRejectedAndDoNotBiasTheFit) {
+  // Low-delay samples with symmetric 200 us paths, and every other one delayed by 5 ms on
+  // the way up only (queueing): those carry a 2.5 ms offset error and must be rejected.
+  const Link link{0, 0.0};
+  ClockSyncEstimator e;
+  int rejected = 0;
+  for (int i = 0; i < 16; ++i) {
+    const bool congested = i % 2 == 1;
+    const bool accepted = link.Exchange(e, kNsPerS + i * 100 * kNsPerMs,
+                                        congested ? 5200 * kNsPerUs : 200 * kNsPerUs,
+                                        200 * kNsPerUs);
+    if (congested && !accepted) ++rejected;
+    if (!congested) EXPECT_TRUE(accepted);
+  }
+  EXPECT_EQ(rejected, 8);
+  EXPECT_EQ(e.rejected(), 8u);
+  EXPECT_LE(std::abs(link.TrueError(e, 3 * kNsPerS)), 1);
+}
+
+TEST(ClockSyncTest, ImpossibleSamplesAreRejected) {
+  ClockSyncEstimator e;
+  EXPECT_FALSE(e.AddSample(1000, 0, 10, 900));       // t4 < t1
+  EXPECT_FALSE(e.AddSample(1000, 50, 10, 2000));     // t3 < t2
+  EXPECT_FALSE(e.AddSample(1000, 0, 5000, 2000));    // hold longer than the round trip
+  EXPECT_FALSE(e.AddSample(INT64_MIN, INT64_MAX, INT64_MAX, INT64_MAX));  // garbage
+  EXPECT_EQ(e.rejected(), 4u);
+  EXPECT_EQ(e.window_samples(), 0u);
+  EXPECT_EQ(e.ToSynced(12345), 12345);  // no sample: identity
+}
+
+TEST(ClockSyncTest, PersistentStepRestartsTheEstimator) {
+  // The server's clock steps by +50 ms: after step_after_samples = 3 consecutive disagreeing
+  // samples the estimator restarts on them and follows the new offset.
+  Link link{0, 0.0};
+  ClockSyncEstimator e;
+  TimeNs t = kNsPerS;
+  for (int i = 0; i < 10; ++i, t += 100 * kNsPerMs) link.Exchange(e, t, 200'000, 200'000);
+  ASSERT_TRUE(e.synchronized());
+  link.client_offset_ns = -50 * kNsPerMs;  // client now 50 ms behind the server
+  EXPECT_FALSE(link.Exchange(e, t, 200'000, 200'000));  // 1st far sample: held out of the fit
+  t += 100 * kNsPerMs;
+  EXPECT_LE(std::abs(link.TrueError(e, t)) , 50 * kNsPerMs + 10);  // still the old model
+  EXPECT_GE(std::abs(link.TrueError(e, t)) , 50 * kNsPerMs - 10);
+  link.Exchange(e, t, 200'000, 200'000);
+  t += 100 * kNsPerMs;
+  link.Exchange(e, t, 200'000, 200'000);  // 3rd: restart
+  EXPECT_EQ(e.restarts(), 1u);
+  t += 100 * kNsPerMs;
+  link.Exchange(e, t, 200'000, 200'000);
+  EXPECT_TRUE(e.synchronized());
+  EXPECT_LE(std::abs(link.TrueError(e, t)), 1);
+}
+
+TEST(ClockSyncTest, ToHostInvertsToSyncedWithDrift) {
+  const Link link{3 * kNsPerS, -150.0};
+  ClockSyncEstimator e;
+  for (int i = 0; i < 16; ++i) link.Exchange(e, i * 500 * kNsPerMs, 100'000, 100'000);
+  EXPECT_NEAR(e.drift_ppm(), 150.0, 0.5);
+  for (TimeNs h = 0; h < 20 * kNsPerS; h += 1'234'567'891) {
+    EXPECT_LE(std::abs(e.ToHost(e.ToSynced(h)) - h), 1);
+  }
+}
+
+TEST(ClockSyncTest, DeterministicForTheSameSamples) {
+  auto run = [](std::uint64_t seed) {
+    core::Rng rng(seed);
+    const Link link{1 * kNsPerS, 30.0};
+    ClockSyncEstimator e;
+    for (int i = 0; i < 40; ++i) {
+      link.Exchange(e, i * 300 * kNsPerMs, static_cast<TimeNs>(rng.Uniform(1e5, 1e6)),
+                    static_cast<TimeNs>(rng.Uniform(1e5, 1e6)));
+    }
+    return e.ToSynced(20 * kNsPerS);
+  };
+  EXPECT_EQ(run(7), run(7));
+  EXPECT_NE(run(7), run(8));
+}
+
+TEST(ClockSyncTest, RejectsBadConfiguration) {
+  ClockSyncConfig c;
+  c.window_size = 1;
+  EXPECT_THROW(ClockSyncEstimator{c}, std::invalid_argument);
+  c = {};
+  c.min_samples = 17;
+  EXPECT_THROW(ClockSyncEstimator{c}, std::invalid_argument);
+  c = {};
+  c.weight_floor_us = 0.0;
+  EXPECT_THROW(ClockSyncEstimator{c}, std::invalid_argument);
+  c = {};
+  c.reject_excess_factor = std::nan("");
+  EXPECT_THROW(ClockSyncEstimator{c}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace trigait::rig

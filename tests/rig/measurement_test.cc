@@ -1,0 +1,173 @@
+#include "rig/measurement.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "rig/rig_geometry.h"
+#include "tests/rig/rig_fakes.h"
+
+namespace trigait::rig {
+namespace {
+
+core::SensorFrame EmptyFrame(int width = 512, int height = 424) {
+  core::SensorFrame f;
+  f.depth.width_px = width;
+  f.depth.height_px = height;
+  f.depth.depth_mm.assign(static_cast<std::size_t>(width * height), 0);
+  return f;
+}
+
+void Set(core::SensorFrame& f, int u, int v, std::uint16_t mm) {
+  f.depth.depth_mm[static_cast<std::size_t>(v * f.depth.width_px + u)] = mm;
+}
+
+core::TrackedJoint Joint(double u, double v, double z = 3.0) {
+  core::TrackedJoint j;
+  j.joint = core::JointId::kKneeLeft;
+  j.state = core::TrackingState::kTracked;
+  j.u_px = u;
+  j.v_px = v;
+  j.p_CJ_m = {0.1, 0.2, z};
+  return j;
+}
+
+TEST(MeasurementTest, PatchMeanExcludesZeros) {
+  core::SensorFrame f = EmptyFrame();
+  // A 20x20 patch at (100, 100) spans u, v in [90, 109]: half at 3000 mm, two pixels at 3100,
+  // the rest 0 (no return).
+  for (int v = 90; v < 110; ++v) {
+    for (int u = 90; u < 100; ++u) Set(f, u, v, 3000);
+  }
+  Set(f, 105, 105, 3100);
+  Set(f, 109, 109, 3100);
+  Set(f, 110, 100, 9999);  // just outside the patch
+  Set(f, 89, 100, 9999);   // just outside the patch
+  int valid = 0;
+  const double mean_mm = PatchMeanDepthMm(f.depth, 100, 100, 20, valid);
+  EXPECT_EQ(valid, 202);
+  EXPECT_NEAR(mean_mm, (200 * 3000.0 + 2 * 3100.0) / 202.0, 1e-9);
+
+  f.joints = {Joint(100.3, 99.6)};
+  const auto m = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
+  EXPECT_EQ(m[0].patch_valid_px, 202);
+  EXPECT_NEAR(m[0].depth_m, mean_mm / 1000.0, 1e-12);
+}
+
+TEST(MeasurementTest, PatchIsClippedAtTheImageBorders) {
+  core::SensorFrame f = EmptyFrame();
+  std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 2000);
+  int valid = 0;
+  // Corner (0, 0): u, v in [-10, 9] clipped to [0, 9]: 100 pixels.
+  EXPECT_DOUBLE_EQ(PatchMeanDepthMm(f.depth, 0, 0, 20, valid), 2000.0);
+  EXPECT_EQ(valid, 100);
+  // Bottom-right corner (511, 423): [501, 520] x [413, 432] clipped: 11 x 11.
+  EXPECT_DOUBLE_EQ(PatchMeanDepthMm(f.depth, 511, 423, 20, valid), 2000.0);
+  EXPECT_EQ(valid, 121);
+  // An odd side is symmetric: 5 x 5 around (3, 3) is [1, 5]^2.
+  EXPECT_DOUBLE_EQ(PatchMeanDepthMm(f.depth, 3, 3, 5, valid), 2000.0);
+  EXPECT_EQ(valid, 25);
+  // Entirely off the image: nothing valid.
+  EXPECT_EQ(PatchMeanDepthMm(f.depth, -50, 10, 20, valid), 0.0);
+  EXPECT_EQ(valid, 0);
+}
+
+// Documented choice: an all-zero patch (no return anywhere) makes the depth invalid, and the
+// joint is reported with its state forced to kNotTracked and D = 0.
+TEST(MeasurementTest, AllZeroPatchForcesNotTracked) {
+  core::SensorFrame f = EmptyFrame();
+  Set(f, 300, 300, 2500);  // far away from the joint
+  f.joints = {Joint(100.0, 100.0)};
+  const auto m = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].state, core::TrackingState::kNotTracked);
+  EXPECT_EQ(m[0].depth_m, 0.0);
+  EXPECT_EQ(m[0].patch_valid_px, 0);
+}
+
+TEST(MeasurementTest, AnglesFollowThePinholeModel) {
+  core::SensorFrame f = EmptyFrame();
+  std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 3000);
+  const core::CameraIntrinsics k;
+  f.joints = {Joint(k.cx_px + 100.0, k.cy_px - 50.0)};
+  const auto m = MeasureJoints(f, k, MeasurementConfig{});
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_NEAR(m[0].theta1_rad, std::atan(100.0 / k.fx_px), 1e-15);
+  EXPECT_NEAR(m[0].theta2_rad, std::atan(50.0 / k.fy_px), 1e-15);  // above centre: positive
+  EXPECT_GT(m[0].theta1_rad, 0.0);
+}
+
+TEST(MeasurementTest, TrackerJointModeUsesTheCameraSpaceZ) {
+  core::SensorFrame f = EmptyFrame();  // all zero: the patch would be invalid
+  f.joints = {Joint(200.0, 150.0, 3.456)};
+  MeasurementConfig config;
+  config.depth_source = MeasurementConfig::DepthSource::kTrackerJoint;
+  const auto m = MeasureJoints(f, core::CameraIntrinsics{}, config);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
+  EXPECT_DOUBLE_EQ(m[0].depth_m, 3.456);
+  EXPECT_EQ(m[0].patch_valid_px, 0);
+  // A joint behind the camera has no valid depth.
+  f.joints = {Joint(200.0, 150.0, -1.0)};
+  EXPECT_EQ(MeasureJoints(f, core::CameraIntrinsics{}, config)[0].state,
+            core::TrackingState::kNotTracked);
+}
+
+TEST(MeasurementTest, ProjectedKnownPointIsRecoveredInCameraFrame) {
+  // A fake driver's frame of a known world point: D tan theta_1 = x_C, -D tan theta_2 = y_C.
+  testing::FakeWorld world;
+  testing::FakeClock clock(world);
+  const RigGeometry g = testing::PaperLikeGeometry();
+  const core::Vec3 p_W{1.4, 2.3, 0.6};
+  testing::FakeSensorDriver driver(g.sensors[0], clock, {{core::JointId::kKneeLeft, p_W}});
+  const core::SensorFrame frame = driver.MakeFrame(1, 0);
+  const core::Vec3 p_C = WorldToCamera(g.sensors[0], p_W);
+  for (const auto source : {MeasurementConfig::DepthSource::kDepthPatch,
+                            MeasurementConfig::DepthSource::kTrackerJoint}) {
+    MeasurementConfig config;
+    config.depth_source = source;
+    const auto m = MeasureJoints(frame, driver.intrinsics(), config);
+    ASSERT_EQ(m.size(), 1u);
+    ASSERT_EQ(m[0].state, core::TrackingState::kTracked);
+    // The patch is the depth rounded to whole mm; the tracker z is exact.
+    const double tolerance_m =
+        source == MeasurementConfig::DepthSource::kDepthPatch ? 0.5e-3 : 1e-12;
+    EXPECT_NEAR(m[0].depth_m, p_C.z, tolerance_m);
+    EXPECT_NEAR(m[0].depth_m * std::tan(m[0].theta1_rad), p_C.x, tolerance_m);
+    EXPECT_NEAR(-m[0].depth_m * std::tan(m[0].theta2_rad), p_C.y, tolerance_m);
+  }
+}
+
+TEST(MeasurementTest, BadInputNeverGivesNaN) {
+  core::SensorFrame f = EmptyFrame();
+  std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 1000);
+  f.joints = {Joint(std::nan(""), 10.0), Joint(1e300, 10.0), Joint(-3.0, 10.0), Joint(10, 10)};
+  f.joints[3].state = core::TrackingState::kNotTracked;
+  for (const auto& m : MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{})) {
+    EXPECT_EQ(m.state, core::TrackingState::kNotTracked);
+    EXPECT_EQ(m.depth_m, 0.0);
+    EXPECT_EQ(m.theta1_rad, 0.0);
+  }
+  // A depth image whose data does not match its size has no depth.
+  core::SensorFrame broken = EmptyFrame();
+  broken.depth.depth_mm.resize(10, 1000);
+  broken.joints = {Joint(5.0, 5.0)};
+  EXPECT_EQ(MeasureJoints(broken, core::CameraIntrinsics{}, MeasurementConfig{})[0].state,
+            core::TrackingState::kNotTracked);
+}
+
+TEST(MeasurementTest, RejectsBadConfiguration) {
+  MeasurementConfig config;
+  config.patch_px = 0;
+  EXPECT_THROW(MeasureJoints(EmptyFrame(), core::CameraIntrinsics{}, config),
+               std::invalid_argument);
+  core::CameraIntrinsics k;
+  k.fx_px = 0.0;
+  EXPECT_THROW(MeasureJoints(EmptyFrame(), k, MeasurementConfig{}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace trigait::rig

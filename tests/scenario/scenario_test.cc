@@ -1,0 +1,161 @@
+// End-to-end: the trigait binary on the scenario files, as a user or CI runs it.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+struct CommandResult {
+  int exit_status = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs `arguments` with the trigait binary and returns its exit status and output.
+CommandResult RunTrigait(const std::string& arguments) {
+  const std::string command = std::string(TRIGAIT_BINARY) + " " + arguments + " 2>&1";
+  CommandResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  std::size_t read = 0;
+  while ((read = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, read);
+  const int status = pclose(pipe);
+  result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+std::string Scenario(const std::string& name) {
+  return std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name;
+}
+
+std::string OutDir(const std::string& name) {
+  const std::string dir = std::string(TRIGAIT_TEST_OUT) + "/" + name;
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream file(path);
+  EXPECT_TRUE(file.good()) << "missing " << path;
+  if (!file.good()) return nlohmann::json::object();
+  return nlohmann::json::parse(file);
+}
+
+// The results without the fields that depend on the machine's speed.
+nlohmann::json WithoutWallClock(nlohmann::json results) {
+  results.erase("wall_s");
+  results.erase("realtime_factor");
+  return results;
+}
+
+TEST(ScenarioTest, IdealRecoversTheTrueJointCentres) {
+  const std::string out = OutDir("ideal");
+  const CommandResult run = RunTrigait("run " + Scenario("ideal.yaml") + " --out " + out);
+  ASSERT_EQ(run.exit_status, 0) << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  // The bound: trilateration RMSE < 0.01 mm with every error source off.
+  const double rmse_mm = results["accuracy"]["trilateration"]["rmse_mm"].get<double>();
+  EXPECT_LT(rmse_mm, 0.01) << run.output;
+  for (const char* joint : {"hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"}) {
+    EXPECT_GE(results["fused"][joint].get<int>(), 150) << joint;
+  }
+  EXPECT_EQ(results["rejected_datagrams"].get<int>(), 0);
+  EXPECT_TRUE(std::filesystem::exists(out + "/trajectories.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/timing.csv"));
+}
+
+TEST(ScenarioTest, ShortPaperWalkRunsAndReports) {
+  const std::string out = OutDir("paper_walk_10s");
+  const CommandResult run =
+      RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 10 --out " + out);
+  // 10 s cannot reach the 1000 fused positions of the full scenario: that check fails (1) and
+  // is named; everything else is produced.
+  ASSERT_EQ(run.exit_status, 1) << run.output;
+  EXPECT_NE(run.output.find("fused positions per joint"), std::string::npos) << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  EXPECT_DOUBLE_EQ(results["simulated_s"].get<double>(), 10.0);
+  for (const char* method : {"trilateration", "single_k1", "single_k2", "single_k3"}) {
+    ASSERT_TRUE(results["accuracy"].contains(method)) << method;
+    EXPECT_GT(results["accuracy"][method]["n"].get<int>(), 100) << method;
+  }
+  EXPECT_GT(results["timing"]["frames"].get<int>(), 400);
+  EXPECT_GT(results["realtime_factor"].get<double>(), 0.0);
+}
+
+TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
+  const std::string out_a = OutDir("determinism_a");
+  const std::string out_b = OutDir("determinism_b");
+  const std::string out_c = OutDir("determinism_c");
+  const std::string walk = "run " + Scenario("paper_walk.yaml") + " --duration 4 ";
+  RunTrigait(walk + "--seed 7 --out " + out_a);
+  RunTrigait(walk + "--seed 7 --out " + out_b);
+  RunTrigait(walk + "--seed 8 --out " + out_c);
+  const nlohmann::json a = WithoutWallClock(ReadJson(out_a + "/results.json"));
+  const nlohmann::json b = WithoutWallClock(ReadJson(out_b + "/results.json"));
+  const nlohmann::json c = WithoutWallClock(ReadJson(out_c + "/results.json"));
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.dump(), b.dump()) << "seed 7 twice gave different results";
+  EXPECT_NE(a.dump(), c.dump()) << "seeds 7 and 8 gave identical results";
+  EXPECT_NE(a["trace_hash"], c["trace_hash"]);
+}
+
+TEST(ScenarioTest, PaperStaticBoardIsFused) {
+  const std::string out = OutDir("paper_static");
+  const CommandResult run = RunTrigait("run " + Scenario("paper_static.yaml") + " --out " + out);
+  ASSERT_EQ(run.exit_status, 0) << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  EXPECT_GT(results["fused"]["target"].get<int>(), 150);
+  ASSERT_TRUE(results["accuracy"].contains("trilateration"));
+}
+
+struct BadScenario {
+  const char* file;
+  const char* expected_text;  // what the message must name
+};
+
+class BadScenarioTest : public testing::TestWithParam<BadScenario> {};
+
+TEST_P(BadScenarioTest, ExitsTwoNamingTheProblem) {
+  const BadScenario bad = GetParam();
+  const std::string path = std::string(TRIGAIT_SOURCE_DIR) + "/tests/scenario/bad/" + bad.file;
+  const std::string out = OutDir(std::string("bad_") + bad.file);
+  const CommandResult run = RunTrigait("run " + path + " --out " + out);
+  EXPECT_EQ(run.exit_status, 2) << run.output;
+  EXPECT_NE(run.output.find(bad.file), std::string::npos) << "the message must name the file: " << run.output;
+  EXPECT_NE(run.output.find(bad.expected_text), std::string::npos) << run.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Files, BadScenarioTest,
+    testing::Values(BadScenario{"unknown_key.yaml", ":8: 'network.link.dealy_ms_jitter': unknown key"},
+                    BadScenario{"wrong_type.yaml", ":2: 'duration_s': expected a number"},
+                    BadScenario{"collinear.yaml", "collinear"},
+                    BadScenario{"not_planar.yaml", "not on one horizontal plane"},
+                    BadScenario{"too_far.yaml", "apart"},
+                    BadScenario{"malformed.yaml", "not valid YAML"},
+                    BadScenario{"missing_clip.yaml", "no_such_clip.bvh"},
+                    BadScenario{"unknown_metric.yaml", "accuracy.trilateraton.rmse_mm"}),
+    [](const testing::TestParamInfo<BadScenario>& info) {
+      std::string name = info.param.file;
+      return name.substr(0, name.find('.'));
+    });
+
+TEST(ScenarioTest, MissingScenarioFileExitsTwo) {
+  const CommandResult run = RunTrigait("run /nonexistent/walk.yaml --out " + OutDir("missing"));
+  EXPECT_EQ(run.exit_status, 2) << run.output;
+  EXPECT_NE(run.output.find("/nonexistent/walk.yaml"), std::string::npos) << run.output;
+}
+
+TEST(ScenarioTest, BadOptionExitsTwo) {
+  const CommandResult run = RunTrigait("run " + Scenario("ideal.yaml") + " --duration -5");
+  EXPECT_EQ(run.exit_status, 2) << run.output;
+  EXPECT_NE(run.output.find("--duration"), std::string::npos) << run.output;
+}
+
+}  // namespace

@@ -1,0 +1,203 @@
+#include "sim/world.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace trigait::sim {
+namespace {
+
+using core::JointId;
+using core::kNsPerMs;
+using core::TimeNs;
+
+double Distance(const core::Vec3& a, const core::Vec3& b) { return (a - b).Norm(); }
+
+class WalkWorldTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { world_ = new World(SceneConfig{}); }
+  static void TearDownTestSuite() {
+    delete world_;
+    world_ = nullptr;
+  }
+  static World* world_;
+};
+World* WalkWorldTest::world_ = nullptr;
+
+TEST_F(WalkWorldTest, LoadsInMujocoWithTheTrackedJoints) {
+  ASSERT_NE(world_->model(), nullptr);
+  EXPECT_EQ(world_->tracked_points().size(), 6u);
+  EXPECT_NE(world_->mjcf().find("type=\"ball\""), std::string::npos);
+  EXPECT_NE(world_->mjcf().find("type=\"free\""), std::string::npos);
+  EXPECT_THROW(world_->TruePoint(JointId::kTarget), std::invalid_argument);
+}
+
+// Joint centres stay physically plausible over 20 s of the script (turns included):
+// hip height 0.85-1.0 m for H = 1.76 m (Winter: 0.530 H = 0.93 m standing), knee-ankle distance
+// equal to the shank 0.246 H and hip-knee to the thigh 0.245 H (rigid bones), one foot always
+// near the floor (stance), no joint below the floor.
+TEST_F(WalkWorldTest, JointCentresArePlausible) {
+  const double H = 1.76;
+  double min_hip = 1e9, max_hip = -1e9;
+  for (TimeNs t = 0; t < 20'000 * kNsPerMs; t += 20 * kNsPerMs) {
+    world_->SetTime(t);
+    for (JointId hip : {JointId::kHipLeft, JointId::kHipRight}) {
+      min_hip = std::min(min_hip, world_->TruePoint(hip).z);
+      max_hip = std::max(max_hip, world_->TruePoint(hip).z);
+    }
+    EXPECT_NEAR(Distance(world_->TruePoint(JointId::kKneeLeft), world_->TruePoint(JointId::kAnkleLeft)),
+                0.246 * H, 1e-9);
+    EXPECT_NEAR(Distance(world_->TruePoint(JointId::kKneeRight), world_->TruePoint(JointId::kAnkleRight)),
+                0.246 * H, 1e-9);
+    EXPECT_NEAR(Distance(world_->TruePoint(JointId::kHipLeft), world_->TruePoint(JointId::kKneeLeft)),
+                0.245 * H, 1e-9);
+    const double left_ankle = world_->TruePoint(JointId::kAnkleLeft).z;
+    const double right_ankle = world_->TruePoint(JointId::kAnkleRight).z;
+    // Stance: the lower ankle is within a few cm of its standing height 0.039 H = 0.069 m.
+    EXPECT_LT(std::min(left_ankle, right_ankle), 0.16) << "t = " << t;
+    EXPECT_GT(std::min(left_ankle, right_ankle), 0.03) << "t = " << t;
+    // Hip width: the hips stay 0.1-0.3 m apart.
+    const double hip_width = Distance(world_->TruePoint(JointId::kHipLeft), world_->TruePoint(JointId::kHipRight));
+    EXPECT_GT(hip_width, 0.1);
+    EXPECT_LT(hip_width, 0.3);
+  }
+  EXPECT_GT(min_hip, 0.85);
+  EXPECT_LT(max_hip, 1.0);
+}
+
+// The left hip is on the subject's left: (up x forward) points left.
+TEST_F(WalkWorldTest, LeftIsLeft) {
+  const WalkMotion& walk = *world_->walk();
+  const WalkSegment& first = walk.segments().front();
+  ASSERT_FALSE(first.turning);
+  const TimeNs t = core::SecondsToNs(0.5 * (first.start_s + first.end_s));
+  world_->SetTime(t);
+  const core::Vec3 d = walk.line_direction();  // walking forward along the line
+  const core::Vec3 left{-d.y, d.x, 0.0};        // z x d
+  const core::Vec3 lr = world_->TruePoint(JointId::kHipLeft) - world_->TruePoint(JointId::kHipRight);
+  EXPECT_GT(lr.x * left.x + lr.y * left.y, 0.1);
+}
+
+// The pelvis follows the script: 3 forward, 4 back, 4 forward, 5 back, 3 forward, mirrored on
+// the second pass; its turning points are the script's cumulative step counts, step apart.
+TEST_F(WalkWorldTest, PathFollowsTheScript) {
+  const WalkMotion& walk = *world_->walk();
+  const double step = walk.cycle().step_length_m;
+  EXPECT_GT(step, 0.4);
+  EXPECT_LT(step, 0.8);
+  const std::vector<int> expected_steps = {3, -4, 4, -5, 3, -3, 4, -4, 5, -3};
+  std::vector<const WalkSegment*> walks;
+  for (const WalkSegment& segment : walk.segments()) {
+    if (!segment.turning) walks.push_back(&segment);
+  }
+  ASSERT_EQ(walks.size(), expected_steps.size());
+  const core::Vec3 start = world_->config().walk.line_start_m;
+  const core::Vec3 d = walk.line_direction();
+  auto along = [&](TimeNs t) {
+    world_->SetTime(t);
+    const core::Vec3 p = 0.5 * (world_->TruePoint(JointId::kHipLeft) + world_->TruePoint(JointId::kHipRight)) - start;
+    return p.x * d.x + p.y * d.y;
+  };
+  for (std::size_t i = 0; i < walks.size(); ++i) {
+    const WalkSegment& s = *walks[i];
+    EXPECT_NEAR(s.end_s - s.start_s, std::abs(expected_steps[i]) * 0.5 * walk.cycle().duration_s, 1e-9);
+    // The mid-hip travels the step count (up to the pelvis sway, a few cm).
+    const double travelled = along(core::SecondsToNs(s.end_s) - 1) - along(core::SecondsToNs(s.start_s) + 1);
+    EXPECT_NEAR(travelled, expected_steps[i] * step, 0.08) << "segment " << i;
+  }
+  // Everything within the 4 m line (the pelvis path, plus sway), and the range centred on it.
+  double lowest = 1e9, highest = -1e9;
+  for (TimeNs t = 0; t < core::SecondsToNs(walk.period_s()); t += 50 * kNsPerMs) {
+    const double s = along(t);
+    lowest = std::min(lowest, s);
+    highest = std::max(highest, s);
+  }
+  EXPECT_NEAR(highest - lowest, 5 * step, 0.1);
+  EXPECT_NEAR(0.5 * (highest + lowest), 2.0, 0.1);
+  // The loop closes: the pose repeats after one period.
+  const TimeNs period = core::SecondsToNs(walk.period_s());
+  const core::Vec3 a = world_->TruePointAt(JointId::kAnkleLeft, 1234 * kNsPerMs);
+  const core::Vec3 b = world_->TruePointAt(JointId::kAnkleLeft, 1234 * kNsPerMs + period);
+  EXPECT_LT(Distance(a, b), 0.01);
+}
+
+// Between frames at 30 Hz no joint jumps more than an ankle in swing can move (~5 m/s).
+TEST_F(WalkWorldTest, MotionIsContinuous) {
+  const WalkMotion& walk = *world_->walk();
+  core::Vec3 previous[6];
+  for (TimeNs t = 0; t < core::SecondsToNs(walk.period_s()) + kNsPerMs * 500; t += 33 * kNsPerMs) {
+    world_->SetTime(t);
+    for (int j = 0; j < 6; ++j) {
+      const core::Vec3 p = world_->TruePoint(core::kGaitJoints[static_cast<std::size_t>(j)]);
+      if (t > 0) {
+        EXPECT_LT(Distance(p, previous[j]), 0.033 * 5.0) << "t = " << t << " joint " << j;
+      }
+      previous[j] = p;
+    }
+  }
+}
+
+TEST(WorldTest, TooShortLineSaysSo) {
+  SceneConfig config;
+  config.walk.line_end_m = {0.915, 3.555, 0.0};  // 1 m
+  try {
+    World world(config);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("too short for the script"), std::string::npos) << e.what();
+  }
+}
+
+TEST(WorldTest, MissingClipNamesThePath) {
+  SceneConfig config;
+  config.walk.clip_path = "motion/cmu/does_not_exist.bvh";
+  try {
+    World world(config);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("does_not_exist.bvh"), std::string::npos) << e.what();
+  }
+}
+
+TEST(WorldTest, BadScriptIsRejected) {
+  SceneConfig config;
+  config.walk.script_steps = {3, 0};
+  EXPECT_THROW(World{config}, std::invalid_argument);
+  config.walk.script_steps = {};
+  EXPECT_THROW(World{config}, std::invalid_argument);
+}
+
+TEST(WorldTest, OtherClipAndHeightWork) {
+  SceneConfig config;
+  config.walk.clip_path = "motion/cmu/07_06.bvh";
+  config.walk.subject_height_m = 1.60;
+  config.walk.line_start_m = {0, 0, 0};
+  config.walk.line_end_m = {5, 0, 0};
+  World world(config);
+  world.SetTime(2 * core::kNsPerS);
+  EXPECT_NEAR(Distance(world.TruePoint(JointId::kKneeLeft), world.TruePoint(JointId::kAnkleLeft)),
+              0.246 * 1.60, 1e-9);
+  // Walking along +x near y = 0.
+  EXPECT_LT(std::abs(world.TruePoint(JointId::kHipLeft).y), 0.3);
+}
+
+TEST(WorldTest, BoardScene) {
+  SceneConfig config;
+  config.kind = SceneConfig::Kind::kStaticBoard;
+  World world(config);
+  ASSERT_EQ(world.tracked_points().size(), 1u);
+  EXPECT_EQ(world.tracked_points()[0], JointId::kTarget);
+  const core::Vec3 p = world.TruePointAt(JointId::kTarget, 5 * core::kNsPerS);
+  EXPECT_DOUBLE_EQ(p.x, 0.915);
+  EXPECT_DOUBLE_EQ(p.y, 4.055);
+  EXPECT_DOUBLE_EQ(p.z, 0.41);
+  EXPECT_THROW(world.TruePoint(JointId::kHipLeft), std::invalid_argument);
+  config.board.width_m = 0.0;
+  EXPECT_THROW(World{config}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace trigait::sim
