@@ -2,10 +2,9 @@
 // Error metrics of estimated positions against ground truth: RMSE of the 3D error, per-axis bias
 // and standard deviation (the paper's Table III reports per-axis standard deviations), and
 // percentiles.
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace trigait::fusion {
 

@@ -23,8 +23,8 @@ std::string_view FusionErrorName(FusionError error);
 template <class T>
 class [[nodiscard]] Expected {
  public:
-  Expected(T value) : storage_(std::move(value)) {}         // NOLINT: implicit by design
-  Expected(FusionError error) : storage_(error) {}          // NOLINT: implicit by design
+  Expected(T value) : storage_(std::move(value)) {}  // NOLINT: implicit by design
+  Expected(FusionError error) : storage_(error) {}   // NOLINT: implicit by design
   bool has_value() const { return std::holds_alternative<T>(storage_); }
   explicit operator bool() const { return has_value(); }
   const T& value() const {

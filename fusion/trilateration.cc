@@ -79,8 +79,7 @@ Expected<double> RangeFromReading(const SensorReading& reading) {
 }
 
 Expected<Eigen::Vector3d> TrilaterateRanges(const TrilaterationFrame& frame,
-                                            const std::array<double, 3>& ranges_m,
-                                            PlaneSide side) {
+                                            const std::array<double, 3>& ranges_m, PlaneSide side) {
   // Inputs: a frame with area, positive finite ranges.
   const double x2 = frame.x2_m;
   const double x3 = frame.x3_m;

@@ -2,9 +2,8 @@
 // The paper's geometric trilateration (Yang et al., Eq. 1-4) and single-sensor positions (Eq. 8).
 // Frame T (the trilateration frame): k1 at the origin, k2 on +x, k3 in the z = 0 plane at
 // y > 0, z = x cross y. Lengths in metres, angles in radians.
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "fusion/expected.h"
 
@@ -63,13 +62,11 @@ Expected<double> RangeFromReading(const SensorReading& reading);
 /// x2 <= 0 or y3 <= 0), kNegativeRadicand (the spheres do not meet; see
 /// kRadicandRoundingTolerance) or kNonFiniteResult (overflow). Never returns NaN.
 Expected<Eigen::Vector3d> TrilaterateRanges(const TrilaterationFrame& frame,
-                                            const std::array<double, 3>& ranges_m,
-                                            PlaneSide side);
+                                            const std::array<double, 3>& ranges_m, PlaneSide side);
 
 /// Eq. 2-4 together: readings of k1, k2, k3 to the point in frame T.
 Expected<Eigen::Vector3d> Trilaterate(const TrilaterationFrame& frame,
-                                      const std::array<SensorReading, 3>& readings,
-                                      PlaneSide side);
+                                      const std::array<SensorReading, 3>& readings, PlaneSide side);
 
 /// The point a reading describes in the sensor's camera frame C (x right, y down, z along the
 /// optical axis): (D tan theta_1, -D tan theta_2, D). Fails like RangeFromReading.

@@ -173,6 +173,10 @@ void ReadClock(MapReader& map, netsim::ClockConfig& clock) {
   map.ReadNumber("read_granularity_us", clock.read_granularity_us, 0.0, 100000.0);
   map.ReadNumber("wakeup_latency_us_mean", clock.wakeup_latency_us_mean, 0.0, 1e6);
   map.ReadNumber("wakeup_latency_us_std", clock.wakeup_latency_us_std, 0.0, 1e6);
+  map.ReadNumber("timer_tick_us", clock.timer_tick_us, 0.0, 1e6);
+  map.ReadNumber("stall_pct", clock.stall_pct, 0.0, 100.0);
+  map.ReadNumber("stall_ms_mean", clock.stall_ms_mean, 0.0, 10000.0);
+  map.ReadNumber("stall_ms_std", clock.stall_ms_std, 0.0, 10000.0);
   map.RejectUnknown();
 }
 

@@ -88,14 +88,14 @@ bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeN
   core::TimeNs min_delay = sample.delay_ns;
   for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
   const double min_delay_d = static_cast<double>(min_delay);
-  const double threshold_ns =
-      min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
-                             config_.reject_excess_factor * min_delay_d);
+  const double threshold_ns = min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
+                                                     config_.reject_excess_factor * min_delay_d);
   const bool low_delay = static_cast<double>(sample.delay_ns) <= threshold_ns;
 
   // The step detector: a low-delay sample far from the current model.
   if (synchronized_ && low_delay) {
-    const double predicted = a_ns_ + drift_ * static_cast<double>(sample.mid_host_ns - ref_host_ns_);
+    const double predicted =
+        a_ns_ + drift_ * static_cast<double>(sample.mid_host_ns - ref_host_ns_);
     const double measured = 0.5 * static_cast<double>(sample.offset2_ns - 2 * base_offset_ns_);
     sample.far = std::abs(measured - predicted) > config_.step_threshold_ms * 1e6;
     consecutive_far_ = sample.far ? consecutive_far_ + 1 : 0;
@@ -139,9 +139,8 @@ void ClockSyncEstimator::Fit() {
   core::TimeNs min_delay = window_.front().delay_ns;
   for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
   const double min_delay_d = static_cast<double>(min_delay);
-  const double threshold_ns =
-      min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
-                             config_.reject_excess_factor * min_delay_d);
+  const double threshold_ns = min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
+                                                     config_.reject_excess_factor * min_delay_d);
   const double floor_ns = config_.weight_floor_us * 1e3;
 
   // Weighted means around the newest selected sample's midpoint.

@@ -37,7 +37,7 @@ struct ClockSyncConfig {
   double weight_floor_us = 20.0;
   /// Drift is fitted only when the accepted samples span at least this much client time; until
   /// then the drift is taken as 0.
-  double min_drift_span_s = 2.0;
+  double min_drift_span_s = 1.0;
   /// The fitted drift is clamped to +/- this (ntpd's slew limit).
   double max_drift_ppm = 500.0;
   /// A persistent error of more than this over step_after_samples low-delay samples in a row

@@ -12,8 +12,8 @@ double PatchMeanDepthMm(const core::DepthImage& depth, int u_px, int v_px, int p
   valid_px = 0;
   // An image whose data does not match its size is treated as having no depth.
   if (depth.width_px <= 0 || depth.height_px <= 0 ||
-      depth.depth_mm.size() != static_cast<std::size_t>(depth.width_px) *
-                                   static_cast<std::size_t>(depth.height_px)) {
+      depth.depth_mm.size() !=
+          static_cast<std::size_t>(depth.width_px) * static_cast<std::size_t>(depth.height_px)) {
     return 0.0;
   }
   // The patch [c - side/2, c - side/2 + side - 1], clipped to the image.

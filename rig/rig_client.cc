@@ -94,8 +94,8 @@ void RigClient::OnDatagram(const core::Datagram& datagram) {
   if (!running_) return;
   // Only sync responses are expected, and only to requests still outstanding.
   const DecodeResult decoded = Decode(datagram.payload);
-  const SyncResponse* response = decoded.ok() ? std::get_if<SyncResponse>(&decoded.message())
-                                              : nullptr;
+  const SyncResponse* response =
+      decoded.ok() ? std::get_if<SyncResponse>(&decoded.message()) : nullptr;
   if (response == nullptr) {
     ++stats_.rejected;
     return;
@@ -151,7 +151,8 @@ void RigClient::OnSendSlot(std::int64_t cycle) {
   const core::TimeNs capture_host =
       std::min(host_now, sync_.ToHost(schedule_.CaptureInstant(cycle)));
   const std::optional<core::SensorFrame> frame = driver_.NewestFrameReceivedBy(capture_host);
-  if (!frame || frame->host_receive_time_ns < capture_host - core::MsToNs(config_.max_frame_age_ms)) {
+  if (!frame ||
+      frame->host_receive_time_ns < capture_host - core::MsToNs(config_.max_frame_age_ms)) {
     ++stats_.frames_missing;
     ScheduleNextSend();
     return;

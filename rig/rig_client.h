@@ -70,8 +70,8 @@ class RigClient {
     std::uint64_t sync_responses = 0;  ///< Responses matched to a request and fed to the filter.
     std::uint64_t rejected = 0;        ///< Datagrams dropped: malformed, unexpected, unmatched.
     std::uint64_t sync_samples_rejected = 0;  ///< Matched responses the delay filter rejected.
-    std::uint64_t send_failures = 0;   ///< SendTo returned false.
-    std::uint64_t late_skipped = 0;    ///< Slots missed because the timer fired past the fusion.
+    std::uint64_t send_failures = 0;          ///< SendTo returned false.
+    std::uint64_t late_skipped = 0;  ///< Slots missed because the timer fired past the fusion.
   };
   Stats stats() const { return stats_; }
 
@@ -91,9 +91,9 @@ class RigClient {
   std::deque<core::TimeNs> outstanding_t1_;
   core::TimerId sync_timer_ = 0;
   core::TimerId send_timer_ = 0;
-  std::int64_t next_cycle_ = 0;       // the cycle send_timer_ is for
+  std::int64_t next_cycle_ = 0;  // the cycle send_timer_ is for
   bool has_last_cycle_ = false;
-  std::int64_t last_cycle_ = 0;       // the last cycle whose slot was handled
+  std::int64_t last_cycle_ = 0;  // the last cycle whose slot was handled
   int burst_remaining_ = 0;
   Stats stats_;
 };

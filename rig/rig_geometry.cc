@@ -1,5 +1,7 @@
 #include "rig/rig_geometry.h"
 
+#include "rig/geometry_check.h"
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -45,9 +47,6 @@ double Dot(const core::Vec3& a, const core::Vec3& b) { return a.x * b.x + a.y * 
 core::Vec3 Cross(const core::Vec3& a, const core::Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-std::string Name(const RigGeometry& g, std::size_t i) {
-  return g.sensors[i].name.empty() ? "sensor #" + std::to_string(i) : g.sensors[i].name;
-}
 
 }  // namespace
 
@@ -58,45 +57,9 @@ double SensorDistance(const RigGeometry& geometry, int i, int j) {
 }
 
 void ValidateRigGeometry(const RigGeometry& g) {
-  // Count and finiteness.
-  if (g.sensors.size() < 3) {
-    throw std::invalid_argument("rig geometry: trilateration needs at least 3 sensors, got " +
-                                std::to_string(g.sensors.size()));
-  }
-  for (std::size_t i = 0; i < g.sensors.size(); ++i) {
-    if (!g.sensors[i].p_WC_m.IsFinite() || !std::isfinite(g.sensors[i].yaw_deg)) {
-      throw std::invalid_argument("rig geometry: " + Name(g, i) + " has a non-finite pose");
-    }
-  }
-  // One horizontal plane within 1 mm, pairs in (1 mm, 10 m).
-  constexpr double kPlaneToleranceM = 1e-3;
-  for (std::size_t i = 0; i < g.sensors.size(); ++i) {
-    for (std::size_t j = i + 1; j < g.sensors.size(); ++j) {
-      const double dz = std::abs(g.sensors[i].p_WC_m.z - g.sensors[j].p_WC_m.z);
-      if (dz > kPlaneToleranceM) {
-        throw std::invalid_argument("rig geometry: " + Name(g, i) + " and " + Name(g, j) +
-                                    " are not on one horizontal plane (heights differ by " +
-                                    std::to_string(dz * 1e3) + " mm > 1 mm)");
-      }
-      const double d = (g.sensors[i].p_WC_m - g.sensors[j].p_WC_m).Norm();
-      if (d >= 10.0) {
-        throw std::invalid_argument("rig geometry: " + Name(g, i) + " and " + Name(g, j) + " are " +
-                                    std::to_string(d) + " m apart (must be < 10 m)");
-      }
-      if (d <= 1e-3) {
-        throw std::invalid_argument("rig geometry: " + Name(g, i) + " and " + Name(g, j) +
-                                    " coincide");
-      }
-    }
-  }
-  // The first three span a triangle: height of k3 over the line k1-k2 at least 1 mm.
-  const core::Vec3 a = g.sensors[1].p_WC_m - g.sensors[0].p_WC_m;
-  const core::Vec3 b = g.sensors[2].p_WC_m - g.sensors[0].p_WC_m;
-  const double height = Cross(a, b).Norm() / a.Norm();
-  if (height < 1e-3) {
-    throw std::invalid_argument("rig geometry: " + Name(g, 0) + ", " + Name(g, 1) + " and " +
-                                Name(g, 2) + " are collinear (triangle height " +
-                                std::to_string(height * 1e3) + " mm)");
+  // One set of rules for the loader and the server: rig/geometry_check.h.
+  if (const std::string problem = CheckGeometry(g); !problem.empty()) {
+    throw std::invalid_argument("rig geometry: " + problem);
   }
 }
 

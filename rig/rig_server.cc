@@ -1,23 +1,23 @@
 #include "rig/rig_server.h"
 
+#include <Eigen/Core>
 #include <stdexcept>
 #include <string>
 #include <variant>
-
-#include <Eigen/Core>
 
 namespace trigait::rig {
 namespace {
 
 // The trilateration frame from the calibrated positions (Eq. 1), or a configuration error.
 fusion::TrilaterationFrame MakeFrame(const RigGeometry& geometry) {
-  const auto frame = fusion::MakeTrilaterationFrame(
-      SensorDistance(geometry, 0, 1), SensorDistance(geometry, 0, 2), SensorDistance(geometry, 1, 2));
+  const auto frame =
+      fusion::MakeTrilaterationFrame(SensorDistance(geometry, 0, 1), SensorDistance(geometry, 0, 2),
+                                     SensorDistance(geometry, 1, 2));
   if (!frame) {
-    throw std::invalid_argument("rig server: the triangle of " + geometry.sensors[0].name + ", " +
-                                geometry.sensors[1].name + ", " + geometry.sensors[2].name +
-                                " has no trilateration frame: " +
-                                std::string(fusion::FusionErrorName(frame.error())));
+    throw std::invalid_argument(
+        "rig server: the triangle of " + geometry.sensors[0].name + ", " +
+        geometry.sensors[1].name + ", " + geometry.sensors[2].name +
+        " has no trilateration frame: " + std::string(fusion::FusionErrorName(frame.error())));
   }
   return frame.value();
 }

@@ -77,7 +77,7 @@ class RigServer {
   const Schedule& schedule() const { return schedule_; }
 
   struct Stats {
-    std::uint64_t received = 0;  ///< Every datagram that arrived.
+    std::uint64_t received = 0;            ///< Every datagram that arrived.
     std::uint64_t rejected_malformed = 0;  ///< Undecodable, or a message type a server never gets.
     std::uint64_t rejected_unknown_sensor = 0;
     std::uint64_t rejected_duplicate = 0;  ///< Same sensor and cycle again.

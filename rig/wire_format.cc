@@ -119,9 +119,8 @@ std::optional<Message> DecodeBody(MessageType type, std::span<const std::uint8_t
         j.theta1_rad = r.F64();
         j.theta2_rad = r.F64();
         const std::uint32_t bit = id ? 1U << static_cast<unsigned>(*id) : 0U;
-        if (!id || state > 2 || (seen & bit) != 0 || !std::isfinite(j.depth_m) ||
-            j.depth_m < 0.0 || !ValidAngle(j.theta1_rad) ||
-            !ValidAngle(j.theta2_rad)) {
+        if (!id || state > 2 || (seen & bit) != 0 || !std::isfinite(j.depth_m) || j.depth_m < 0.0 ||
+            !ValidAngle(j.theta1_rad) || !ValidAngle(j.theta2_rad)) {
           error = DecodeError::kBadFieldValue;
           return std::nullopt;
         }
@@ -141,13 +140,20 @@ std::optional<Message> DecodeBody(MessageType type, std::span<const std::uint8_t
 
 std::string_view DecodeErrorName(DecodeError error) {
   switch (error) {
-    case DecodeError::kTruncated: return "truncated";
-    case DecodeError::kBadMagic: return "bad_magic";
-    case DecodeError::kBadVersion: return "bad_version";
-    case DecodeError::kUnknownType: return "unknown_type";
-    case DecodeError::kBadLength: return "bad_length";
-    case DecodeError::kBadChecksum: return "bad_checksum";
-    case DecodeError::kBadFieldValue: return "bad_field_value";
+    case DecodeError::kTruncated:
+      return "truncated";
+    case DecodeError::kBadMagic:
+      return "bad_magic";
+    case DecodeError::kBadVersion:
+      return "bad_version";
+    case DecodeError::kUnknownType:
+      return "unknown_type";
+    case DecodeError::kBadLength:
+      return "bad_length";
+    case DecodeError::kBadChecksum:
+      return "bad_checksum";
+    case DecodeError::kBadFieldValue:
+      return "bad_field_value";
   }
   return "unknown";
 }
@@ -226,7 +232,7 @@ DecodeResult Decode(std::span<const std::uint8_t> bytes) {
   // The body.
   DecodeError error = DecodeError::kBadLength;
   std::optional<Message> message = DecodeBody(static_cast<MessageType>(type_value),
-                                               bytes.subspan(kWireHeaderBytes, body_length), error);
+                                              bytes.subspan(kWireHeaderBytes, body_length), error);
   if (!message) return {error};
   return {std::move(*message)};
 }

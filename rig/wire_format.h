@@ -5,13 +5,14 @@
 //          5  type         u8   MessageType
 //          6  body_length  u32  bytes of body that follow
 //         10  body         body_length bytes (layout per type below)
-//   10+len    crc32        u32  CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320) of bytes [0, 10+len)
+//   10+len    crc32        u32  CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320) of bytes [0,
+//   10+len)
 // All integers little-endian, written byte by byte (never a struct memcpy); float64 as the
 // little-endian bytes of its IEEE-754 bit pattern; signed integers two's complement.
 // Bodies:
 //   SyncRequest  (8):  t1 i64
 //   SyncResponse (24): t1 i64 (echoed), t2 i64, t3 i64
-//   Measurement  (44 + 28 n): sensor_index u16, cycle i64, frame_sequence u64,
+//   Measurement  (40 + 28 n): sensor_index u16, cycle i64, frame_sequence u64,
 //                device_timestamp_ticks u32, capture_time_ns i64, send_time_ns i64,
 //                joint_count u16, then per joint: joint u8, state u8, patch_valid_px u16,
 //                depth_m f64, theta1_rad f64, theta2_rad f64.

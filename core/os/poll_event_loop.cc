@@ -13,7 +13,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace trigait::core {
+namespace trigait::core::os {
 namespace {
 
 // Process-wide state of EnableSignalStop: signal dispositions are per process, so one loop owns
@@ -130,7 +130,8 @@ void PollEventLoop::Stop() {
 void PollEventLoop::EnableSignalStop() {
   if (signal_stop_enabled_) return;
   if (g_signal_loop != nullptr) {
-    throw std::runtime_error("PollEventLoop::EnableSignalStop: another loop already owns SIGINT/SIGTERM");
+    throw std::runtime_error(
+        "PollEventLoop::EnableSignalStop: another loop already owns SIGINT/SIGTERM");
   }
   // Install the handler for both signals, keeping the old dispositions to restore.
   struct sigaction action;
@@ -244,4 +245,4 @@ void PollEventLoop::Run() { RunLoop(nullptr); }
 
 void PollEventLoop::RunUntil(TimeNs host_deadline_ns) { RunLoop(&host_deadline_ns); }
 
-}  // namespace trigait::core
+}  // namespace trigait::core::os

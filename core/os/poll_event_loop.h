@@ -12,7 +12,7 @@
 #include "core/event_loop.h"
 #include "core/os/steady_clock.h"
 
-namespace trigait::core {
+namespace trigait::core::os {
 
 /// A single-threaded event loop over ppoll(2) (nanosecond timeouts). Timers are kept in a
 /// min-heap keyed by
@@ -121,4 +121,4 @@ class PollEventLoop : public EventLoop {
   std::uint64_t poll_error_count_ = 0;
 };
 
-}  // namespace trigait::core
+}  // namespace trigait::core::os

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace trigait::core {
+namespace trigait::core::os {
 
 SteadyClock::SteadyClock(TimeNs offset_ns, double drift_ppm)
     : offset_ns_(offset_ns), drift_ppm_(drift_ppm) {
@@ -37,4 +37,4 @@ TimeNs SteadyClock::FromRawSteadyNs(TimeNs raw_steady_ns) const {
 
 TimeNs SteadyClock::NowNs() const { return FromRawSteadyNs(RawSteadyNs()); }
 
-}  // namespace trigait::core
+}  // namespace trigait::core::os

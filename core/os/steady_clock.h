@@ -3,7 +3,7 @@
 // and skewed for tests that need a real clock that disagrees with another host's.
 #include "core/clock.h"
 
-namespace trigait::core {
+namespace trigait::core::os {
 
 /// This host's monotonic clock, with an optional offset and rate error:
 ///   NowNs() = offset_ns + raw + round(drift_ppm * 1e-6 * raw),
@@ -36,4 +36,4 @@ class SteadyClock : public Clock {
   double drift_ppm_;
 };
 
-}  // namespace trigait::core
+}  // namespace trigait::core::os

@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace trigait::core {
+namespace trigait::core::os {
 namespace {
 
 // A kernel stamp older than this is not believed (the realtime clock must have stepped).
@@ -58,17 +58,16 @@ UdpTransport::UdpTransport(PollEventLoop& loop, const Endpoint& bind_endpoint,
   }
   fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) {
-    throw std::runtime_error("UdpTransport: socket() failed for " + Describe(bind_endpoint) +
-                             ": " + std::strerror(errno));
+    throw std::runtime_error("UdpTransport: socket() failed for " + Describe(bind_endpoint) + ": " +
+                             std::strerror(errno));
   }
   const int on = 1;
   // Kernel receive stamps and drop counts; without them (not fatal) receive times come from
   // the clock at recvmsg and drops go uncounted.
   [[maybe_unused]] const int stamps = setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on));
   [[maybe_unused]] const int drops = setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof(on));
-  if (receive_buffer_bytes > 0 &&
-      setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes,
-                 sizeof(receive_buffer_bytes)) != 0) {
+  if (receive_buffer_bytes > 0 && setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes,
+                                             sizeof(receive_buffer_bytes)) != 0) {
     const std::string reason = std::strerror(errno);
     close(fd_);
     throw std::runtime_error("UdpTransport: cannot set the receive buffer of " +
@@ -98,8 +97,7 @@ UdpTransport::~UdpTransport() {
   close(fd_);
 }
 
-std::unique_ptr<UdpTransport> UdpTransport::Open(PollEventLoop& loop,
-                                                 const Endpoint& bind_endpoint,
+std::unique_ptr<UdpTransport> UdpTransport::Open(PollEventLoop& loop, const Endpoint& bind_endpoint,
                                                  int receive_buffer_bytes) {
   return std::make_unique<UdpTransport>(loop, bind_endpoint, receive_buffer_bytes);
 }
@@ -122,9 +120,8 @@ bool UdpTransport::SendTo(const Endpoint& destination, std::span<const std::uint
     return false;
   }
   // Non-blocking send; a full socket buffer is a loss, like the network dropping it.
-  const ssize_t sent =
-      sendto(fd_, payload.data(), payload.size(), MSG_DONTWAIT | MSG_NOSIGNAL,
-             reinterpret_cast<const sockaddr*>(&*address), sizeof(*address));
+  const ssize_t sent = sendto(fd_, payload.data(), payload.size(), MSG_DONTWAIT | MSG_NOSIGNAL,
+                              reinterpret_cast<const sockaddr*>(&*address), sizeof(*address));
   if (sent < 0 || static_cast<std::size_t>(sent) != payload.size()) {
     ++counters_.send_errors;
     return false;
@@ -135,9 +132,9 @@ bool UdpTransport::SendTo(const Endpoint& destination, std::span<const std::uint
 }
 
 void UdpTransport::SetReceiveHandler(std::function<void(const Datagram&)> handler) {
-  handler_ = handler ? std::make_shared<const std::function<void(const Datagram&)>>(
-                           std::move(handler))
-                     : nullptr;
+  handler_ = handler
+                 ? std::make_shared<const std::function<void(const Datagram&)>>(std::move(handler))
+                 : nullptr;
 }
 
 void UdpTransport::OnReadable() {
@@ -212,4 +209,4 @@ void UdpTransport::OnReadable() {
   }
 }
 
-}  // namespace trigait::core
+}  // namespace trigait::core::os

@@ -9,7 +9,7 @@
 #include "core/os/poll_event_loop.h"
 #include "core/transport.h"
 
-namespace trigait::core {
+namespace trigait::core::os {
 
 /// A non-blocking IPv4 UDP socket bound to an Endpoint and registered on a PollEventLoop.
 ///
@@ -33,15 +33,15 @@ class UdpTransport : public Transport {
   struct Counters {
     std::uint64_t datagrams_sent = 0;
     std::uint64_t bytes_sent = 0;
-    std::uint64_t sends_rejected_too_large = 0;  ///< Payload over kMaxPayloadBytes.
+    std::uint64_t sends_rejected_too_large = 0;        ///< Payload over kMaxPayloadBytes.
     std::uint64_t sends_rejected_bad_destination = 0;  ///< Host not an IPv4 address, port 0.
-    std::uint64_t send_errors = 0;  ///< sendto failed (full buffer, unreachable, ...).
+    std::uint64_t send_errors = 0;         ///< sendto failed (full buffer, unreachable, ...).
     std::uint64_t datagrams_received = 0;  ///< Delivered to the handler (or dropped if none).
     std::uint64_t bytes_received = 0;
-    std::uint64_t truncated_dropped = 0;  ///< Longer than kMaxPayloadBytes: dropped.
-    std::uint64_t receive_errors = 0;  ///< recvmsg failed with anything but EAGAIN/EINTR.
-    std::uint64_t kernel_timestamps = 0;  ///< Receive time from SO_TIMESTAMPNS.
-    std::uint64_t fallback_timestamps = 0;  ///< Receive time from the clock at recvmsg.
+    std::uint64_t truncated_dropped = 0;         ///< Longer than kMaxPayloadBytes: dropped.
+    std::uint64_t receive_errors = 0;            ///< recvmsg failed with anything but EAGAIN/EINTR.
+    std::uint64_t kernel_timestamps = 0;         ///< Receive time from SO_TIMESTAMPNS.
+    std::uint64_t fallback_timestamps = 0;       ///< Receive time from the clock at recvmsg.
     std::uint64_t received_without_handler = 0;  ///< Arrived before SetReceiveHandler.
     /// Datagrams the kernel dropped because the receive buffer was full (SO_RXQ_OVFL; as of the
     /// last datagram read).
@@ -89,4 +89,4 @@ class UdpTransport : public Transport {
   Counters counters_;
 };
 
-}  // namespace trigait::core
+}  // namespace trigait::core::os

@@ -1,9 +1,9 @@
 #include "core/joint.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace trigait::core {
 namespace {

@@ -1,6 +1,7 @@
 #include "core/os/poll_event_loop.h"
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -8,9 +9,7 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
-namespace trigait::core {
+namespace trigait::core::os {
 namespace {
 
 // Real timers of a few ms: the loop itself waits (no sleeps in the tests).
@@ -219,4 +218,4 @@ TEST(PollEventLoopTest, SignalOwnershipIsReleasedByTheDestructor) {
 }
 
 }  // namespace
-}  // namespace trigait::core
+}  // namespace trigait::core::os

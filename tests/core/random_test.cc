@@ -1,9 +1,9 @@
 #include "core/random.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace trigait::core {
 namespace {

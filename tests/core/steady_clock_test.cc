@@ -1,11 +1,11 @@
 #include "core/os/steady_clock.h"
 
+#include <gtest/gtest.h>
+
 #include <limits>
 #include <stdexcept>
 
-#include <gtest/gtest.h>
-
-namespace trigait::core {
+namespace trigait::core::os {
 namespace {
 
 TEST(SteadyClockTest, MonotonicAndOnTheRawSteadyClock) {
@@ -28,7 +28,8 @@ TEST(SteadyClockTest, OffsetAndDriftMapping) {
   const SteadyClock skewed(5 * kNsPerS, 100.0);
   // now = offset + raw + round(drift_ppm * 1e-6 * raw): exact arithmetic on chosen raws.
   EXPECT_EQ(skewed.FromRawSteadyNs(0), 5 * kNsPerS);
-  EXPECT_EQ(skewed.FromRawSteadyNs(1'000'000'000'000), 5 * kNsPerS + 1'000'000'000'000 + 100'000'000);
+  EXPECT_EQ(skewed.FromRawSteadyNs(1'000'000'000'000),
+            5 * kNsPerS + 1'000'000'000'000 + 100'000'000);
   const SteadyClock slow(-kNsPerS, -20.0);
   EXPECT_EQ(slow.FromRawSteadyNs(1'000'000'000), -kNsPerS + 1'000'000'000 - 20'000);
   // A skewed clock reads within its mapping of the raw clock read around it.
@@ -64,4 +65,4 @@ TEST(SteadyClockTest, RealtimeIsAfter2020) {
 }
 
 }  // namespace
-}  // namespace trigait::core
+}  // namespace trigait::core::os

@@ -18,8 +18,8 @@ TEST(EndpointTest, ParsesHostAndPort) {
 }
 
 TEST(EndpointTest, RejectsMalformed) {
-  for (const char* text : {"", "127.0.0.1", ":9000", "host:", "host:0", "host:65536",
-                           "host:-1", "host:12a", "host: 12", "host:99999999999"}) {
+  for (const char* text : {"", "127.0.0.1", ":9000", "host:", "host:0", "host:65536", "host:-1",
+                           "host:12a", "host: 12", "host:99999999999"}) {
     EXPECT_FALSE(Endpoint::Parse(text).has_value()) << text;
   }
 }

@@ -1,6 +1,7 @@
 #include "core/os/udp_transport.h"
 
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -10,9 +11,7 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
-namespace trigait::core {
+namespace trigait::core::os {
 namespace {
 
 const Endpoint kLoopbackAny{"127.0.0.1", 0};
@@ -174,9 +173,9 @@ TEST(UdpTransportTest, TruncatedDatagramsAreDroppedAndCounted) {
   to.sin_port = htons(b.local_endpoint().port);
   to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   const std::vector<std::uint8_t> big(Transport::kMaxPayloadBytes + 100, 1);
-  ASSERT_EQ(sendto(raw, big.data(), big.size(), 0, reinterpret_cast<const sockaddr*>(&to),
-                   sizeof(to)),
-            static_cast<ssize_t>(big.size()));
+  ASSERT_EQ(
+      sendto(raw, big.data(), big.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)),
+      static_cast<ssize_t>(big.size()));
   close(raw);
   ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("after")));
   AddWatchdog(loop, 2 * kNsPerS);
@@ -230,4 +229,4 @@ TEST(UdpTransportTest, DestructionUnregistersFromTheLoop) {
 }
 
 }  // namespace
-}  // namespace trigait::core
+}  // namespace trigait::core::os

@@ -1,9 +1,9 @@
 #include "fusion/error_stats.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
-
-#include <gtest/gtest.h>
 
 #include "core/random.h"
 

@@ -1,9 +1,9 @@
 #include "fusion/expected.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace trigait::fusion {
 namespace {
@@ -20,10 +20,9 @@ TEST(ExpectedTest, HoldsValueOrError) {
 
 TEST(ExpectedTest, ErrorNamesAreDistinctSnakeCase) {
   std::set<std::string> names;
-  for (const FusionError e :
-       {FusionError::kInvalidReading, FusionError::kNonFiniteInput,
-        FusionError::kDegenerateGeometry, FusionError::kNegativeRadicand,
-        FusionError::kNonFiniteResult}) {
+  for (const FusionError e : {FusionError::kInvalidReading, FusionError::kNonFiniteInput,
+                              FusionError::kDegenerateGeometry, FusionError::kNegativeRadicand,
+                              FusionError::kNonFiniteResult}) {
     const std::string name(FusionErrorName(e));
     EXPECT_FALSE(name.empty());
     EXPECT_EQ(name.find_first_not_of("abcdefghijklmnopqrstuvwxyz_"), std::string::npos) << name;

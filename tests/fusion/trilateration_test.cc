@@ -1,11 +1,11 @@
 #include "fusion/trilateration.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <numbers>
-
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "core/random.h"
 
@@ -74,7 +74,8 @@ TEST(MakeTrilaterationFrameTest, RecoversVerticesOfRandomTrianglesIncludingObtus
 TEST(MakeTrilaterationFrameTest, PaperIsoscelesRig) {
   // Base 3 m, height 4.6 m (PAPER.md: an isosceles triangle 4.6 m high).
   const double half = 1.5, height = 4.6;
-  const auto frame = MakeTrilaterationFrame(3.0, std::hypot(half, height), std::hypot(half, height));
+  const auto frame =
+      MakeTrilaterationFrame(3.0, std::hypot(half, height), std::hypot(half, height));
   ASSERT_TRUE(frame.has_value());
   EXPECT_NEAR(frame.value().x3_m, 1.5, 1e-12);
   EXPECT_NEAR(frame.value().y3_m, 4.6, 1e-12);
@@ -105,8 +106,8 @@ TEST(TrilaterateRangesTest, ExactForRandomTrianglesAndTargetsOnBothSides) {
   core::Rng rng(kSeed + 1);
   int count = 0;
   for (int i = 0; i < 3000; ++i) {
-    const auto frame = FrameFromVertices(rng.Uniform(1.0, 10.0), rng.Uniform(-5.0, 15.0),
-                                         rng.Uniform(1.0, 10.0));
+    const auto frame =
+        FrameFromVertices(rng.Uniform(1.0, 10.0), rng.Uniform(-5.0, 15.0), rng.Uniform(1.0, 10.0));
     ASSERT_TRUE(frame.has_value());
     const bool positive = rng.Bernoulli(0.5);
     const double z_abs = rng.Uniform(0.1, 5.0);
@@ -125,8 +126,8 @@ TEST(TrilaterateRangesTest, WrongSideGivesTheMirrorImage) {
   const auto frame = FrameFromVertices(3.0, 1.5, 4.6);
   ASSERT_TRUE(frame.has_value());
   const Eigen::Vector3d p(0.9, 4.0, 0.4);
-  const auto mirrored = TrilaterateRanges(frame.value(), RangesTo(frame.value(), p),
-                                          PlaneSide::kNegativeZ);
+  const auto mirrored =
+      TrilaterateRanges(frame.value(), RangesTo(frame.value(), p), PlaneSide::kNegativeZ);
   ASSERT_TRUE(mirrored.has_value());
   EXPECT_LT((mirrored.value() - Eigen::Vector3d(0.9, 4.0, -0.4)).norm(), 1e-9);
 }
@@ -134,8 +135,8 @@ TEST(TrilaterateRangesTest, WrongSideGivesTheMirrorImage) {
 TEST(TrilaterateRangesTest, PointsOnThePlaneAreNotRejectedForRounding) {
   core::Rng rng(kSeed + 2);
   for (int i = 0; i < 1000; ++i) {
-    const auto frame = FrameFromVertices(rng.Uniform(1.0, 10.0), rng.Uniform(-5.0, 15.0),
-                                         rng.Uniform(1.0, 10.0));
+    const auto frame =
+        FrameFromVertices(rng.Uniform(1.0, 10.0), rng.Uniform(-5.0, 15.0), rng.Uniform(1.0, 10.0));
     ASSERT_TRUE(frame.has_value());
     const Eigen::Vector3d p(rng.Uniform(-5.0, 15.0), rng.Uniform(-5.0, 15.0), 0.0);
     const auto result =
@@ -172,15 +173,15 @@ TEST(TrilaterateRangesTest, RejectsBadInputs) {
   EXPECT_EQ(TrilaterateRanges(good, {4.0, -1.0, 4.0}, PlaneSide::kPositiveZ).error(),
             FusionError::kInvalidReading);
   // A frame not made by MakeTrilaterationFrame: no area, or NaN.
-  EXPECT_EQ(TrilaterateRanges(TrilaterationFrame{3.0, 1.0, 0.0}, ranges, PlaneSide::kPositiveZ)
-                .error(),
-            FusionError::kDegenerateGeometry);
-  EXPECT_EQ(TrilaterateRanges(TrilaterationFrame{0.0, 1.0, 1.0}, ranges, PlaneSide::kPositiveZ)
-                .error(),
-            FusionError::kDegenerateGeometry);
-  EXPECT_EQ(TrilaterateRanges(TrilaterationFrame{3.0, kNaN, 1.0}, ranges, PlaneSide::kPositiveZ)
-                .error(),
-            FusionError::kNonFiniteInput);
+  EXPECT_EQ(
+      TrilaterateRanges(TrilaterationFrame{3.0, 1.0, 0.0}, ranges, PlaneSide::kPositiveZ).error(),
+      FusionError::kDegenerateGeometry);
+  EXPECT_EQ(
+      TrilaterateRanges(TrilaterationFrame{0.0, 1.0, 1.0}, ranges, PlaneSide::kPositiveZ).error(),
+      FusionError::kDegenerateGeometry);
+  EXPECT_EQ(
+      TrilaterateRanges(TrilaterationFrame{3.0, kNaN, 1.0}, ranges, PlaneSide::kPositiveZ).error(),
+      FusionError::kNonFiniteInput);
   // Overflow: squares of 1e200 are infinite.
   EXPECT_EQ(TrilaterateRanges(good, {1e200, 1e200, 1e200}, PlaneSide::kPositiveZ).error(),
             FusionError::kNonFiniteResult);
@@ -255,12 +256,13 @@ TEST(TrilaterateTest, ReadingsOfRandomTargetsGiveTheTargetAndEachSingleSensorPos
     // Targets inside the triangle's walking area, above or below the sensor plane.
     const bool positive = rng.Bernoulli(0.5);
     const double z_abs = rng.Uniform(0.1, 1.0);
-    const Eigen::Vector3d p(rng.Uniform(0.5, 2.5), rng.Uniform(1.0, 3.6), positive ? z_abs : -z_abs);
+    const Eigen::Vector3d p(rng.Uniform(0.5, 2.5), rng.Uniform(1.0, 3.6),
+                            positive ? z_abs : -z_abs);
     const std::array<SensorReading, 3> readings = {ReadingOf(rig.R_k1, rig.p_k1, p),
                                                    ReadingOf(rig.R_k2, rig.p_k2, p),
                                                    ReadingOf(rig.R_k3, rig.p_k3, p)};
-    const auto fused = Trilaterate(rig.frame, readings,
-                                   positive ? PlaneSide::kPositiveZ : PlaneSide::kNegativeZ);
+    const auto fused =
+        Trilaterate(rig.frame, readings, positive ? PlaneSide::kPositiveZ : PlaneSide::kNegativeZ);
     ASSERT_TRUE(fused.has_value()) << "seed " << kSeed + 4 << " i " << i;
     EXPECT_LT((fused.value() - p).norm(), 1e-9) << "seed " << kSeed + 4 << " i " << i;
     // Each sensor alone (Eq. 8, general form) also gives p exactly.
@@ -309,20 +311,23 @@ TEST(SingleSensorPositionPaperTest, PrintedRowsAgreeWithGeneralFormUnderDocument
     const auto general3 = SingleSensorPosition(r3, rig.R_k3, rig.p_k3).value();
     // Printed O_k1 and O_k3 with this code's theta_1; printed O_k2 with theta_1 negated.
     EXPECT_LT((SingleSensorPositionPaper(r1, rig.p_k1, kPaperK1).value() - general1).norm(), 1e-12);
-    EXPECT_LT((SingleSensorPositionPaper(PaperK2Reading(r2), rig.p_k2, kPaperK2).value() -
-               general2).norm(),
+    EXPECT_LT((SingleSensorPositionPaper(PaperK2Reading(r2), rig.p_k2, kPaperK2).value() - general2)
+                  .norm(),
               1e-12);
     EXPECT_LT((SingleSensorPositionPaper(r3, rig.p_k3, kPaperK3).value() - general3).norm(), 1e-12);
     // The facing overload is the geometrically right row for this code's convention.
-    EXPECT_LT((SingleSensorPositionPaper(r1, rig.p_k1, PaperSensorFacing::kPositiveY).value() -
-               general1).norm(),
-              1e-12);
-    EXPECT_LT((SingleSensorPositionPaper(r2, rig.p_k2, PaperSensorFacing::kPositiveY).value() -
-               general2).norm(),
-              1e-12);
-    EXPECT_LT((SingleSensorPositionPaper(r3, rig.p_k3, PaperSensorFacing::kNegativeY).value() -
-               general3).norm(),
-              1e-12);
+    EXPECT_LT(
+        (SingleSensorPositionPaper(r1, rig.p_k1, PaperSensorFacing::kPositiveY).value() - general1)
+            .norm(),
+        1e-12);
+    EXPECT_LT(
+        (SingleSensorPositionPaper(r2, rig.p_k2, PaperSensorFacing::kPositiveY).value() - general2)
+            .norm(),
+        1e-12);
+    EXPECT_LT(
+        (SingleSensorPositionPaper(r3, rig.p_k3, PaperSensorFacing::kNegativeY).value() - general3)
+            .norm(),
+        1e-12);
     // The printed k2 row fed this code's theta_1 mirrors x about k2: it is off by 2 D tan th1.
     const double k2_error =
         (SingleSensorPositionPaper(r2, rig.p_k2, kPaperK2).value() - general2).norm();

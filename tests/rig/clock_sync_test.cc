@@ -1,9 +1,9 @@
 #include "rig/clock_sync.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 #include "core/random.h"
 
@@ -52,8 +52,9 @@ TEST(ClockSyncTest, SingleExchangeFollowsEquations5To7) {
 
 TEST(ClockSyncTest, ConvergesToOffsetAndDriftWithSymmetricDelay) {
   // Client 2.5 s ahead and 80 ppm fast; delays symmetric, 300 us each way plus iid jitter of
-  // up to 40 us each way. Bounds: until the samples span min_drift_span_s = 2 s the drift is
-  // taken as 0, so the error grows by up to 80 ppm x 3 s = 240 us (bound 300 us); from then on
+  // up to 40 us each way. Bounds: until the samples span min_drift_span_s = 1 s the drift is
+  // taken as 0, and the first drift fits rest on a short span, so in the first three poll
+  // intervals the error may reach 80 ppm x 2 s = 160 us plus jitter (bound 300 us); from then on
   // the offset error at any point within a poll interval stays below 50 us and the drift within
   // 5 ppm (jitter <= 40 us, weighted fit over 16 samples).
   const Link link{2'500 * kNsPerMs, 80.0};
@@ -112,11 +113,13 @@ TEST(ClockSyncTest, HighDelaySamplesAreRejectedAndDoNotBiasTheFit) {
   int rejected = 0;
   for (int i = 0; i < 16; ++i) {
     const bool congested = i % 2 == 1;
-    const bool accepted = link.Exchange(e, kNsPerS + i * 100 * kNsPerMs,
-                                        congested ? 5200 * kNsPerUs : 200 * kNsPerUs,
-                                        200 * kNsPerUs);
+    const bool accepted =
+        link.Exchange(e, kNsPerS + i * 100 * kNsPerMs, congested ? 5200 * kNsPerUs : 200 * kNsPerUs,
+                      200 * kNsPerUs);
     if (congested && !accepted) ++rejected;
-    if (!congested) EXPECT_TRUE(accepted);
+    if (!congested) {
+      EXPECT_TRUE(accepted);
+    }
   }
   EXPECT_EQ(rejected, 8);
   EXPECT_EQ(e.rejected(), 8u);
@@ -125,9 +128,9 @@ TEST(ClockSyncTest, HighDelaySamplesAreRejectedAndDoNotBiasTheFit) {
 
 TEST(ClockSyncTest, ImpossibleSamplesAreRejected) {
   ClockSyncEstimator e;
-  EXPECT_FALSE(e.AddSample(1000, 0, 10, 900));       // t4 < t1
-  EXPECT_FALSE(e.AddSample(1000, 50, 10, 2000));     // t3 < t2
-  EXPECT_FALSE(e.AddSample(1000, 0, 5000, 2000));    // hold longer than the round trip
+  EXPECT_FALSE(e.AddSample(1000, 0, 10, 900));     // t4 < t1
+  EXPECT_FALSE(e.AddSample(1000, 50, 10, 2000));   // t3 < t2
+  EXPECT_FALSE(e.AddSample(1000, 0, 5000, 2000));  // hold longer than the round trip
   EXPECT_FALSE(e.AddSample(INT64_MIN, INT64_MAX, INT64_MAX, INT64_MAX));  // garbage
   EXPECT_EQ(e.rejected(), 4u);
   EXPECT_EQ(e.window_samples(), 0u);
@@ -142,11 +145,11 @@ TEST(ClockSyncTest, PersistentStepRestartsTheEstimator) {
   TimeNs t = kNsPerS;
   for (int i = 0; i < 10; ++i, t += 100 * kNsPerMs) link.Exchange(e, t, 200'000, 200'000);
   ASSERT_TRUE(e.synchronized());
-  link.client_offset_ns = -50 * kNsPerMs;  // client now 50 ms behind the server
+  link.client_offset_ns = -50 * kNsPerMs;               // client now 50 ms behind the server
   EXPECT_FALSE(link.Exchange(e, t, 200'000, 200'000));  // 1st far sample: held out of the fit
   t += 100 * kNsPerMs;
-  EXPECT_LE(std::abs(link.TrueError(e, t)) , 50 * kNsPerMs + 10);  // still the old model
-  EXPECT_GE(std::abs(link.TrueError(e, t)) , 50 * kNsPerMs - 10);
+  EXPECT_LE(std::abs(link.TrueError(e, t)), 50 * kNsPerMs + 10);  // still the old model
+  EXPECT_GE(std::abs(link.TrueError(e, t)), 50 * kNsPerMs - 10);
   link.Exchange(e, t, 200'000, 200'000);
   t += 100 * kNsPerMs;
   link.Exchange(e, t, 200'000, 200'000);  // 3rd: restart

@@ -1,9 +1,9 @@
 #include "rig/measurement.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 #include "rig/rig_geometry.h"
 #include "tests/rig/rig_fakes.h"

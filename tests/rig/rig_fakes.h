@@ -136,8 +136,7 @@ class FakeTransport : public core::Transport {
   }
   ~FakeTransport() override { network_.transports.erase(endpoint_); }
 
-  bool SendTo(const core::Endpoint& destination,
-              std::span<const std::uint8_t> payload) override {
+  bool SendTo(const core::Endpoint& destination, std::span<const std::uint8_t> payload) override {
     if (payload.size() > kMaxPayloadBytes || network_.transports.count(destination) == 0) {
       return false;
     }
@@ -199,8 +198,8 @@ class FakeSensorDriver : public core::SensorDriver {
     core::SensorFrame frame;
     frame.sequence = sequence;
     frame.host_receive_time_ns = host_receive_ns;
-    frame.device_timestamp_ticks =
-        static_cast<std::uint32_t>(static_cast<std::uint64_t>(host_receive_ns / core::kDeviceTickNs));
+    frame.device_timestamp_ticks = static_cast<std::uint32_t>(
+        static_cast<std::uint64_t>(host_receive_ns / core::kDeviceTickNs));
     const core::CameraIntrinsics& k = placement_.intrinsics;
     frame.depth.width_px = k.width_px;
     frame.depth.height_px = k.height_px;
@@ -259,9 +258,12 @@ inline RigGeometry PaperLikeGeometry() {
 
 /// Six known joint positions in the middle of the rig, below the sensor plane.
 inline std::vector<std::pair<core::JointId, core::Vec3>> KnownJoints() {
-  return {{core::JointId::kHipLeft, {1.35, 2.2, 0.92}},   {core::JointId::kHipRight, {1.62, 2.25, 0.9}},
-          {core::JointId::kKneeLeft, {1.33, 2.35, 0.5}},   {core::JointId::kKneeRight, {1.6, 2.1, 0.52}},
-          {core::JointId::kAnkleLeft, {1.3, 2.4, 0.1}},    {core::JointId::kAnkleRight, {1.63, 2.0, 0.12}}};
+  return {{core::JointId::kHipLeft, {1.35, 2.2, 0.92}},
+          {core::JointId::kHipRight, {1.62, 2.25, 0.9}},
+          {core::JointId::kKneeLeft, {1.33, 2.35, 0.5}},
+          {core::JointId::kKneeRight, {1.6, 2.1, 0.52}},
+          {core::JointId::kAnkleLeft, {1.3, 2.4, 0.1}},
+          {core::JointId::kAnkleRight, {1.63, 2.0, 0.12}}};
 }
 
 }  // namespace trigait::rig::testing

@@ -1,9 +1,9 @@
 #include "rig/rig_geometry.h"
 
+#include <gtest/gtest.h>
+
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tests/rig/rig_fakes.h"
 
@@ -46,12 +46,12 @@ TEST(RigGeometryTest, ImpossibleGeometriesAreRejectedNamingTheSensors) {
   g = testing::PaperLikeGeometry();
   g.sensors[2].p_WC_m = {1.5, 10.5, 1.0};  // 10.6 m from k1
   const std::string far = ErrorOf(g);
-  EXPECT_NE(far.find("k1 and k3"), std::string::npos) << far;
+  EXPECT_NE(far.find("'k1' and 'k3'"), std::string::npos) << far;
   EXPECT_NE(far.find("10 m"), std::string::npos) << far;
 
   g = testing::PaperLikeGeometry();
   g.sensors[1].p_WC_m = g.sensors[0].p_WC_m;
-  EXPECT_NE(ErrorOf(g).find("coincide"), std::string::npos);
+  EXPECT_NE(ErrorOf(g).find("0 m apart"), std::string::npos) << ErrorOf(g);  // coincident
 
   g = testing::PaperLikeGeometry();
   g.sensors[0].p_WC_m.x = std::nan("");

@@ -1,10 +1,10 @@
 #include "rig/rig_server.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <variant>
-
-#include <gtest/gtest.h>
 
 #include "tests/rig/rig_fakes.h"
 

@@ -1,8 +1,8 @@
 #include "rig/schedule.h"
 
-#include <stdexcept>
-
 #include <gtest/gtest.h>
+
+#include <stdexcept>
 
 namespace trigait::rig {
 namespace {
@@ -61,7 +61,8 @@ TEST(ScheduleTest, SlotsOfOneCycleDoNotOverlapAndPrecedeFusion) {
   const Schedule s(ScheduleConfig{}, 3);
   for (std::int64_t n = -3; n < 3; ++n) {
     EXPECT_EQ(s.CaptureInstant(n), s.SlotStart(n, 0));
-    for (int i = 0; i + 1 < 3; ++i) EXPECT_EQ(s.SlotStart(n, i + 1) - s.SlotStart(n, i), s.slot_ns());
+    for (int i = 0; i + 1 < 3; ++i)
+      EXPECT_EQ(s.SlotStart(n, i + 1) - s.SlotStart(n, i), s.slot_ns());
     EXPECT_EQ(s.FusionTime(n) - s.SlotStart(n, 2), s.slot_ns());
     EXPECT_EQ(s.CycleAt(s.FusionTime(n)), n);
   }

@@ -1,10 +1,10 @@
 #include "rig/wire_format.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <string_view>
-
-#include <gtest/gtest.h>
 
 #include "core/random.h"
 
@@ -57,15 +57,15 @@ TEST(WireFormatTest, LayoutIsExplicitLittleEndian) {
   const auto bytes = Encode(SyncRequest{0x0102030405060708LL});
   ASSERT_EQ(bytes.size(), kWireHeaderBytes + 8 + kWireTrailerBytes);
   // "TGRT", version, type, body length 8, then t1 least significant byte first.
-  const std::vector<std::uint8_t> head = {'T', 'G', 'R', 'T', kWireVersion, 1, 8, 0, 0, 0,
-                                          8,   7,   6,   5,   4,            3, 2, 1};
+  const std::vector<std::uint8_t> head = {
+      'T', 'G', 'R', 'T', kWireVersion, 1, 8, 0, 0, 0, 8, 7, 6, 5, 4, 3, 2, 1};
   EXPECT_TRUE(std::equal(head.begin(), head.end(), bytes.begin()));
   // The trailer is the CRC-32 of everything before it, little-endian.
   const std::uint32_t crc = Crc32(std::span(bytes).first(bytes.size() - 4));
   EXPECT_EQ(bytes[bytes.size() - 4], crc & 0xFF);
   EXPECT_EQ(bytes[bytes.size() - 1], crc >> 24);
-  // A measurement is 44 + 28 n bytes of body.
-  EXPECT_EQ(Encode(SampleMeasurement()).size(), kWireHeaderBytes + 44 + 28 * 6 + kWireTrailerBytes);
+  // A measurement is 40 + 28 n bytes of body.
+  EXPECT_EQ(Encode(SampleMeasurement()).size(), kWireHeaderBytes + 40 + 28 * 6 + kWireTrailerBytes);
 }
 
 TEST(WireFormatTest, EveryTruncationIsRejected) {
@@ -126,7 +126,7 @@ std::vector<std::uint8_t> Reframe(std::vector<std::uint8_t> bytes) {
 
 TEST(WireFormatTest, BadFieldValuesAreRejectedEvenWithAValidChecksum) {
   const auto bytes = Encode(SampleMeasurement());
-  const std::size_t joint0 = kWireHeaderBytes + 44;
+  const std::size_t joint0 = kWireHeaderBytes + 40;
   auto bad = bytes;
   bad[joint0] = 7;  // joint id out of range
   EXPECT_EQ(Decode(Reframe(bad)).error(), DecodeError::kBadFieldValue);
@@ -165,7 +165,10 @@ TEST(WireFormatTest, RandomBytesAndRandomMutationsNeverCrash) {
     std::vector<std::uint8_t> bytes(rng.NextU64() % 300);
     for (auto& b : bytes) b = static_cast<std::uint8_t>(rng.NextU64());
     if (trial % 2 == 0 && bytes.size() >= 4) {  // often get past the magic
-      bytes[0] = 'T'; bytes[1] = 'G'; bytes[2] = 'R'; bytes[3] = 'T';
+      bytes[0] = 'T';
+      bytes[1] = 'G';
+      bytes[2] = 'R';
+      bytes[3] = 'T';
     }
     EXPECT_FALSE(Decode(bytes).ok());
   }

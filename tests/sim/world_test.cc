@@ -117,11 +117,13 @@ TEST_F(WalkWorldTest, PathFollowsTheScript) {
   }
   EXPECT_NEAR(highest - lowest, 5 * step, 0.1);
   EXPECT_NEAR(0.5 * (highest + lowest), 2.0, 0.1);
-  // The loop closes: the pose repeats after one period.
-  const TimeNs period = core::SecondsToNs(walk.period_s());
-  const core::Vec3 a = world_->TruePointAt(JointId::kAnkleLeft, 1234 * kNsPerMs);
-  const core::Vec3 b = world_->TruePointAt(JointId::kAnkleLeft, 1234 * kNsPerMs + period);
-  EXPECT_LT(Distance(a, b), 0.01);
+  // The loop closes: the path repeats after one period (the legs' phase need not).
+  for (double t_s : {0.3, 2.9, 7.7}) {
+    const auto a = walk.PathAt(t_s);
+    const auto b = walk.PathAt(t_s + walk.period_s());
+    EXPECT_NEAR(a.s_m, b.s_m, 1e-9);
+    EXPECT_NEAR(std::remainder(a.heading_rad - b.heading_rad, 2 * 3.141592653589793), 0.0, 1e-9);
+  }
 }
 
 // Between frames at 30 Hz no joint jumps more than an ankle in swing can move (~5 m/s).

@@ -1,0 +1,60 @@
+#include "sim/body_tracker.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace trigait::sim {
+
+std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points,
+                                            const rig::SensorPlacement& sensor,
+                                            const std::vector<float>& depth_m,
+                                            const TrackerConfig& config) {
+  const core::CameraIntrinsics& k = sensor.intrinsics;
+  if (!(config.occlusion_margin_m >= 0.0 && config.min_range_m > 0.0 &&
+        config.max_range_m > config.min_range_m)) {
+    throw std::invalid_argument("tracker config: need margin >= 0 and 0 < min_range < max_range");
+  }
+  const bool occlusion = config.mode == TrackerConfig::Mode::kOcclusion;
+  const std::size_t pixels =
+      static_cast<std::size_t>(std::max(k.width_px, 0)) * static_cast<std::size_t>(std::max(k.height_px, 0));
+  if (occlusion && depth_m.size() != pixels) {
+    throw std::invalid_argument("tracker: depth image has " + std::to_string(depth_m.size()) +
+                                " pixels, sensor " + sensor.name + " has " + std::to_string(pixels));
+  }
+  std::vector<core::TrackedJoint> joints;
+  joints.reserve(points.size());
+  bool any_in_view = false;
+  for (const TruePoint& point : points) {
+    core::TrackedJoint joint;
+    joint.joint = point.joint;
+    joint.p_CJ_m = rig::WorldToCamera(sensor, point.p_W_m);
+    const core::Vec3& p = joint.p_CJ_m;
+    joint.state = core::TrackingState::kNotTracked;
+    if (p.IsFinite() && p.z > 0.0) {
+      joint.u_px = k.fx_px * p.x / p.z + k.cx_px;
+      joint.v_px = k.fy_px * p.y / p.z + k.cy_px;
+      // Pixel (u, v) covers [u - 0.5, u + 0.5).
+      const long u = std::lround(joint.u_px);
+      const long v = std::lround(joint.v_px);
+      const bool in_image = joint.u_px >= -0.5 && joint.u_px < k.width_px - 0.5 &&
+                            joint.v_px >= -0.5 && joint.v_px < k.height_px - 0.5;
+      const bool in_range = p.z >= config.min_range_m && p.z <= config.max_range_m;
+      if (in_image && in_range) {
+        joint.state = core::TrackingState::kTracked;
+        if (occlusion) {
+          const double surface = depth_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width_px) +
+                                         static_cast<std::size_t>(u)];
+          if (surface > 0.0 && surface < p.z - config.occlusion_margin_m) {
+            joint.state = core::TrackingState::kInferred;
+          }
+        }
+        any_in_view = true;
+      }
+    }
+    joints.push_back(joint);
+  }
+  if (!any_in_view) joints.clear();
+  return joints;
+}
+
+}  // namespace trigait::sim

@@ -1,0 +1,69 @@
+#include "harness/results.h"
+
+#include <gtest/gtest.h>
+
+namespace trigait::harness {
+namespace {
+
+TEST(ResultsTest, LookUpMetricWalksDottedPaths) {
+  const nlohmann::json results = {{"fused", {{"hip_left", 1003}, {"knee_left", 998}}},
+                                  {"timing", {{"sync_error_ms", {{"p99", 0.25}}}}},
+                                  {"scenario", "x"}};
+  double value = 0.0;
+  ASSERT_TRUE(LookUpMetric(results, "timing.sync_error_ms.p99", value));
+  EXPECT_DOUBLE_EQ(value, 0.25);
+  ASSERT_TRUE(LookUpMetric(results, "fused.min", value));
+  EXPECT_DOUBLE_EQ(value, 998);
+  ASSERT_TRUE(LookUpMetric(results, "fused.max", value));
+  EXPECT_DOUBLE_EQ(value, 1003);
+  EXPECT_FALSE(LookUpMetric(results, "fused.elbow", value));
+  EXPECT_FALSE(LookUpMetric(results, "scenario", value));  // not a number
+  EXPECT_FALSE(LookUpMetric(results, "timing.min", value));  // members are not numbers
+}
+
+TEST(ResultsTest, ChecksPassFailAndMissing) {
+  nlohmann::json results = {{"rejected_datagrams", 3}};
+  Check at_most_zero{"none rejected", "rejected_datagrams", -1e300, 0.0, 4};
+  Check at_least_two{"some rejected", "rejected_datagrams", 2.0, 1e300, 5};
+  Check missing{"typo", "rejected_datagram", -1e300, 0.0, 6};
+  const auto outcomes = EvaluateChecks({at_most_zero, at_least_two, missing}, results);
+  ASSERT_EQ(outcomes.size(), 3u);
+  EXPECT_FALSE(outcomes[0].pass);
+  EXPECT_TRUE(outcomes[1].pass);
+  EXPECT_FALSE(outcomes[2].found);
+  EXPECT_EQ(results["checks"].size(), 3u);
+  EXPECT_EQ(results["checks"][0]["limit"].get<double>(), 0.0);
+  EXPECT_TRUE(results["checks"][2]["value"].is_null());
+}
+
+TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
+  RunOutput output;
+  output.scenario_name = "unit";
+  output.simulated_s = 2.0;
+  output.wall_s = 0.5;
+  output.sensor_names = {"k1"};
+  output.designed_interval_ms = 60.0;
+  // Two trilaterated hip positions 3 mm and 4 mm off along x: RMSE sqrt((9 + 16) / 2).
+  rig::FusedEstimate estimate;
+  estimate.joint = core::JointId::kHipLeft;
+  estimate.method = "trilateration";
+  estimate.p_W_m = {1.003, 2.0, 0.5};
+  output.estimates.push_back(estimate);
+  output.truths_W_m.push_back({1.0, 2.0, 0.5});
+  estimate.p_W_m = {0.996, 2.0, 0.5};
+  output.estimates.push_back(estimate);
+  output.truths_W_m.push_back({1.0, 2.0, 0.5});
+  const nlohmann::json results = BuildResults(output);
+  EXPECT_DOUBLE_EQ(results["realtime_factor"].get<double>(), 4.0);
+  EXPECT_EQ(results["fused"]["hip_left"].get<int>(), 2);
+  const auto& hip = results["accuracy"]["trilateration"]["per_joint"]["hip_left"];
+  EXPECT_NEAR(hip["rmse_mm"].get<double>(), std::sqrt(12.5), 1e-3);
+  EXPECT_NEAR(hip["bias_mm"][0].get<double>(), -0.5, 1e-3);
+  EXPECT_NEAR(hip["std_mm"][0].get<double>(), 3.5, 1e-3);
+  EXPECT_EQ(results["timing"]["frames"].get<int>(), 0);
+  const std::string csv = TrajectoriesCsv(output);
+  EXPECT_NE(csv.find("hip_left,trilateration,1003.000,2000.000,500.000,1000.000"), std::string::npos) << csv;
+}
+
+}  // namespace
+}  // namespace trigait::harness

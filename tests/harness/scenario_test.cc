@@ -1,0 +1,129 @@
+#include "harness/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace trigait::harness {
+namespace {
+
+// A minimal valid rig, to which each test appends what it checks.
+const char kRig[] = R"(rig:
+  sensors:
+    - {name: k1, position_m: [0, 0, 1.35], yaw_deg: 43.73}
+    - {name: k2, position_m: [4.6, 0, 1.35], yaw_deg: 136.27}
+    - {name: k3, position_m: [2.3, 4.6, 1.35], yaw_deg: 270}
+)";
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseScenario(text, "test.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ScenarioTest, DefaultsWhenOnlyTheRigIsGiven) {
+  const Scenario scenario = ParseScenario(kRig, "test.yaml");
+  ASSERT_EQ(scenario.sensors.size(), 3u);
+  EXPECT_EQ(scenario.sensors[2].placement.name, "k3");
+  EXPECT_DOUBLE_EQ(scenario.sensors[1].placement.p_WC_m.x, 4.6);
+  EXPECT_DOUBLE_EQ(scenario.schedule.slot_ms, 15.0);
+  EXPECT_EQ(scenario.point_side, rig::PointSide::kBelowPlane);
+  EXPECT_TRUE(scenario.sensors[0].frame_phase_from_seed);
+  EXPECT_EQ(scenario.seed, 1u);
+}
+
+TEST(ScenarioTest, ReadsNestedValues) {
+  const std::string text = std::string("seed: 42\nduration_s: 3.5\n") + kRig +
+                           "  point_side: above\n"
+                           "network:\n  link: {delay_ms_mean: 1.5, loss_pct: 2}\n"
+                           "measurement: {depth_source: tracker_joint, patch_px: 10}\n"
+                           "scene: {kind: static_board, board: {center_m: [1, 2, 3]}}\n"
+                           "checks:\n  - {metric: fused.min, min: 10}\n";
+  const Scenario scenario = ParseScenario(text, "test.yaml");
+  EXPECT_EQ(scenario.seed, 42u);
+  EXPECT_DOUBLE_EQ(scenario.duration_s, 3.5);
+  EXPECT_EQ(scenario.point_side, rig::PointSide::kAbovePlane);
+  EXPECT_DOUBLE_EQ(scenario.link.delay_ms_mean, 1.5);
+  EXPECT_DOUBLE_EQ(scenario.link.loss_pct, 2.0);
+  EXPECT_EQ(scenario.measurement.depth_source, rig::MeasurementConfig::DepthSource::kTrackerJoint);
+  EXPECT_EQ(scenario.measurement.patch_px, 10);
+  EXPECT_EQ(scenario.scene.kind, sim::SceneConfig::Kind::kStaticBoard);
+  EXPECT_DOUBLE_EQ(scenario.scene.board.p_W_center_m.z, 3.0);
+  ASSERT_EQ(scenario.checks.size(), 1u);
+  EXPECT_EQ(scenario.checks[0].name, "fused.min");
+  EXPECT_EQ(scenario.checks[0].line, 14);
+}
+
+TEST(ScenarioTest, UnknownKeyNamesLineAndKey) {
+  const std::string error = ErrorOf(std::string(kRig) + "schedule: {slot_ms: 15, slots: 4}\n");
+  EXPECT_NE(error.find("test.yaml:6:"), std::string::npos) << error;
+  EXPECT_NE(error.find("'schedule.slots': unknown key"), std::string::npos) << error;
+}
+
+TEST(ScenarioTest, WrongTypeAndRangeAreErrors) {
+  EXPECT_NE(ErrorOf(std::string("duration_s: soon\n") + kRig).find("'duration_s': expected a number"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string("duration_s: -1\n") + kRig).find("must be between"), std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "  point_side: sideways\n").find("must be one of: below, above"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "network: {link: {loss_pct: 150}}\n").find("network.link.loss_pct"),
+            std::string::npos);
+}
+
+TEST(ScenarioTest, ImpossibleGeometriesAreErrors) {
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+                    "    - {name: b, position_m: [1, 0, 1]}\n")
+                .find("at least 3 sensors"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+                    "    - {name: a, position_m: [1, 0, 1]}\n    - {name: c, position_m: [0, 1, 1]}\n")
+                .find("two sensors are named 'a'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+                    "    - {name: b, position_m: [0, 0, 1]}\n    - {name: c, position_m: [0, 1, 1]}\n")
+                .find("apart"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+                    "    - {name: b, position_m: [1, 0, 1]}\n    - {name: c, position_m: [2, 0.001, 1]}\n")
+                .find("collinear"),
+            std::string::npos);
+}
+
+TEST(ScenarioTest, MissingPiecesAreErrors) {
+  EXPECT_NE(ErrorOf("name: x\n").find("'rig': missing"), std::string::npos);
+  EXPECT_NE(ErrorOf("").find("empty"), std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "checks:\n  - {name: c, metric: fused.min}\n").find("a min, a max"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: k1}\n").find("needs a position"), std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "server: {address: nowhere}\n").find("address:port"),
+            std::string::npos);
+}
+
+TEST(ScenarioTest, MalformedYamlNamesTheLine) {
+  const std::string error = ErrorOf("name: x\nrig: [\n");
+  EXPECT_NE(error.find("not valid YAML"), std::string::npos) << error;
+  EXPECT_NE(error.find("test.yaml:"), std::string::npos) << error;
+}
+
+TEST(ScenarioTest, LoadScenarioReportsAMissingFile) {
+  try {
+    LoadScenario("/nonexistent/scenario.yaml");
+    FAIL() << "expected an error";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/scenario.yaml: cannot open"), std::string::npos);
+  }
+}
+
+TEST(ScenarioTest, ShippedScenariosLoad) {
+  for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
+    const Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name);
+    EXPECT_EQ(scenario.sensors.size(), 3u) << name;
+    EXPECT_FALSE(scenario.checks.empty()) << name;
+  }
+}
+
+}  // namespace
+}  // namespace trigait::harness

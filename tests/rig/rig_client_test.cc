@@ -1,0 +1,174 @@
+#include "rig/rig_client.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <variant>
+
+#include "rig/rig_server.h"
+#include "tests/rig/rig_fakes.h"
+
+namespace trigait::rig {
+namespace {
+
+using core::kNsPerMs;
+using core::kNsPerUs;
+using core::TimeNs;
+
+// One client (k2, index 1) and a real RigServer over the fakes. The client clock is 3.7 s
+// behind the server's and 60 ppm fast.
+struct ClientFixture {
+  testing::FakeWorld world;
+  testing::FakeClock server_clock{world, 50'000 * kNsPerMs, 0.0};
+  testing::FakeClock client_clock{world, 50'000 * kNsPerMs - 3'700 * kNsPerMs, 60.0};
+  testing::FakeLoop server_loop{world, server_clock};
+  testing::FakeLoop client_loop{world, client_clock};
+  testing::FakeNetwork network{world};
+  testing::FakeTransport server_transport{network, {"server", 9000}, server_clock};
+  testing::FakeTransport client_transport{network, {"k2", 5000}, client_clock};
+  RigGeometry geometry = testing::PaperLikeGeometry();
+  testing::FakeSensorDriver driver{geometry.sensors[1], client_clock, testing::KnownJoints()};
+  std::unique_ptr<RigServer> server;
+  std::unique_ptr<RigClient> client;
+  // Measurements as they arrive at the server: (message, server receive time).
+  std::vector<std::pair<MeasurementMessage, TimeNs>> arrivals;
+
+  explicit ClientFixture(ClientConfig config = {}) {
+    ServerConfig server_config;
+    server_config.geometry = geometry;
+    server = std::make_unique<RigServer>(server_config, server_loop, server_transport);
+    config.sensor_name = "k2";
+    config.sensor_index = 1;
+    config.server = {"server", 9000};
+    client = std::make_unique<RigClient>(config, client_loop, client_transport, driver);
+    network.tamper = [this](const core::Endpoint&, const core::Endpoint& to,
+                            std::vector<std::uint8_t>& bytes) {
+      if (to.host == "server") {
+        const DecodeResult d = Decode(bytes);
+        if (d.ok() && std::holds_alternative<MeasurementMessage>(d.message())) {
+          arrivals.emplace_back(std::get<MeasurementMessage>(d.message()),
+                                server_clock.NowNs() + 100 * kNsPerUs);
+        }
+      }
+      return true;
+    };
+    server->Start();
+    client->Start();
+  }
+};
+
+TEST(RigClientTest, BurstSynchronizesThenSendsInItsSlot) {
+  ClientFixture f;
+  // The burst: 8 requests 20 ms apart; symmetric 100 us links give exact offsets, but the
+  // drift (60 ppm) is not fitted over a 140 ms span: the mean offset is 70 ms old, 4.2 us off.
+  f.world.RunFor(141 * kNsPerMs + 200 * kNsPerUs);
+  EXPECT_EQ(f.client->stats().sync_requests, 8u);
+  EXPECT_EQ(f.client->stats().sync_responses, 8u);
+  ASSERT_TRUE(f.client->synchronized());
+  EXPECT_LE(std::abs(f.client->SyncedNowNs() - f.server_clock.NowNs()), 5 * kNsPerUs);
+  // Run 3 s: one measurement per 60 ms cycle, each sent at the start of slot 1 (15 ms in).
+  f.world.RunFor(3'000 * kNsPerMs);
+  const Schedule& s = f.client->schedule();
+  ASSERT_GE(f.arrivals.size(), 48u);
+  for (std::size_t i = 0; i < f.arrivals.size(); ++i) {
+    const auto& [m, arrival] = f.arrivals[i];
+    EXPECT_EQ(m.sensor_index, 1);
+    if (i > 0) {
+      EXPECT_EQ(m.cycle, f.arrivals[i - 1].first.cycle + 1);
+    }
+    // Sent at its slot start on the client's synchronized clock, and truly (on the server's
+    // clock) within the sync error: until the first poll (1.14 s) the drift is unknown and the
+    // error grows at 60 ppm (bound 80 us); from then on the fit has the drift (bound 5 us).
+    EXPECT_LE(std::abs(m.send_time_ns - s.SlotStart(m.cycle, 1)), 1);
+    const TimeNs bound = i < 20 ? 80 * kNsPerUs : 5 * kNsPerUs;
+    EXPECT_LE(std::abs(arrival - 100 * kNsPerUs - s.SlotStart(m.cycle, 1)), bound) << i;
+    // The frame is the newest one by the capture instant (30 Hz: at most 33.4 ms old).
+    EXPECT_LE(m.capture_time_ns, s.CaptureInstant(m.cycle) + 20 * kNsPerUs);
+    EXPECT_GE(m.capture_time_ns, s.CaptureInstant(m.cycle) - 33'400 * kNsPerUs);
+    EXPECT_EQ(m.joints.size(), 6u);
+  }
+  const RigClient::Stats stats = f.client->stats();
+  EXPECT_EQ(stats.sent, f.arrivals.size());
+  EXPECT_EQ(stats.frames_missing, 0u);
+  EXPECT_EQ(stats.rejected, 0u);
+  EXPECT_EQ(stats.sync_requests, 8u + 3u);  // + one poll per second
+  EXPECT_EQ(f.server->stats().measurements_accepted, f.arrivals.size());
+  EXPECT_EQ(f.server->rejected_total(), 0u);
+}
+
+TEST(RigClientTest, NothingIsSentBeforeSynchronization) {
+  ClientConfig config;
+  config.sync.min_samples = 6;
+  ClientFixture f(config);
+  f.world.RunFor(100 * kNsPerMs);  // 5 responses so far
+  EXPECT_FALSE(f.client->synchronized());
+  EXPECT_TRUE(f.arrivals.empty());
+  EXPECT_EQ(f.driver.calls, 0u);
+}
+
+TEST(RigClientTest, MissingFramesAreCountedNotSent) {
+  ClientFixture f;
+  f.driver.available = false;
+  f.world.RunFor(1'000 * kNsPerMs);
+  EXPECT_GT(f.client->stats().frames_missing, 10u);
+  EXPECT_EQ(f.client->stats().sent, 0u);
+  EXPECT_TRUE(f.arrivals.empty());
+  f.driver.available = true;
+  f.world.RunFor(200 * kNsPerMs);
+  EXPECT_GE(f.client->stats().sent, 3u);
+}
+
+TEST(RigClientTest, StrayDatagramsAreRejected) {
+  ClientFixture f;
+  f.world.RunFor(200 * kNsPerMs);
+  testing::FakeTransport stranger(f.network, {"stranger", 1}, f.server_clock);
+  stranger.SendTo({"k2", 5000}, std::vector<std::uint8_t>{0, 1, 2});
+  stranger.SendTo({"k2", 5000}, Encode(SyncResponse{123, 5, 6}));  // no such request
+  stranger.SendTo({"k2", 5000}, Encode(SyncRequest{1}));           // clients answer nothing
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.client->stats().rejected, 3u);
+  EXPECT_TRUE(f.client->synchronized());
+}
+
+TEST(RigClientTest, LateTimersSkipSlotsPastTheFusion) {
+  ClientFixture f;
+  f.world.RunFor(200 * kNsPerMs);
+  f.client_loop.lateness_ns = 40 * kNsPerMs;  // slot 1 at 15 ms + 40 ms: past fusion at 45 ms
+  f.world.RunFor(600 * kNsPerMs);
+  EXPECT_GT(f.client->stats().late_skipped, 3u);
+}
+
+TEST(RigClientTest, StopCancelsEverything) {
+  ClientFixture f;
+  f.world.RunFor(500 * kNsPerMs);
+  f.client->Stop();
+  f.server->Stop();
+  const auto sent = f.client->stats().sent;
+  f.world.RunFor(2'000 * kNsPerMs);
+  EXPECT_EQ(f.client->stats().sent, sent);
+  EXPECT_EQ(f.world.pending(), 0u);
+}
+
+TEST(RigClientTest, RejectsBadConfiguration) {
+  testing::FakeWorld world;
+  testing::FakeClock clock(world);
+  testing::FakeLoop loop(world, clock);
+  testing::FakeNetwork network(world);
+  testing::FakeTransport transport(network, {"c", 1}, clock);
+  testing::FakeSensorDriver driver(testing::PaperLikeGeometry().sensors[0], clock, {});
+  ClientConfig config;
+  config.sensor_index = 3;  // of 3 clients
+  EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+  config.sensor_index = 0;
+  config.measurement.patch_px = 0;
+  EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+  config.measurement.patch_px = 20;
+  config.schedule.slot_ms = 0.0;
+  EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+  config.schedule.slot_ms = 15.0;
+  config.sync.burst_count = 0;
+  EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace trigait::rig

@@ -1,0 +1,202 @@
+#include "sim/simulated_sensor.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+namespace trigait::sim {
+namespace {
+
+using core::kNsPerMs;
+using core::kNsPerS;
+using core::TimeNs;
+
+class FakeClock : public core::Clock {
+ public:
+  TimeNs NowNs() const override { return now_ns; }
+  TimeNs now_ns = 0;
+};
+
+World& BoardWorld() {
+  static World world([] {
+    SceneConfig config;
+    config.kind = SceneConfig::Kind::kStaticBoard;
+    return config;
+  }());
+  return world;
+}
+DepthRenderer& Renderer() {
+  static DepthRenderer renderer(BoardWorld(), 512, 424);
+  return renderer;
+}
+
+rig::SensorPlacement K1() {
+  rig::SensorPlacement sensor;
+  sensor.name = "k1";
+  sensor.p_WC_m = {0.915, 0.5, 0.41};
+  sensor.yaw_deg = 90.0;
+  return sensor;
+}
+
+struct Rig {
+  FakeClock true_clock, host_clock;
+  SimulatedSensor Make(SensorTimingConfig timing, std::uint64_t seed = 1) {
+    return SimulatedSensor(BoardWorld(), Renderer(), K1(), timing, DepthNoiseConfig{},
+                           TrackerConfig{}, true_clock, host_clock, seed);
+  }
+};
+
+TEST(SimulatedSensorTest, FrameTimingAndDeviceTicks) {
+  Rig rig;
+  SensorTimingConfig timing;
+  timing.device_clock_offset_s = 3.2;
+  SimulatedSensor sensor = rig.Make(timing);
+  for (std::uint64_t k = 1; k < 3000; ++k) {
+    const std::uint32_t delta = sensor.DeviceTimestampTicks(k) - sensor.DeviceTimestampTicks(k - 1);
+    EXPECT_TRUE(delta == 266 || delta == 267) << k << ": " << delta;
+  }
+  EXPECT_EQ(sensor.DeviceTimestampTicks(0), 25600u);  // 3.2 s / 0.125 ms
+  // Mean period 33.333 ms.
+  EXPECT_NEAR(core::NsToMs(sensor.FrameTrueTime(3000) - sensor.FrameTrueTime(0)) / 3000, 33.3333, 1e-4);
+  EXPECT_NEAR(static_cast<double>(sensor.DeviceTimestampTicks(3000) - sensor.DeviceTimestampTicks(0)) / 3000,
+              266.6667, 1e-3);
+}
+
+TEST(SimulatedSensorTest, DriftAndWrap) {
+  Rig rig;
+  SensorTimingConfig timing;
+  timing.device_drift_ppm = 100.0;  // runs fast: a true period of 33.3300 ms
+  timing.device_clock_offset_s = (4294967296.0 - 1000.0) * 0.125e-3;  // wraps after ~4 frames
+  SimulatedSensor sensor = rig.Make(timing);
+  EXPECT_NEAR(core::NsToMs(sensor.FrameTrueTime(30000) - sensor.FrameTrueTime(0)) / 30000,
+              (1000.0 / 30.0) / 1.0001, 1e-6);
+  for (std::uint64_t k = 1; k < 100; ++k) {
+    const std::uint32_t delta = sensor.DeviceTimestampTicks(k) - sensor.DeviceTimestampTicks(k - 1);
+    EXPECT_TRUE(delta == 266 || delta == 267) << k << ": " << delta;
+  }
+  EXPECT_LT(sensor.DeviceTimestampTicks(10), 4000u);  // wrapped
+}
+
+TEST(SimulatedSensorTest, NewestFrameAndHostTimes) {
+  Rig rig;
+  SensorTimingConfig timing;
+  timing.frame_phase_ms = 5.0;
+  timing.transfer_latency_ms = 2.0;
+  SimulatedSensor sensor = rig.Make(timing);
+  rig.host_clock.now_ns = 1000 * kNsPerS;  // host clock = true + 1000 s
+  rig.true_clock.now_ns = 0;
+  EXPECT_FALSE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns).has_value());
+  rig.true_clock.now_ns = 6 * kNsPerMs;  // frame 0 captured at 5 ms, received at 7 ms
+  rig.host_clock.now_ns = 1000 * kNsPerS + 6 * kNsPerMs;
+  EXPECT_FALSE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns).has_value());
+  rig.true_clock.now_ns = 100 * kNsPerMs;
+  rig.host_clock.now_ns = 1000 * kNsPerS + 100 * kNsPerMs;
+  auto frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
+  ASSERT_TRUE(frame.has_value());
+  // 5 + 2 * 33.333 + 2 = 73.67 ms <= 100 ms < 107 ms: frame 2.
+  EXPECT_EQ(frame->sequence, 2u);
+  EXPECT_EQ(frame->host_receive_time_ns, 1000 * kNsPerS + sensor.FrameTrueTime(2) + 2 * kNsPerMs);
+  // Asking for a past moment: the frame received by then.
+  frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns - 30 * kNsPerMs);
+  ASSERT_TRUE(frame.has_value());
+  EXPECT_EQ(frame->sequence, 1u);
+  // The future is clamped to now.
+  frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns + kNsPerS);
+  EXPECT_EQ(frame->sequence, 2u);
+  // Exactly at the receive time of frame 3.
+  const TimeNs receive_3 = sensor.FrameTrueTime(3) + 2 * kNsPerMs;
+  rig.true_clock.now_ns = receive_3;
+  rig.host_clock.now_ns = 1000 * kNsPerS + receive_3;
+  EXPECT_EQ(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns)->sequence, 3u);
+  EXPECT_EQ(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns - 1)->sequence, 2u);
+}
+
+TEST(SimulatedSensorTest, RendersLazily) {
+  Rig rig;
+  SimulatedSensor sensor = rig.Make(SensorTimingConfig{});
+  rig.true_clock.now_ns = rig.host_clock.now_ns = 40 * kNsPerMs;
+  EXPECT_EQ(sensor.frames_rendered(), 0u);
+  sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
+  sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
+  rig.true_clock.now_ns = rig.host_clock.now_ns = 60 * kNsPerMs;  // still frame 1
+  sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
+  EXPECT_EQ(sensor.frames_rendered(), 1u);
+  rig.true_clock.now_ns = rig.host_clock.now_ns = 10 * kNsPerS;  // 300 frames later
+  const auto frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
+  EXPECT_EQ(frame->sequence, 300u);
+  EXPECT_EQ(sensor.frames_rendered(), 2u);
+}
+
+TEST(SimulatedSensorTest, FrameContent) {
+  Rig rig;
+  SimulatedSensor sensor = rig.Make(SensorTimingConfig{});
+  rig.true_clock.now_ns = rig.host_clock.now_ns = kNsPerS;
+  const auto frame = sensor.NewestFrameReceivedBy(kNsPerS);
+  ASSERT_TRUE(frame.has_value());
+  EXPECT_EQ(frame->depth.width_px, 512);
+  EXPECT_EQ(frame->depth.height_px, 424);
+  // The board's face 3.55 m away at the principal point, with ~3 mm noise.
+  EXPECT_NEAR(frame->depth.At(255, 205), 3550, 20);
+  ASSERT_EQ(frame->joints.size(), 1u);
+  EXPECT_EQ(frame->joints[0].joint, core::JointId::kTarget);
+  EXPECT_EQ(frame->joints[0].state, core::TrackingState::kTracked);
+  EXPECT_NEAR(frame->joints[0].p_CJ_m.z, 3.555, 1e-9);
+  EXPECT_NE(sensor.Describe().find("k1"), std::string::npos);
+}
+
+TEST(SimulatedSensorTest, Determinism) {
+  Rig rig;
+  rig.true_clock.now_ns = rig.host_clock.now_ns = 2 * kNsPerS;
+  SimulatedSensor a = rig.Make(SensorTimingConfig{}, 7);
+  SimulatedSensor b = rig.Make(SensorTimingConfig{}, 7);
+  SimulatedSensor c = rig.Make(SensorTimingConfig{}, 8);
+  // b first renders an earlier frame: frame noise must not depend on the request history.
+  b.NewestFrameReceivedBy(kNsPerS);
+  const auto fa = a.NewestFrameReceivedBy(2 * kNsPerS);
+  const auto fb = b.NewestFrameReceivedBy(2 * kNsPerS);
+  const auto fc = c.NewestFrameReceivedBy(2 * kNsPerS);
+  ASSERT_TRUE(fa && fb && fc);
+  EXPECT_EQ(fa->depth.depth_mm, fb->depth.depth_mm);
+  EXPECT_NE(fa->depth.depth_mm, fc->depth.depth_mm);
+}
+
+TEST(SimulatedSensorTest, RejectsBadConfig) {
+  Rig rig;
+  SensorTimingConfig timing;
+  timing.frame_period_ms = 0.0;
+  EXPECT_THROW(rig.Make(timing), std::invalid_argument);
+  timing = SensorTimingConfig{};
+  timing.transfer_latency_ms = -1.0;
+  EXPECT_THROW(rig.Make(timing), std::invalid_argument);
+  rig::SensorPlacement small = K1();
+  small.intrinsics.width_px = 100;
+  EXPECT_THROW(SimulatedSensor(BoardWorld(), Renderer(), small, SensorTimingConfig{},
+                               DepthNoiseConfig{}, TrackerConfig{}, rig.true_clock,
+                               rig.host_clock, 1),
+               std::invalid_argument);
+}
+
+// The walking mannequin in front of the sensor: six joints, mostly Tracked.
+TEST(SimulatedSensorTest, WalkingMannequinJoints) {
+  World world(SceneConfig{});
+  DepthRenderer renderer(world, 512, 424);
+  FakeClock true_clock, host_clock;
+  rig::SensorPlacement placement = K1();
+  placement.p_WC_m = {0.915, 1.0, 0.6};
+  SimulatedSensor sensor(world, renderer, placement, SensorTimingConfig{}, DepthNoiseConfig{},
+                         TrackerConfig{}, true_clock, host_clock, 3);
+  true_clock.now_ns = host_clock.now_ns = 500 * kNsPerMs;  // the pelvis ~3.2 m away
+  const auto frame = sensor.NewestFrameReceivedBy(host_clock.now_ns);
+  ASSERT_TRUE(frame.has_value());
+  ASSERT_EQ(frame->joints.size(), 6u);
+  int tracked = 0;
+  for (const auto& joint : frame->joints) tracked += joint.state == core::TrackingState::kTracked;
+  EXPECT_GE(tracked, 3);
+  // Ground truth at the frame's true time matches the reported camera-space joint.
+  const core::Vec3 p = rig::WorldToCamera(
+      placement, world.TruePointAt(core::JointId::kKneeLeft, sensor.FrameTrueTime(frame->sequence)));
+  EXPECT_NEAR((p - frame->joints[2].p_CJ_m).Norm(), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace trigait::sim
