@@ -244,6 +244,7 @@ void ReadScene(MapReader& map, sim::SceneConfig& scene) {
     walk->Read("repeat_script", w.repeat_script);
     walk->ReadNumber("turn_duration_s", w.turn_duration_s, 0.0, 10.0);
     walk->ReadNumber("start_offset_s", w.start_offset_s, 0.0, 3600.0);
+    walk->Read("fit_script_to_line", w.fit_script_to_line);
     walk->RejectUnknown();
   }
   if (auto board = map.Child("board")) {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <cstring>
 #include <numbers>
@@ -196,6 +197,12 @@ DepthRenderer::DepthRenderer(const World& world, int width_px, int height_px,
     }
   }
 
+  // llvmpipe renders in the calling thread (LP_NUM_THREADS=0) unless the user chose otherwise:
+  // measured on 2 cores, a render takes the same 1.6 ms with 0, 1 or 2 worker threads, but a
+  // whole sensor frame (render + noise) ran at 180/s with 0 threads versus 121/s with 2 (the
+  // workers compete with the caller). Read by Mesa when the first context is created.
+  setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
+
   // The context: RGBA (OSMesa needs a colour buffer), 24-bit depth, no stencil or accum.
   Impl& impl = *impl_;
   impl.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
@@ -252,6 +259,8 @@ DepthRenderer::DepthRenderer(const World& world, int width_px, int height_px,
   impl.read_back.resize(static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px));
   if (glGetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL error while setting up");
 }
+
+bool DepthRenderer::reads_depth_directly() const { return impl_->direct_depth; }
 
 DepthRenderer::~DepthRenderer() {
   if (impl_ && impl_->context != nullptr) OSMesaDestroyContext(impl_->context);

@@ -9,6 +9,9 @@
 // integer (u, v), row 0 at the top):
 //   left = -n (cx + 0.5) / fx, right = n (W - 0.5 - cx) / fx,
 //   top = n (cy + 0.5) / fy, bottom = -n (H - 0.5 - cy) / fy.
+// Measured (bench/sim_bench, 2-core VM, llvmpipe): ~620 renders/s of one 512x424 view of the
+// walking mannequin; softpipe (GALLIUM_DRIVER=softpipe) ~140/s. The renderer sets
+// LP_NUM_THREADS=0 (render in the calling thread) unless it is already set.
 // Supported geoms: plane (size 0 = a 200 m square), sphere, capsule, ellipsoid, cylinder, box.
 #include <memory>
 #include <vector>
@@ -47,6 +50,8 @@ class DepthRenderer {
 
   int width_px() const { return width_px_; }
   int height_px() const { return height_px_; }
+  /// True if the depth buffer is read straight from OSMesa's memory (else glReadPixels).
+  bool reads_depth_directly() const;
   /// How many images were rendered.
   std::uint64_t renders() const { return renders_; }
 

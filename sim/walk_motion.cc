@@ -249,21 +249,29 @@ void WalkMotion::BuildSchedule() {
   }
   period_s_ = t;
 
-  // Fit the range onto the line (centred); nothing is scaled.
+  // Fit the range onto the line (centred). When the clip's steps are too long for the line
+  // and fit_script_to_line is set, the path's steps are shortened to fit and the legs keep the
+  // clip's motion: the stance foot then slides back by the difference (reported by
+  // path_step_length_m() < cycle().step_length_m).
   const core::Vec3 line = config_.line_end_m - config_.line_start_m;
   const double line_length_m = std::hypot(line.x, line.y);
   const double span_steps = max_position - min_position;
-  const double span_m = span_steps * cycle_.step_length_m;
-  if (span_m > line_length_m) {
-    throw std::invalid_argument(
-        "walking line " + Fixed(line_length_m, 2) + " m is too short for the script: it spans " +
-        Fixed(span_steps, 0) + " steps of " + Fixed(cycle_.step_length_m, 2) + " m = " +
-        Fixed(span_m, 2) + " m (clip " + config_.clip_path + ")");
+  path_step_length_m_ = cycle_.step_length_m;
+  if (span_steps * path_step_length_m_ > line_length_m) {
+    if (!config_.fit_script_to_line) {
+      throw std::invalid_argument(
+          "walking line " + Fixed(line_length_m, 2) + " m is too short for the script: it spans " +
+          Fixed(span_steps, 0) + " steps of " + Fixed(cycle_.step_length_m, 2) + " m = " +
+          Fixed(span_steps * cycle_.step_length_m, 2) + " m (clip " + config_.clip_path +
+          "; set fit_script_to_line to shorten the steps)");
+    }
+    path_step_length_m_ = line_length_m / span_steps;
   }
-  const double s0_m = 0.5 * (line_length_m - span_m) - min_position * cycle_.step_length_m;
+  const double span_m = span_steps * path_step_length_m_;
+  const double s0_m = 0.5 * (line_length_m - span_m) - min_position * path_step_length_m_;
   for (WalkSegment& segment : segments_) {
-    segment.s_start_m = s0_m + segment.s_start_m * cycle_.step_length_m;
-    segment.s_end_m = s0_m + segment.s_end_m * cycle_.step_length_m;
+    segment.s_start_m = s0_m + segment.s_start_m * path_step_length_m_;
+    segment.s_end_m = s0_m + segment.s_end_m * path_step_length_m_;
   }
 }
 

@@ -40,6 +40,10 @@ struct WalkConfig {
   double turn_duration_s = 1.0;
   /// Time shift of the motion: the pose at true time t is the script's pose at t + offset.
   double start_offset_s = 0.0;
+  /// When the script does not fit on the line at the clip's step length, shorten the steps
+  /// along the path to fit (the legs keep the clip's motion, so the stance foot slides);
+  /// otherwise the walk cannot be built (an error).
+  bool fit_script_to_line = true;
 };
 
 /// The pose of the mannequin's bodies: what World writes into qpos.
@@ -103,6 +107,8 @@ class WalkMotion {
   /// One period of the schedule (the whole script when repeat_script is false).
   const std::vector<WalkSegment>& segments() const { return segments_; }
   double period_s() const { return period_s_; }
+  /// The step length along the path: the clip's, or shorter when fitted to the line.
+  double path_step_length_m() const { return path_step_length_m_; }
   const WalkConfig& config() const { return config_; }
   /// Unit direction of the line in W (from line_start to line_end).
   core::Vec3 line_direction() const { return line_direction_; }
@@ -124,6 +130,7 @@ class WalkMotion {
   double line_heading_rad_ = 0.0;
   std::vector<WalkSegment> segments_;
   double period_s_ = 0.0;
+  double path_step_length_m_ = 0.0;
   double ground_offset_m_ = 0.0;
 };
 

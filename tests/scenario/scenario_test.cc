@@ -141,8 +141,8 @@ INSTANTIATE_TEST_SUITE_P(
                     BadScenario{"malformed.yaml", "not valid YAML"},
                     BadScenario{"missing_clip.yaml", "no_such_clip.bvh"},
                     BadScenario{"unknown_metric.yaml", "accuracy.trilateraton.rmse_mm"}),
-    [](const testing::TestParamInfo<BadScenario>& info) {
-      std::string name = info.param.file;
+    [](const testing::TestParamInfo<BadScenario>& param_info) {
+      std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
 

@@ -51,6 +51,7 @@ TEST(DepthRendererTest, BoardDepthAndPixelGeometry) {
   EXPECT_NEAR(At(depth, static_cast<int>(std::ceil(cx + du - 1)), v_centre), 4.05, 0.001);
   EXPECT_GT(std::abs(At(depth, static_cast<int>(std::floor(cx + du + 1)), v_centre) - 4.05), 0.1);
   EXPECT_EQ(renderer.renders(), 1u);
+  EXPECT_TRUE(renderer.reads_depth_directly());
 }
 
 // The floor seen from 1 m height: the bottom row's ray y_C / z_C = (423 - cy) / fy hits z = 0 at

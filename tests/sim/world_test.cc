@@ -145,11 +145,31 @@ TEST_F(WalkWorldTest, MotionIsContinuous) {
 TEST(WorldTest, TooShortLineSaysSo) {
   SceneConfig config;
   config.walk.line_end_m = {0.915, 3.555, 0.0};  // 1 m
+  config.walk.fit_script_to_line = false;
   try {
     World world(config);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("too short for the script"), std::string::npos) << e.what();
+  }
+}
+
+TEST(WorldTest, ScriptIsFittedToAShortLine) {
+  // The paper's 3 m line: the clip's 0.72 m steps are shortened so the 5-step range fits.
+  SceneConfig config;
+  config.walk.line_start_m = {0.8, 2.2, 0.0};
+  config.walk.line_end_m = {3.8, 2.2, 0.0};
+  World world(config);
+  const WalkMotion& walk = *world.walk();
+  EXPECT_NEAR(walk.path_step_length_m(), 3.0 / 5.0, 1e-9);
+  EXPECT_GT(walk.cycle().step_length_m, walk.path_step_length_m());
+  // The pelvis never leaves the line's extent (plus the clip's lateral sway).
+  for (double t_s = 0.0; t_s < walk.period_s(); t_s += 0.05) {
+    world.SetTime(core::SecondsToNs(t_s));
+    const core::Vec3 hip = world.TruePoint(core::JointId::kHipLeft);
+    EXPECT_GT(hip.x, 0.8 - 0.3) << t_s;
+    EXPECT_LT(hip.x, 3.8 + 0.3) << t_s;
+    EXPECT_NEAR(hip.y, 2.2, 0.3) << t_s;
   }
 }
 
