@@ -22,9 +22,10 @@ constexpr int kExitInternal = 3;
 
 // Parses "host:port" for an option, or exits 2 naming the option.
 std::optional<trigait::core::Endpoint> EndpointOption(const std::string& option,
-                                                      const std::string& text) {
+                                                      const std::string& text,
+                                                      bool allow_any_port = false) {
   if (text.empty()) return std::nullopt;
-  auto endpoint = trigait::core::Endpoint::Parse(text);
+  auto endpoint = trigait::core::Endpoint::Parse(text, allow_any_port);
   if (!endpoint) {
     throw CLI::ValidationError(option, "expected address:port, got '" + text + "'");
   }
@@ -143,7 +144,7 @@ int main(int argc, char** argv) {
     trigait::harness::LiveClientOptions options;
     options.sensor_name = sensor_name;
     options.server = EndpointOption("--server", server_text);
-    options.bind = EndpointOption("--bind", bind_text);
+    options.bind = EndpointOption("--bind", bind_text, /*allow_any_port=*/true);
     if (*client_duration) options.duration_s = duration_s;
     return trigait::harness::RunLiveClient(scenario, options);
   } catch (const trigait::harness::ScenarioError& e) {

@@ -6,7 +6,7 @@ namespace trigait::core {
 
 std::string Endpoint::ToString() const { return host + ":" + std::to_string(port); }
 
-std::optional<Endpoint> Endpoint::Parse(std::string_view text) {
+std::optional<Endpoint> Endpoint::Parse(std::string_view text, bool allow_any_port) {
   // The port follows the last colon.
   const std::size_t colon = text.rfind(':');
   if (colon == std::string_view::npos || colon == 0) return std::nullopt;
@@ -14,7 +14,7 @@ std::optional<Endpoint> Endpoint::Parse(std::string_view text) {
   unsigned port = 0;
   const auto [end, error] =
       std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
-  if (error != std::errc() || end != port_text.data() + port_text.size() || port == 0 ||
+  if (error != std::errc() || end != port_text.data() + port_text.size() || (port == 0 && !allow_any_port) ||
       port > 65535) {
     return std::nullopt;
   }

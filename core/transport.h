@@ -21,8 +21,9 @@ struct Endpoint {
   auto operator<=>(const Endpoint&) const = default;
   /// "host:port".
   std::string ToString() const;
-  /// Parses "host:port"; nullopt if there is no colon or the port is not 1..65535.
-  static std::optional<Endpoint> Parse(std::string_view text);
+  /// Parses "host:port"; nullopt if there is no colon or the port is not 1..65535 (0..65535
+  /// with `allow_any_port`, where 0 asks the OS for any free port when binding).
+  static std::optional<Endpoint> Parse(std::string_view text, bool allow_any_port = false);
 };
 
 /// One received datagram.

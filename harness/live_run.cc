@@ -37,7 +37,8 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   core::os::PollEventLoop loop(clock);
   loop.EnableSignalStop();
   const core::Endpoint listen = options.listen.value_or(scenario.server_address);
-  core::os::UdpTransport transport(loop, listen);
+  // A 1 MiB receive buffer: bursts of datagrams must not overflow the default one.
+  core::os::UdpTransport transport(loop, listen, 1 << 20);
 
   rig::ServerConfig config;
   config.listen = transport.local_endpoint();

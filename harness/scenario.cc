@@ -157,12 +157,13 @@ class MapReader {
   std::set<std::string> taken_;
 };
 
-void ReadEndpoint(MapReader& map, const std::string& key, core::Endpoint& out) {
+void ReadEndpoint(MapReader& map, const std::string& key, core::Endpoint& out,
+                  bool allow_any_port = false) {
   std::string text;
   const YAML::Node value = map.node()[key];
   map.Read(key, text);
   if (!value) return;
-  const auto endpoint = core::Endpoint::Parse(text);
+  const auto endpoint = core::Endpoint::Parse(text, allow_any_port);
   if (!endpoint) map.Fail(map.KeyPath(key), value, "expected \"address:port\", got '" + text + "'");
   out = *endpoint;
 }
@@ -208,7 +209,7 @@ SensorSetup ReadSensor(MapReader& map) {
     device->ReadNumber("transfer_latency_ms", sensor.device.transfer_latency_ms, 0.0, 1000.0);
     device->RejectUnknown();
   }
-  ReadEndpoint(map, "address", sensor.address);
+  ReadEndpoint(map, "address", sensor.address, /*allow_any_port=*/true);
   map.RejectUnknown();
   return sensor;
 }

@@ -24,6 +24,12 @@ TEST(EndpointTest, RejectsMalformed) {
   }
 }
 
+TEST(EndpointTest, PortZeroOnlyWhenAnyPortIsAllowed) {
+  EXPECT_EQ(Endpoint::Parse("127.0.0.1:0", /*allow_any_port=*/true), (Endpoint{"127.0.0.1", 0}));
+  EXPECT_FALSE(Endpoint::Parse("127.0.0.1:0").has_value());
+  EXPECT_FALSE(Endpoint::Parse("127.0.0.1:65536", true).has_value());
+}
+
 TEST(EndpointTest, ToStringRoundTripsAndOrders) {
   const Endpoint e{"10.0.0.2", 5555};
   EXPECT_EQ(e.ToString(), "10.0.0.2:5555");

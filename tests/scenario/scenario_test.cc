@@ -119,6 +119,9 @@ struct BadScenario {
   const char* expected_text;  // what the message must name
 };
 
+// Prints a case by its file name in test logs.
+void PrintTo(const BadScenario& bad, std::ostream* os) { *os << bad.file; }
+
 class BadScenarioTest : public testing::TestWithParam<BadScenario> {};
 
 TEST_P(BadScenarioTest, ExitsTwoNamingTheProblem) {
@@ -145,6 +148,42 @@ INSTANTIATE_TEST_SUITE_P(
       std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
+
+// The production server and three clients as separate processes over loopback UDP, in real
+// time: the server writes the fused positions it made.
+TEST(ScenarioTest, LiveServerAndClientsOverLoopback) {
+  const std::string out = OutDir("live");
+  const std::string scenario = Scenario("ideal.yaml");
+  const std::string server_address = "127.0.0.1:17630";
+  // (An ostringstream: GCC 12 warns falsely on long chains of std::string +.)
+  std::ostringstream command_text;
+  command_text << "(" << TRIGAIT_BINARY << " server --scenario " << scenario << " --out " << out
+               << " --duration 6 --listen " << server_address << " &";
+  for (const char* sensor : {"k1", "k2", "k3"}) {
+    command_text << " " << TRIGAIT_BINARY << " client --scenario " << scenario << " --sensor "
+                 << sensor << " --server " << server_address << " --bind 127.0.0.1:0 --duration 5.5 &";
+  }
+  std::string command = command_text.str();
+  command += " wait) 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buffer[4096];
+  std::size_t read = 0;
+  while ((read = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, read);
+  pclose(pipe);
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  ASSERT_TRUE(results.contains("fused")) << output;
+  EXPECT_EQ(results["mode"], "live");
+  // About 5 s of 60 ms cycles after the clients synchronize: at least 40 per joint.
+  for (const char* joint : {"hip_left", "knee_right", "ankle_left"}) {
+    ASSERT_TRUE(results["fused"].contains(joint)) << output;
+    EXPECT_GE(results["fused"][joint].get<int>(), 40) << joint << "\n" << output;
+  }
+  EXPECT_GT(results["positions"].size(), 200u);
+  EXPECT_EQ(results["rejected_datagrams"].get<int>(), 0) << output;
+  EXPECT_FALSE(results.contains("accuracy"));
+}
 
 TEST(ScenarioTest, MissingScenarioFileExitsTwo) {
   const CommandResult run = RunTrigait("run /nonexistent/walk.yaml --out " + OutDir("missing"));
