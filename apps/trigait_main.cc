@@ -49,8 +49,9 @@ int Run(const std::string& scenario_path, std::string out_dir,
   trigait::harness::WriteFileAtomically(out_dir + "/trajectories.csv",
                                         trigait::harness::TrajectoriesCsv(output));
   trigait::harness::WriteFileAtomically(out_dir + "/timing.csv", trigait::harness::TimingCsv(output));
+  trigait::harness::WriteFileAtomically(out_dir + "/sync.csv", trigait::harness::SyncCsv(output));
   std::cout << trigait::harness::SummaryTable(results, outcomes);
-  std::cout << "\nresults: " << out_dir << "/results.json, trajectories.csv, timing.csv\n";
+  std::cout << "\nresults: " << out_dir << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
 
   // A check naming a metric that does not exist is a scenario error; a failed check is 1.
   int status = kExitPass;

@@ -63,6 +63,7 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   output.estimates = server.estimates();
   output.receptions = server.receptions();
   output.server_stats = server.stats();
+  output.failure_counts = server.failure_counts();
   output.rejected_datagrams = server.rejected_total();
   nlohmann::json results = BuildResults(output);
   results["mode"] = "live";

@@ -149,6 +149,13 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_duplicate", s.rejected_duplicate},
                        {"rejected_stale", s.rejected_stale},
                        {"fusion_failures", s.fusion_failures}};
+  // Why estimates were not made, per method, joint and reason.
+  json failures = json::object();
+  for (const auto& [key, count] : output.failure_counts) {
+    const auto& [method, joint, reason] = key;
+    failures[method][std::string(core::JointName(joint))][reason] = count;
+  }
+  results["fusion_failures"] = failures;
   results["frames_rendered"] = output.frames_rendered;
   results["events_run"] = output.events_run;
   char hash_text[32];
@@ -263,6 +270,21 @@ std::string TimingCsv(const RunOutput& output) {
   return csv.str();
 }
 
+std::string SyncCsv(const RunOutput& output) {
+  std::ostringstream csv;
+  csv << "true_time_s,sensor,sync_error_ms\n";
+  char line[128];
+  for (std::size_t i = 0; i < output.sync_error_ms.size() && i < output.sensor_names.size(); ++i) {
+    for (std::size_t k = 0; k < output.sync_error_ms[i].size(); ++k) {
+      const double time_s = k < output.sync_sample_time_s[i].size() ? output.sync_sample_time_s[i][k] : 0.0;
+      std::snprintf(line, sizeof line, "%.6f,%s,%.6f\n", time_s, output.sensor_names[i].c_str(),
+                    output.sync_error_ms[i][k]);
+      csv << line;
+    }
+  }
+  return csv.str();
+}
+
 std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& checks) {
   std::ostringstream out;
   char line[512];
@@ -333,6 +355,20 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
                 timing["sync_error_ms"]["max"].get<double>());
   out << line;
   out << "rejected datagrams: " << results.value("rejected_datagrams", 0) << "\n";
+  // Why the trilateration made no position (the paper's method has no answer near the plane).
+  if (results.contains("fusion_failures") && results["fusion_failures"].contains("trilateration")) {
+    out << "trilateration without an answer:";
+    for (const auto& [joint, reasons] : results["fusion_failures"]["trilateration"].items()) {
+      out << " " << joint << " (";
+      bool first = true;
+      for (const auto& [reason, count] : reasons.items()) {
+        out << (first ? "" : ", ") << reason << " " << count.get<std::int64_t>();
+        first = false;
+      }
+      out << ")";
+    }
+    out << "\n";
+  }
 
   // Checks.
   if (!checks.empty()) out << "\nchecks:\n";

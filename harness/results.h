@@ -38,6 +38,9 @@ std::string TrajectoriesCsv(const RunOutput& output);
 /// timing.csv: one row per measurement datagram the server accepted.
 std::string TimingCsv(const RunOutput& output);
 
+/// sync.csv: one row per sync-error sample (true time, sensor, synchronized minus server clock).
+std::string SyncCsv(const RunOutput& output);
+
 /// The human summary: RMSE per method and joint, timing, real-time factor, checks.
 std::string SummaryTable(const nlohmann::json& results, const std::vector<CheckOutcome>& checks);
 

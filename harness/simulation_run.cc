@@ -96,12 +96,15 @@ RunOutput RunSimulation(const Scenario& scenario) {
   const rig::Schedule schedule(scenario.schedule, sensor_count);
   output.designed_interval_ms = core::NsToMs(schedule.cycle_ns());
   output.sync_error_ms.resize(static_cast<std::size_t>(sensor_count));
+  output.sync_sample_time_s.resize(static_cast<std::size_t>(sensor_count));
   std::function<void()> sample_sync = [&]() {
     for (int i = 0; i < sensor_count; ++i) {
       const rig::RigClient& client = *clients[static_cast<std::size_t>(i)];
       if (!client.synchronized()) continue;
       output.sync_error_ms[static_cast<std::size_t>(i)].push_back(
           core::NsToMs(client.SyncedNowNs() - server_host.clock().NowNs()));
+      output.sync_sample_time_s[static_cast<std::size_t>(i)].push_back(
+          core::NsToSeconds(simulator.now_ns()));
     }
     simulator.ScheduleAt(simulator.now_ns() + schedule.cycle_ns(), sample_sync);
   };
@@ -117,6 +120,7 @@ RunOutput RunSimulation(const Scenario& scenario) {
   output.estimates = server.estimates();
   output.receptions = server.receptions();
   output.server_stats = server.stats();
+  output.failure_counts = server.failure_counts();
   output.rejected_datagrams = server.rejected_total();
   output.truths_W_m.reserve(output.estimates.size());
   for (const rig::FusedEstimate& estimate : output.estimates) {

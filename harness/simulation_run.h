@@ -2,6 +2,7 @@
 // The composition root of a simulated run: the unchanged production rig (clients, server)
 // wired to the simulated world (sim/) and the simulated network and clocks (netsim/).
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,8 +40,12 @@ struct RunOutput {
   /// Per sensor (in scenario order): the client's synchronized clock minus the server's clock,
   /// sampled once per cycle while the client is synchronized, ms.
   std::vector<std::vector<double>> sync_error_ms;
+  /// The true times of those samples, s (parallel to sync_error_ms).
+  std::vector<std::vector<double>> sync_sample_time_s;
 
   rig::RigServer::Stats server_stats;
+  /// Why estimates were not made: (method, joint, reason) -> count.
+  std::map<rig::RigServer::FailureKey, std::uint64_t> failure_counts;
   std::uint64_t rejected_datagrams = 0;
   std::uint64_t frames_rendered = 0;
   std::uint64_t events_run = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -84,13 +85,9 @@ bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeN
     drift_ = 0.0;
   }
 
-  // The delay filter: compare with the minimum over the window including this sample.
-  core::TimeNs min_delay = sample.delay_ns;
-  for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
-  const double min_delay_d = static_cast<double>(min_delay);
-  const double threshold_ns = min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
-                                                     config_.reject_excess_factor * min_delay_d);
-  const bool low_delay = static_cast<double>(sample.delay_ns) <= threshold_ns;
+  // The delay filter, over the window including this sample.
+  const DelayFilter filter = MakeDelayFilter(sample.delay_ns);
+  const bool low_delay = static_cast<double>(sample.delay_ns) <= filter.threshold_ns;
 
   // The step detector: a low-delay sample far from the current model.
   if (synchronized_ && low_delay) {
@@ -112,6 +109,25 @@ bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeN
     ++rejected_;
   }
   return low_delay && !sample.far;
+}
+
+ClockSyncEstimator::DelayFilter ClockSyncEstimator::MakeDelayFilter(core::TimeNs extra_ns) const {
+  // The low-delay end of the window: its minimum and its lower quartile. Their gap measures
+  // the ordinary jitter even when up to three quarters of the samples are congested.
+  std::vector<double> delays;
+  delays.reserve(window_.size() + 1);
+  for (const Sample& s : window_) delays.push_back(static_cast<double>(s.delay_ns));
+  if (extra_ns >= 0) delays.push_back(static_cast<double>(extra_ns));
+  DelayFilter filter;
+  if (delays.empty()) return filter;
+  std::sort(delays.begin(), delays.end());
+  const double lower_quartile_ns = delays[(delays.size() - 1) / 4];
+  const double spread_ns = lower_quartile_ns - delays.front();
+  filter.min_ns = delays.front();
+  filter.threshold_ns = lower_quartile_ns + std::max(config_.reject_excess_floor_ms * 1e6,
+                                                     config_.reject_excess_factor * spread_ns);
+  filter.weight_floor_ns = std::max(config_.weight_floor_us * 1e3, 0.5 * spread_ns);
+  return filter;
 }
 
 void ClockSyncEstimator::Restart() {
@@ -136,12 +152,10 @@ double ClockSyncEstimator::min_delay_ms() const {
 void ClockSyncEstimator::Fit() {
   if (window_.empty()) return;
   // Select the low-delay samples of the window.
-  core::TimeNs min_delay = window_.front().delay_ns;
-  for (const Sample& s : window_) min_delay = std::min(min_delay, s.delay_ns);
-  const double min_delay_d = static_cast<double>(min_delay);
-  const double threshold_ns = min_delay_d + std::max(config_.reject_excess_floor_ms * 1e6,
-                                                     config_.reject_excess_factor * min_delay_d);
-  const double floor_ns = config_.weight_floor_us * 1e3;
+  const DelayFilter filter = MakeDelayFilter(-1);
+  const double threshold_ns = filter.threshold_ns;
+  const double floor_ns = filter.weight_floor_ns;
+  const double min_delay = filter.min_ns;
 
   // Weighted means around the newest selected sample's midpoint.
   core::TimeNs ref = 0;
@@ -154,43 +168,75 @@ void ClockSyncEstimator::Fit() {
     }
   }
   if (!have_ref) return;
-  double sw = 0.0, swx = 0.0, swy = 0.0;
-  double x_min = std::numeric_limits<double>::infinity();
-  double x_max = -x_min;
-  int selected = 0;
-  for (const Sample& s : window_) {
-    if (s.far || static_cast<double>(s.delay_ns) > threshold_ns) continue;
-    const double half_excess = 0.5 * static_cast<double>(s.delay_ns - min_delay);
-    const double w = 1.0 / (half_excess * half_excess + floor_ns * floor_ns);
-    const double x = static_cast<double>(s.mid_host_ns - ref);
-    const double y = 0.5 * static_cast<double>(s.offset2_ns - 2 * base_offset_ns_);
-    sw += w;
-    swx += w * x;
-    swy += w * y;
-    x_min = std::min(x_min, x);
-    x_max = std::max(x_max, x);
-    ++selected;
-  }
-  const double x_mean = swx / sw;
-  const double y_mean = swy / sw;
 
-  // The drift: weighted least-squares slope, once the samples span enough time.
-  double slope = 0.0;
-  if (x_max - x_min >= config_.min_drift_span_s * 1e9) {
+  // The weighted least-squares line through the window's low-delay samples (weights from the
+  // delay excess: a sample's offset error is at most half its delay). Its slope is the drift.
+  auto weight = [&](const Sample& s) {
+    const double half_excess = 0.5 * (static_cast<double>(s.delay_ns) - min_delay);
+    return 1.0 / (half_excess * half_excess + floor_ns * floor_ns);
+  };
+  auto selected_sample = [&](const Sample& s, double oldest_x) {
+    return !s.far && static_cast<double>(s.delay_ns) <= threshold_ns &&
+           static_cast<double>(s.mid_host_ns - ref) >= oldest_x;
+  };
+  struct LineFit {
+    double x_mean = 0.0, y_mean = 0.0, slope = 0.0, slope_se = 0.0, span = 0.0;
+    int count = 0;
+  };
+  auto fit_line = [&](double oldest_x) {
+    LineFit fit;
+    double sw = 0.0, swx = 0.0, swy = 0.0;
+    double x_min = std::numeric_limits<double>::infinity();
+    double x_max = -x_min;
+    for (const Sample& s : window_) {
+      if (!selected_sample(s, oldest_x)) continue;
+      const double w = weight(s);
+      const double x = static_cast<double>(s.mid_host_ns - ref);
+      sw += w;
+      swx += w * x;
+      swy += w * 0.5 * static_cast<double>(s.offset2_ns - 2 * base_offset_ns_);
+      x_min = std::min(x_min, x);
+      x_max = std::max(x_max, x);
+      ++fit.count;
+    }
+    fit.x_mean = swx / sw;
+    fit.y_mean = swy / sw;
+    fit.span = x_max - x_min;
     double sxx = 0.0, sxy = 0.0;
     for (const Sample& s : window_) {
-      if (s.far || static_cast<double>(s.delay_ns) > threshold_ns) continue;
-      const double half_excess = 0.5 * static_cast<double>(s.delay_ns - min_delay);
-      const double w = 1.0 / (half_excess * half_excess + floor_ns * floor_ns);
-      const double dx = static_cast<double>(s.mid_host_ns - ref) - x_mean;
-      const double dy = 0.5 * static_cast<double>(s.offset2_ns - 2 * base_offset_ns_) - y_mean;
+      if (!selected_sample(s, oldest_x)) continue;
+      const double w = weight(s);
+      const double dx = static_cast<double>(s.mid_host_ns - ref) - fit.x_mean;
+      const double dy = 0.5 * static_cast<double>(s.offset2_ns - 2 * base_offset_ns_) - fit.y_mean;
       sxx += w * dx * dx;
       sxy += w * dx * dy;
     }
-    if (sxx > 0.0) slope = sxy / sxx;
+    if (sxx > 0.0) {
+      fit.slope = sxy / sxx;
+      fit.slope_se = 1.0 / std::sqrt(sxx);  // standard error of the slope, weights = 1/sigma^2
+    } else {
+      fit.slope_se = std::numeric_limits<double>::infinity();
+    }
+    return fit;
+  };
+
+  // Use the drift only once the window pins it down: a line through samples a second apart
+  // turns one sample's offset noise (~0.1 ms on a jittery LAN) into a 100 ppm rate error
+  // (measured in paper_walk before this rule: 377 ppm after the first poll). Until then the
+  // drift is 0 and the offset is the mean of the recent samples only, since older ones carry
+  // the drift of their age.
+  LineFit fit = fit_line(-std::numeric_limits<double>::infinity());
+  double slope = 0.0;
+  if (fit.span >= config_.min_drift_span_s * 1e9 &&
+      fit.slope_se <= config_.max_drift_standard_error_ppm * 1e-6) {
     const double max_drift = config_.max_drift_ppm * 1e-6;
-    slope = std::clamp(slope, -max_drift, max_drift);
+    slope = std::clamp(fit.slope, -max_drift, max_drift);
+  } else {
+    fit = fit_line(-config_.offset_only_window_s * 1e9);
   }
+  const double x_mean = fit.x_mean;
+  const double y_mean = fit.y_mean;
+  const int selected = fit.count;
   drift_ = slope;
   ref_host_ns_ = ref;
   a_ns_ = y_mean - slope * x_mean;

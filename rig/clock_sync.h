@@ -29,15 +29,26 @@ struct ClockSyncConfig {
   int window_size = 16;
   /// Accepted samples needed before synchronized() is true.
   int min_samples = 4;
-  /// A sample is rejected if its delay exceeds min_delay + max(reject_excess_floor_ms,
-  /// reject_excess_factor * min_delay), min_delay over the window.
-  double reject_excess_factor = 1.0;
+  /// A sample is rejected if its delay exceeds the window's lower-quartile delay by more than
+  /// max(reject_excess_floor_ms, reject_excess_factor * spread), spread = lower quartile -
+  /// minimum (the ordinary jitter, robust to up to 75 % congested samples): queueing spikes and
+  /// stalls go, ordinary jitter stays. (A threshold of min + max(0.5 ms, min) rejected half the
+  /// samples of a jittery LAN and starved the fit.)
+  double reject_excess_factor = 4.0;
   double reject_excess_floor_ms = 0.5;
   /// The weight floor: a sample's offset uncertainty is at least this, microseconds.
+  /// Each sample is weighted 1 / (half_excess^2 + floor^2), half_excess = half its delay above
+  /// the window minimum; floor = max(weight_floor_us, spread / 2), so on a link whose jitter is
+  /// symmetric (where the delay says little of the offset error) the weights stay even.
   double weight_floor_us = 20.0;
-  /// Drift is fitted only when the accepted samples span at least this much client time; until
-  /// then the drift is taken as 0.
+  /// The drift is used only when the accepted samples span at least min_drift_span_s of client
+  /// time and the fitted slope's standard error is at most max_drift_standard_error_ppm; until
+  /// then the drift is taken as 0 and the offset is the weighted mean of the samples of the
+  /// last offset_only_window_s. (One sample's offset noise of ~0.1 ms over a 1 s baseline
+  /// is a 100 ppm rate error: measured in paper_walk, 377 ppm after the first poll.)
   double min_drift_span_s = 1.0;
+  double max_drift_standard_error_ppm = 25.0;
+  double offset_only_window_s = 0.5;
   /// The fitted drift is clamped to +/- this (ntpd's slew limit).
   double max_drift_ppm = 500.0;
   /// A persistent error of more than this over step_after_samples low-delay samples in a row
@@ -92,6 +103,14 @@ class ClockSyncEstimator {
     bool far = false;  // disagreed with the model by more than step_threshold_ms on arrival
   };
   void Fit();
+  /// The delay statistics the filter and the weights use, over the window (plus `extra_ns`
+  /// when >= 0): minimum, rejection threshold and weight floor, nanoseconds.
+  struct DelayFilter {
+    double min_ns = 0.0;
+    double threshold_ns = 0.0;
+    double weight_floor_ns = 0.0;
+  };
+  DelayFilter MakeDelayFilter(core::TimeNs extra_ns) const;
   void Restart();
 
   ClockSyncConfig config_;

@@ -201,7 +201,11 @@ void RigServer::Fuse(std::int64_t cycle) {
         Emit(std::move(estimate));
       } else {
         ++stats_.fusion_failures;
+        CountFailure("trilateration", joint,
+                     p_T ? "non_finite_result" : std::string(fusion::FusionErrorName(p_T.error())));
       }
+    } else {
+      CountFailure("trilateration", joint, "incomplete");
     }
 
     // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose.
@@ -215,6 +219,8 @@ void RigServer::Fuse(std::int64_t cycle) {
       const auto p_W = fusion::SingleSensorPosition(Reading(*entry.first), R_WC, p_WC);
       if (!p_W || !p_W.value().allFinite()) {
         ++stats_.fusion_failures;
+        CountFailure("single_" + placement.name, joint,
+                     p_W ? "non_finite_result" : std::string(fusion::FusionErrorName(p_W.error())));
         continue;
       }
       FusedEstimate estimate;
@@ -226,6 +232,11 @@ void RigServer::Fuse(std::int64_t cycle) {
       Emit(std::move(estimate));
     }
   }
+}
+
+void RigServer::CountFailure(const std::string& method, core::JointId joint,
+                             const std::string& reason) {
+  ++failure_counts_[{method, joint, reason}];
 }
 
 }  // namespace trigait::rig

@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/event_loop.h"
@@ -94,6 +95,12 @@ class RigServer {
   Stats stats() const { return stats_; }
   std::uint64_t rejected_total() const;
 
+  /// Why a method made no estimate for a joint in a cycle where some sensor saw it, counted by
+  /// (method, joint, reason): the fusion error's name ("negative_radicand", ...) or
+  /// "incomplete" (trilateration: not all of k1, k2, k3 had the joint tracked).
+  using FailureKey = std::tuple<std::string, core::JointId, std::string>;
+  const std::map<FailureKey, std::uint64_t>& failure_counts() const { return failure_counts_; }
+
   /// Called for every estimate as it is produced (optional).
   std::function<void(const FusedEstimate&)> on_estimate;
 
@@ -102,6 +109,7 @@ class RigServer {
   void OnMeasurement(const MeasurementMessage& message, core::TimeNs receive_time_ns);
   void ArmFusion(std::int64_t cycle);
   void Fuse(std::int64_t cycle);
+  void CountFailure(const std::string& method, core::JointId joint, const std::string& reason);
   void Emit(FusedEstimate estimate);
 
   struct SensorState {
@@ -127,6 +135,7 @@ class RigServer {
   std::vector<FusedEstimate> estimates_;
   std::vector<ReceptionRecord> receptions_;
   Stats stats_;
+  std::map<FailureKey, std::uint64_t> failure_counts_;
 };
 
 }  // namespace trigait::rig

@@ -84,6 +84,34 @@ TEST(ClockSyncTest, ConvergesToOffsetAndDriftWithSymmetricDelay) {
   }
 }
 
+// A jittery LAN (paper_walk's link: one-way delays 350 us mean, 150 us std, independent each
+// way) and a 75 ppm client. A drift fitted from the burst and one poll a second later turned
+// one sample's ~0.1 ms offset noise into a rate error of hundreds of ppm (measured: 377 ppm,
+// 0.78 ms error, growing). Bound: the error stays below 0.4 ms throughout 30 s for 20 seeds
+// (one sample's offset noise is ~0.11 ms std: (up - down) / 2; until the drift is pinned down
+// the offset rests on the newest samples and drifts 75 us per poll interval), and the drift is
+// within 20 ppm at the end.
+TEST(ClockSyncTest, JitteryLinkNeverGivesAWildDrift) {
+  const Link link{-40 * kNsPerMs, 75.0};
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    core::Rng rng(seed);
+    auto delay = [&]() {
+      return static_cast<TimeNs>(std::max(60e3, rng.Normal(350e3, 150e3)));
+    };
+    ClockSyncEstimator e;
+    TimeNs t = kNsPerS;
+    for (int i = 0; i < 8; ++i, t += 20 * kNsPerMs) link.Exchange(e, t, delay(), delay());
+    ASSERT_TRUE(e.synchronized());
+    for (int i = 0; i < 30; ++i, t += kNsPerS) {
+      link.Exchange(e, t, delay(), delay());
+      for (TimeNs dt = 0; dt <= kNsPerS; dt += 100 * kNsPerMs) {
+        ASSERT_LT(std::abs(link.TrueError(e, t + dt)), 400 * kNsPerUs) << "seed " << seed << " poll " << i;
+      }
+    }
+    EXPECT_NEAR(e.drift_ppm(), -75.0, 20.0) << "seed " << seed;
+  }
+}
+
 TEST(ClockSyncTest, ExactSymmetricDelayGivesExactOffset) {
   const Link link{-123 * kNsPerMs, 0.0};
   ClockSyncEstimator e;

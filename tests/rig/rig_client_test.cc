@@ -77,10 +77,11 @@ TEST(RigClientTest, BurstSynchronizesThenSendsInItsSlot) {
       EXPECT_EQ(m.cycle, f.arrivals[i - 1].first.cycle + 1);
     }
     // Sent at its slot start on the client's synchronized clock, and truly (on the server's
-    // clock) within the sync error: until the first poll (1.14 s) the drift is unknown and the
-    // error grows at 60 ppm (bound 80 us); from then on the fit has the drift (bound 5 us).
+    // clock) within the sync error: in these 3 s the drift is not yet used (its fit's standard
+    // error is above 10 ppm until about 4 polls), so the error grows at 60 ppm from the newest
+    // sample, at most 1.06 s old (bound 80 us).
     EXPECT_LE(std::abs(m.send_time_ns - s.SlotStart(m.cycle, 1)), 1);
-    const TimeNs bound = i < 20 ? 80 * kNsPerUs : 5 * kNsPerUs;
+    const TimeNs bound = 80 * kNsPerUs;
     EXPECT_LE(std::abs(arrival - 100 * kNsPerUs - s.SlotStart(m.cycle, 1)), bound) << i;
     // The frame is the newest one by the capture instant (30 Hz: at most 33.4 ms old).
     EXPECT_LE(m.capture_time_ns, s.CaptureInstant(m.cycle) + 20 * kNsPerUs);

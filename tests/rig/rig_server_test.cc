@@ -157,6 +157,12 @@ TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
   EXPECT_EQ(f.server->stats().fusion_failures, 1u);
   EXPECT_EQ(f.server->stats().trilaterations, 0u);
   EXPECT_EQ(f.server->estimates().size(), 3u);  // the three singles still exist
+  // The reason is kept per method and joint.
+  const auto& failures = f.server->failure_counts();
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures.begin()->first,
+            (RigServer::FailureKey{"trilateration", core::JointId::kTarget, "negative_radicand"}));
+  EXPECT_EQ(failures.begin()->second, 1u);
 }
 
 TEST(RigServerTest, EveryRejectionPathIsCounted) {
