@@ -118,7 +118,9 @@ TEST(WireFormatTest, HeaderErrorsAreTyped) {
 
 // Re-frames a body with a valid header and checksum, to reach the body checks.
 std::vector<std::uint8_t> Reframe(std::vector<std::uint8_t> bytes) {
-  bytes.resize(bytes.size() - 4);
+  // (erase, not resize: GCC 12 misreads resize(size - 4) under the sanitizers as a huge memset.)
+  if (bytes.size() < 4) return bytes;
+  bytes.erase(bytes.end() - 4, bytes.end());
   const std::uint32_t crc = Crc32(bytes);
   for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
   return bytes;
