@@ -11,14 +11,31 @@ double AxialNoiseSigmaMm(double z_m, double theta_rad) {
   constexpr double kMaxTheta = 89.9 * std::numbers::pi / 180.0;
   const double theta = std::clamp(theta_rad, 0.0, kMaxTheta);
   const double rest = 0.5 * std::numbers::pi - theta;
-  return 1.5 - 0.5 * z_m + 0.3 * z_m * z_m +
-         0.1 * std::pow(z_m, 1.5) * theta * theta / (rest * rest);
+  // z^1.5 as z sqrt(z): pow() was a tenth of a whole run's instructions (callgrind).
+  return 1.5 - 0.5 * z_m + 0.3 * z_m * z_m + 0.1 * z_m * std::sqrt(z_m) * theta * theta / (rest * rest);
 }
 
-double EstimateIncidenceRad(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
-                            int u, int v) {
-  const int w = k.width_px;
-  const int h = k.height_px;
+namespace {
+
+// The ray of each pixel column and row: a pixel's 3D point at depth z is z (x_over_z[u],
+// y_over_z[v], 1). Tabulated once per image.
+struct PixelRays {
+  std::vector<double> x_over_z;
+  std::vector<double> y_over_z;
+  explicit PixelRays(const core::CameraIntrinsics& k) {
+    x_over_z.resize(static_cast<std::size_t>(std::max(k.width_px, 0)));
+    y_over_z.resize(static_cast<std::size_t>(std::max(k.height_px, 0)));
+    for (std::size_t u = 0; u < x_over_z.size(); ++u) {
+      x_over_z[u] = (static_cast<double>(u) - k.cx_px) / k.fx_px;
+    }
+    for (std::size_t v = 0; v < y_over_z.size(); ++v) {
+      y_over_z[v] = (static_cast<double>(v) - k.cy_px) / k.fy_px;
+    }
+  }
+};
+
+// The incidence angle at (u, v): see EstimateIncidenceRad.
+double IncidenceRad(const float* depth_m, int w, int h, const PixelRays& rays, int u, int v) {
   auto z_at = [&](int uu, int vv) -> double {
     if (uu < 0 || uu >= w || vv < 0 || vv >= h) return 0.0;
     return depth_m[static_cast<std::size_t>(vv) * static_cast<std::size_t>(w) +
@@ -26,10 +43,9 @@ double EstimateIncidenceRad(const std::vector<float>& depth_m, const core::Camer
   };
   const double z = z_at(u, v);
   if (!(z > 0.0)) return 0.0;
-  // The 3D point of pixel (uu, vv) at depth zz, camera frame.
   auto point = [&](int uu, int vv, double zz, double p[3]) {
-    p[0] = zz * (uu - k.cx_px) / k.fx_px;
-    p[1] = zz * (vv - k.cy_px) / k.fy_px;
+    p[0] = zz * rays.x_over_z[static_cast<std::size_t>(uu)];
+    p[1] = zz * rays.y_over_z[static_cast<std::size_t>(vv)];
     p[2] = zz;
   };
   double centre[3];
@@ -61,6 +77,16 @@ double EstimateIncidenceRad(const std::vector<float>& depth_m, const core::Camer
   return std::acos(std::clamp(std::abs(n[2]) / norm, 0.0, 1.0));
 }
 
+}  // namespace
+
+double EstimateIncidenceRad(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
+                            int u, int v) {
+  const std::size_t count =
+      static_cast<std::size_t>(std::max(k.width_px, 0)) * static_cast<std::size_t>(std::max(k.height_px, 0));
+  if (depth_m.size() != count || u < 0 || v < 0 || u >= k.width_px || v >= k.height_px) return 0.0;
+  return IncidenceRad(depth_m.data(), k.width_px, k.height_px, PixelRays(k), u, v);
+}
+
 void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
                      const DepthNoiseConfig& config, core::Rng& rng, core::DepthImage& out) {
   const std::size_t count =
@@ -80,23 +106,35 @@ void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrin
   out.height_px = k.height_px;
   out.depth_mm.resize(count);
   const double max_theta = config.max_incidence_deg * std::numbers::pi / 180.0;
-  std::size_t index = 0;
-  for (int v = 0; v < k.height_px; ++v) {
-    for (int u = 0; u < k.width_px; ++u, ++index) {
-      const double z = depth_m[index];
-      // Validity on the true depth.
-      if (!(z >= config.min_range_m && z <= config.max_range_m)) {
-        out.depth_mm[index] = 0;
-        continue;
+  const PixelRays rays(k);
+
+  // Rows [row_begin, row_end) with their own random stream.
+  auto convert_rows = [&](int row_begin, int row_end, core::Rng& row_rng) {
+    for (int v = row_begin; v < row_end; ++v) {
+      std::size_t index = static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width_px);
+      for (int u = 0; u < k.width_px; ++u, ++index) {
+        const double z = depth_m[index];
+        // Validity on the true depth.
+        if (!(z >= config.min_range_m && z <= config.max_range_m)) {
+          out.depth_mm[index] = 0;
+          continue;
+        }
+        double mm = 1000.0 * z;
+        if (config.enabled) {
+          const double theta = std::min(
+              IncidenceRad(depth_m.data(), k.width_px, k.height_px, rays, u, v), max_theta);
+          mm += AxialNoiseSigmaMm(z, theta) * row_rng.Normal01();
+        }
+        // Round half up (mm > 0 here), at least 1 mm: 0 means "no return".
+        out.depth_mm[index] =
+            static_cast<std::uint16_t>(std::clamp(std::floor(mm + 0.5), 1.0, 65535.0));
       }
-      double mm = 1000.0 * z;
-      if (config.enabled) {
-        const double theta = std::min(EstimateIncidenceRad(depth_m, k, u, v), max_theta);
-        mm += AxialNoiseSigmaMm(z, theta) * rng.Normal01();
-      }
-      out.depth_mm[index] = static_cast<std::uint16_t>(std::clamp(std::lround(mm), 1L, 65535L));
     }
-  }
+  };
+
+  // (Two threads for the two halves of the image measured slower here: 4.05x against 4.4x
+  // real time for paper_walk on the 2-core machine.)
+  convert_rows(0, k.height_px, rng);
 }
 
 }  // namespace trigait::sim
