@@ -1,0 +1,77 @@
+#include "harness/simulation_run.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace trigait::harness {
+namespace {
+
+Scenario LoadShipped(const std::string& name) {
+  return LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name);
+}
+
+TEST(SimulationRunTest, OptionsOverrideSeedAndDuration) {
+  RunOptions options;
+  options.seed = 99;
+  options.duration_s = 1.5;
+  const Scenario scenario = WithOptions(LoadShipped("ideal.yaml"), options);
+  EXPECT_EQ(scenario.seed, 99u);
+  EXPECT_DOUBLE_EQ(scenario.duration_s, 1.5);
+  EXPECT_EQ(WithOptions(LoadShipped("ideal.yaml"), {}).seed, 1u);
+}
+
+// The ideal rig in-process: every estimate matches the ground truth taken at its time stamp,
+// the timeline is the schedule's, and each cycle renders each sensor's frame once.
+TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
+  RunOptions options;
+  options.duration_s = 2.0;
+  const RunOutput output = RunSimulation(WithOptions(LoadShipped("ideal.yaml"), options));
+  ASSERT_EQ(output.estimates.size(), output.truths_W_m.size());
+  ASSERT_GT(output.estimates.size(), 500u);
+  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
+    const core::Vec3 error = output.estimates[i].p_W_m - output.truths_W_m[i];
+    ASSERT_LT(error.Norm(), 1e-5) << output.estimates[i].method << " at " << i;
+  }
+  EXPECT_DOUBLE_EQ(output.designed_interval_ms, 60.0);
+  ASSERT_EQ(output.sensor_names.size(), 3u);
+  // 2 s of 60 ms cycles (less the start-up sync): one frame per client per cycle at most.
+  EXPECT_LE(output.frames_rendered, 3u * 34u);
+  EXPECT_GT(output.frames_rendered, 3u * 25u);
+  for (const auto& samples : output.sync_error_ms) {
+    ASSERT_FALSE(samples.empty());
+    for (const double error_ms : samples) EXPECT_LT(std::abs(error_ms), 1e-6);
+  }
+}
+
+TEST(SimulationRunTest, SameSeedSameTraceOtherSeedOtherTrace) {
+  RunOptions options;
+  options.duration_s = 1.0;
+  const Scenario walk = LoadShipped("paper_walk.yaml");
+  const RunOutput a = RunSimulation(WithOptions(walk, options));
+  const RunOutput b = RunSimulation(WithOptions(walk, options));
+  options.seed = 2;
+  const RunOutput c = RunSimulation(WithOptions(walk, options));
+  EXPECT_EQ(a.trace_hash, b.trace_hash);
+  EXPECT_EQ(a.events_run, b.events_run);
+  ASSERT_EQ(a.estimates.size(), b.estimates.size());
+  for (std::size_t i = 0; i < a.estimates.size(); ++i) {
+    ASSERT_EQ(a.estimates[i].p_W_m, b.estimates[i].p_W_m) << i;
+  }
+  EXPECT_NE(a.trace_hash, c.trace_hash);
+}
+
+TEST(SimulationRunTest, AnUnbuildableSceneIsAScenarioError) {
+  Scenario scenario = LoadShipped("ideal.yaml");
+  scenario.scene.walk.clip_path = "motion/none.bvh";
+  try {
+    RunSimulation(scenario);
+    FAIL() << "expected a ScenarioError";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.key(), "scene");
+    EXPECT_NE(std::string(e.what()).find("motion/none.bvh"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace trigait::harness
