@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 #include "fusion/error_stats.h"
 
@@ -69,10 +70,13 @@ json BuildResults(const RunOutput& output) {
   results["realtime_factor"] = output.wall_s > 0.0 ? Round(output.simulated_s / output.wall_s, 3) : 0.0;
 
   // Fused positions per joint (trilateration), in the fixed joint order.
+  // Every joint some sensor reported is listed, with 0 when the trilateration never had an
+  // answer for it (so "fused.min" sees it).
   std::map<core::JointId, std::int64_t> fused_counts;
   for (const rig::FusedEstimate& estimate : output.estimates) {
-    if (estimate.method == "trilateration") ++fused_counts[estimate.joint];
+    fused_counts[estimate.joint] += estimate.method == "trilateration" ? 1 : 0;
   }
+  for (const auto& [key, count] : output.failure_counts) fused_counts[std::get<1>(key)] += 0;
   json fused = json::object();
   for (const auto& [joint, count] : fused_counts) fused[std::string(core::JointName(joint))] = count;
   results["fused"] = fused;

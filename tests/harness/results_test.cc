@@ -53,9 +53,20 @@ TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
   estimate.p_W_m = {0.996, 2.0, 0.5};
   output.estimates.push_back(estimate);
   output.truths_W_m.push_back({1.0, 2.0, 0.5});
+  estimate.p_W_m = {1.0, 2.0, 0.5};
+  // A knee seen only by one sensor, and an ankle the trilateration never solved: both are
+  // listed with 0 fused positions.
+  estimate.joint = core::JointId::kKneeLeft;
+  estimate.method = "single_k1";
+  output.estimates.push_back(estimate);
+  output.truths_W_m.push_back({1.0, 2.0, 0.5});
+  output.failure_counts[{"trilateration", core::JointId::kAnkleLeft, "negative_radicand"}] = 5;
   const nlohmann::json results = BuildResults(output);
   EXPECT_DOUBLE_EQ(results["realtime_factor"].get<double>(), 4.0);
   EXPECT_EQ(results["fused"]["hip_left"].get<int>(), 2);
+  EXPECT_EQ(results["fused"]["knee_left"].get<int>(), 0);
+  EXPECT_EQ(results["fused"]["ankle_left"].get<int>(), 0);
+  EXPECT_EQ(results["fusion_failures"]["trilateration"]["ankle_left"]["negative_radicand"].get<int>(), 5);
   const auto& hip = results["accuracy"]["trilateration"]["per_joint"]["hip_left"];
   EXPECT_NEAR(hip["rmse_mm"].get<double>(), std::sqrt(12.5), 1e-3);
   EXPECT_NEAR(hip["bias_mm"][0].get<double>(), -0.5, 1e-3);
