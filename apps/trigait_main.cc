@@ -130,6 +130,7 @@ int main(int argc, char** argv) {
     }
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
+      trigait::harness::BuildWorld(scenario);  // the scene too: clip, line, script
       std::cout << scenario_path << ": ok (" << scenario.name << ", " << scenario.sensors.size()
                 << " sensors, " << scenario.checks.size() << " checks)\n";
       return kExitPass;

@@ -10,6 +10,7 @@
 #include "core/os/steady_clock.h"
 #include "core/os/udp_transport.h"
 #include "harness/results.h"
+#include "harness/simulation_run.h"
 #include "rig/client.h"
 #include "rig/server.h"
 #include "sim/depth_renderer.h"
@@ -103,7 +104,8 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
 
   // The simulated Kinect, rendered in real time on this process's clock.
   ProcessClock world_clock(clock);
-  sim::World world(scenario.scene);
+  const std::unique_ptr<sim::World> world_storage = BuildWorld(scenario);
+  sim::World& world = *world_storage;
   sim::DepthRenderer renderer(world, setup.placement.intrinsics.width_px,
                               setup.placement.intrinsics.height_px);
   sim::SimulatedSensor sensor(world, renderer, setup.placement, setup.device, scenario.depth_noise,

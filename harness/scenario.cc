@@ -31,6 +31,13 @@ class MapReader {
   MapReader(const YAML::Node& node, std::string path, const std::string& file)
       : node_(node), path_(std::move(path)), file_(file) {
     if (!node_.IsMap()) Fail(path_, node_, "expected a mapping of keys");
+    // A key given twice is an error (YAML forbids it; the parser would keep one silently).
+    std::set<std::string> seen;
+    for (const auto& entry : node_) {
+      if (!seen.insert(entry.first.Scalar()).second) {
+        Fail(KeyPath(entry.first.Scalar()), entry.first, "given twice");
+      }
+    }
   }
 
   int Line(const YAML::Node& node) const { return node.Mark().line + 1; }
@@ -375,7 +382,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source_n
   }
 
   // The simulated world.
-  if (auto scene = top.Child("scene")) ReadScene(*scene, scenario.scene);
+  if (auto scene = top.Child("scene")) {
+    scenario.scene_line = scene->Line(scene->node());
+    ReadScene(*scene, scenario.scene);
+  }
   if (auto model = top.Child("sensor_model")) {
     model->Read("depth_noise", scenario.depth_noise.enabled);
     const int tracker = model->ReadChoice("tracker", {"occlusion", "ideal"});

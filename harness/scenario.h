@@ -58,6 +58,7 @@ struct Scenario {
   rig::MeasurementConfig measurement;
 
   sim::SceneConfig scene;
+  int scene_line = 0;  ///< where `scene` is in the file (1-based; 0 if absent), for messages
   sim::DepthNoiseConfig depth_noise;
   sim::TrackerConfig tracker;
 

@@ -25,6 +25,15 @@ Scenario WithOptions(Scenario scenario, const RunOptions& options) {
   return scenario;
 }
 
+std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario) {
+  // The scene is input: what stops it from being built is the scenario's error.
+  try {
+    return std::make_unique<sim::World>(scenario.scene);
+  } catch (const std::exception& e) {
+    throw ScenarioError(scenario.source_path, scenario.scene_line, "scene", e.what());
+  }
+}
+
 RunOutput RunSimulation(const Scenario& scenario) {
   const auto wall_start = std::chrono::steady_clock::now();
   RunOutput output;
@@ -32,15 +41,8 @@ RunOutput RunSimulation(const Scenario& scenario) {
   output.seed = scenario.seed;
   const int sensor_count = static_cast<int>(scenario.sensors.size());
 
-  // The simulated world and one renderer shared by every sensor. The scene is input: what
-  // stops it from being built (a missing clip, a line too short for the script) is reported
-  // as a scenario error.
-  std::unique_ptr<sim::World> world_storage;
-  try {
-    world_storage = std::make_unique<sim::World>(scenario.scene);
-  } catch (const std::exception& e) {
-    throw ScenarioError(scenario.source_path, 0, "scene", e.what());
-  }
+  // The simulated world and one renderer shared by every sensor.
+  std::unique_ptr<sim::World> world_storage = BuildWorld(scenario);
   sim::World& world = *world_storage;
   sim::DepthRenderer renderer(world, scenario.sensors[0].placement.intrinsics.width_px,
                               scenario.sensors[0].placement.intrinsics.height_px);

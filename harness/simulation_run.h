@@ -3,6 +3,7 @@
 // wired to the simulated world (sim/) and the simulated network and clocks (netsim/).
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,6 +53,11 @@ struct RunOutput {
   /// A hash over the simulator's event trace: equal for equal seeds.
   std::uint64_t trace_hash = 0;
 };
+
+/// Builds the scenario's simulated world (the mannequin and its motion, or the board). What
+/// stops it (a missing clip, a line too short for the script) is a ScenarioError with key
+/// "scene".
+std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario);
 
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a
 /// message naming the problem) when the world cannot be built, e.g. a missing motion clip.

@@ -102,6 +102,12 @@ TEST(ScenarioTest, MissingPiecesAreErrors) {
             std::string::npos);
 }
 
+TEST(ScenarioTest, AKeyGivenTwiceIsAnError) {
+  const std::string error = ErrorOf(std::string(kRig) + "seed: 3\nseed: 4\n");
+  EXPECT_NE(error.find("'seed': given twice"), std::string::npos) << error;
+  EXPECT_NE(error.find("test.yaml:7:"), std::string::npos) << error;
+}
+
 TEST(ScenarioTest, MalformedYamlNamesTheLine) {
   const std::string error = ErrorOf("name: x\nrig: [\n");
   EXPECT_NE(error.find("not valid YAML"), std::string::npos) << error;
