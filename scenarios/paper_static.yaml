@@ -34,6 +34,14 @@ sensor_model:
   depth_noise: true
   tracker: occlusion
 
+# Accuracy bounds are regression guards: the values measured when they were set (seed 1) plus
+# about a quarter (single sensors 5.0-5.2 mm, trilateration 54.4 mm: the board's two faces are
+# 5 mm in front of its centre, and z = sqrt(r1^2 - x^2 - y^2) multiplies a range error by
+# r / z = 10 at 0.41 m above the sensor plane).
 checks:
   - {name: fused positions, metric: fused.target, min: 150}
+  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 6.5}
+  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 6.5}
+  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 6.5}
+  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 68}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}

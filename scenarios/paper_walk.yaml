@@ -63,8 +63,16 @@ sensor_model:
   depth_noise: true
   tracker: occlusion
 
+# The first check is the paper's session size; the paper's method cannot meet it here (the hips
+# are never trilaterated: docs/geometry.md). The accuracy bounds are regression guards: the
+# values measured when they were set (seed 1) plus about a quarter (single sensors 118-123 mm,
+# trilateration 247 mm).
 checks:
   - {name: fused positions per joint, metric: fused.min, min: 1000}
+  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 155}
+  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 150}
+  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 150}
+  - {name: trilateration (knees and ankles), metric: accuracy.trilateration.rmse_mm, max: 310}
   - {name: frames within 1 ms of the schedule, metric: timing.within_1ms_pct, min: 95.0}
   - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.5}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}
