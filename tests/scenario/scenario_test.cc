@@ -185,6 +185,19 @@ TEST(ScenarioTest, LiveServerAndClientsOverLoopback) {
   EXPECT_FALSE(results.contains("accuracy"));
 }
 
+TEST(ScenarioTest, CheckValidatesWithoutRunning) {
+  for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
+    const CommandResult ok = RunTrigait("check " + Scenario(name));
+    EXPECT_EQ(ok.exit_status, 0) << ok.output;
+    EXPECT_NE(ok.output.find(": ok ("), std::string::npos) << ok.output;
+  }
+  // The scene is checked too: a missing clip is found without a run.
+  const CommandResult bad =
+      RunTrigait("check " + std::string(TRIGAIT_SOURCE_DIR) + "/tests/scenario/bad/missing_clip.yaml");
+  EXPECT_EQ(bad.exit_status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("missing_clip.yaml:9: 'scene'"), std::string::npos) << bad.output;
+}
+
 TEST(ScenarioTest, MissingScenarioFileExitsTwo) {
   const CommandResult run = RunTrigait("run /nonexistent/walk.yaml --out " + OutDir("missing"));
   EXPECT_EQ(run.exit_status, 2) << run.output;
