@@ -32,13 +32,24 @@ std::optional<trigait::core::Endpoint> EndpointOption(const std::string& option,
   return endpoint;
 }
 
+// Creates the output folder before any work, so a bad --out fails at once (exit 2) instead
+// of after a long run.
+void PrepareOutputDir(const std::string& dir) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error || !std::filesystem::is_directory(dir)) {
+    throw CLI::ValidationError("--out", "cannot create the folder '" + dir + "'" +
+                                            (error ? ": " + error.message() : ""));
+  }
+}
+
 // `trigait run`: the whole rig against the simulated world and network.
 int Run(const std::string& scenario_path, std::string out_dir,
         const trigait::harness::RunOptions& options) {
   const Scenario scenario =
       trigait::harness::WithOptions(trigait::harness::LoadScenario(scenario_path), options);
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
-  std::filesystem::create_directories(out_dir);
+  PrepareOutputDir(out_dir);
 
   const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario);
   nlohmann::json results = trigait::harness::BuildResults(output);
@@ -137,6 +148,7 @@ int main(int argc, char** argv) {
     }
     const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
     if (*server) {
+      PrepareOutputDir(out_dir);
       trigait::harness::LiveServerOptions options;
       options.out_dir = out_dir;
       options.duration_s = duration_s;

@@ -204,6 +204,16 @@ TEST(ScenarioTest, MissingScenarioFileExitsTwo) {
   EXPECT_NE(run.output.find("/nonexistent/walk.yaml"), std::string::npos) << run.output;
 }
 
+TEST(ScenarioTest, AnUnusableOutputFolderExitsTwoBeforeRunning) {
+  const std::string file = std::string(TRIGAIT_TEST_OUT) + "/a_file";
+  std::filesystem::create_directories(TRIGAIT_TEST_OUT);
+  std::ofstream(file) << "x";
+  const CommandResult run = RunTrigait("run " + Scenario("paper_walk.yaml") + " --out " + file + "/sub");
+  EXPECT_EQ(run.exit_status, 2) << run.output;
+  EXPECT_NE(run.output.find("--out"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("real-time factor"), std::string::npos) << "it ran anyway";
+}
+
 TEST(ScenarioTest, BadOptionExitsTwo) {
   const CommandResult run = RunTrigait("run " + Scenario("ideal.yaml") + " --duration -5");
   EXPECT_EQ(run.exit_status, 2) << run.output;
