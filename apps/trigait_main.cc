@@ -53,6 +53,7 @@ int Run(const std::string& scenario_path, std::string out_dir,
 
   const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario);
   nlohmann::json results = trigait::harness::BuildResults(output);
+  trigait::harness::AddReference(scenario.reference, results);
   const auto outcomes = trigait::harness::EvaluateChecks(scenario.checks, results);
 
   // results.json first: it is the contract; then the tables.

@@ -183,6 +183,14 @@ bool LookUpMetric(const json& results, const std::string& metric, double& value)
       node = &(*node)[key];
       continue;
     }
+    // An index into a list ("bias_mm.0" is the x component).
+    if (node->is_array() && !key.empty() &&
+        key.find_first_not_of("0123456789") == std::string::npos && key.size() < 6) {
+      const std::size_t index = std::stoul(key);
+      if (index >= node->size()) return false;
+      node = &(*node)[index];
+      continue;
+    }
     // An aggregate over an object of numbers.
     if (last && node->is_object() && !node->empty() && (key == "min" || key == "max")) {
       bool first = true;
@@ -219,6 +227,19 @@ std::vector<CheckOutcome> EvaluateChecks(const std::vector<Check>& checks, json&
   }
   results["checks"] = list;
   return outcomes;
+}
+
+void AddReference(const std::vector<std::pair<std::string, double>>& reference,
+                  json& results) {
+  if (reference.empty()) return;
+  json list = json::array();
+  for (const auto& [metric, figure] : reference) {
+    double measured = 0.0;
+    const bool found = LookUpMetric(results, metric, measured);
+    list.push_back({{"metric", metric}, {"reference", figure},
+                    {"measured", found ? json(measured) : json(nullptr)}});
+  }
+  results["reference"] = list;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {
@@ -342,8 +363,7 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
   // Timing, next to the paper's figures.
   const json& timing = results["timing"];
   std::snprintf(line, sizeof line,
-                "timing: %lld frames, %.2f %% within 1 ms of the %.0f ms design, max error %.3f ms"
-                " (paper: 98.37 %%, max 8 ms)\n",
+                "timing: %lld frames, %.2f %% within 1 ms of the %.0f ms design, max error %.3f ms\n",
                 static_cast<long long>(timing["frames"].get<std::int64_t>()),
                 timing["within_1ms_pct"].get<double>(), timing["designed_interval_ms"].get<double>(),
                 timing["max_error_ms"].get<double>());
@@ -372,6 +392,21 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
       out << ")";
     }
     out << "\n";
+  }
+
+  // The reference figures (the paper's), next to what this run measured.
+  if (results.contains("reference")) {
+    out << "\ncompared with the reference (the paper):\n";
+    std::snprintf(line, sizeof line, "  %-54s %10s %10s\n", "metric", "measured", "reference");
+    out << line;
+    for (const auto& entry : results["reference"]) {
+      const std::string measured =
+          entry["measured"].is_null() ? "-" : Format(Round(entry["measured"].get<double>(), 3));
+      std::snprintf(line, sizeof line, "  %-54s %10s %10s\n",
+                    entry["metric"].get<std::string>().c_str(), measured.c_str(),
+                    Format(entry["reference"].get<double>()).c_str());
+      out << line;
+    }
   }
 
   // Checks.

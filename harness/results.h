@@ -22,12 +22,18 @@ struct CheckOutcome {
 /// Builds results.json (without "checks", which EvaluateChecks adds).
 nlohmann::json BuildResults(const RunOutput& output);
 
-/// Looks `metric` up in `results` ("a.b.c"; a last part "min" or "max" over an object of
-/// numbers gives its smallest or largest member, e.g. "fused.min"). False if absent.
+/// Looks `metric` up in `results` ("a.b.c"; a number indexes a list, "std_mm.0" is x; a last
+/// part "min" or "max" over an object of numbers gives its smallest or largest member, e.g.
+/// "fused.min"). False if absent.
 bool LookUpMetric(const nlohmann::json& results, const std::string& metric, double& value);
 
 /// Evaluates every check against `results` and appends them as results["checks"].
 std::vector<CheckOutcome> EvaluateChecks(const std::vector<Check>& checks, nlohmann::json& results);
+
+/// Adds results["reference"]: for each (metric, figure) the figure and the measured value
+/// (null when the results do not have the metric).
+void AddReference(const std::vector<std::pair<std::string, double>>& reference,
+                  nlohmann::json& results);
 
 /// Writes `text` to `path` atomically (temporary file, then rename). Throws std::runtime_error
 /// naming the path on failure.

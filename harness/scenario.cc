@@ -395,6 +395,15 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source_n
   }
 
   ReadChecks(top, scenario.checks);
+  if (auto reference = top.Child("reference")) {
+    for (const auto& entry : reference->node()) {
+      const std::string metric = entry.first.Scalar();
+      double value = 0.0;
+      reference->ReadNumber(metric, value, -1e12, 1e12);
+      scenario.reference.emplace_back(metric, value);
+    }
+    reference->RejectUnknown();
+  }
   top.RejectUnknown();
   return scenario;
 }

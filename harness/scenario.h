@@ -64,6 +64,10 @@ struct Scenario {
 
   std::vector<Check> checks;
 
+  /// Figures the experiment is compared with (the paper's), by metric path into results.json
+  /// ("accuracy.trilateration.rmse_mm" -> 12.20); printed next to the measured values.
+  std::vector<std::pair<std::string, double>> reference;
+
   /// The rig geometry the server is calibrated with.
   rig::RigGeometry Geometry() const;
 };

@@ -34,6 +34,13 @@ sensor_model:
   depth_noise: true
   tracker: occlusion
 
+# The paper's Table II, printed next to this run's figures.
+reference:
+  accuracy.single_k1.rmse_mm: 18.88
+  accuracy.single_k2.rmse_mm: 17.73
+  accuracy.single_k3.rmse_mm: 22.74
+  accuracy.trilateration.rmse_mm: 12.20
+
 # Accuracy bounds are regression guards: the values measured when they were set (seed 1) plus
 # about a quarter (single sensors 5.0-5.2 mm, trilateration 54.4 mm: the board's two faces are
 # 5 mm in front of its centre, and z = sqrt(r1^2 - x^2 - y^2) multiplies a range error by

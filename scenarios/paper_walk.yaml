@@ -63,6 +63,33 @@ sensor_model:
   depth_noise: true
   tracker: occlusion
 
+# The paper's figures, printed next to this run's: the timing table, and Table III's standard
+# deviations of the difference to the inertial reference per joint and axis (cm there, mm
+# here; x is the walking direction in both). (The paper's trial was stepping in place.)
+reference:
+  timing.within_1ms_pct: 98.37
+  timing.per_sensor.k1.max_error_ms: 8
+  timing.per_sensor.k2.max_error_ms: 1
+  timing.per_sensor.k3.max_error_ms: 4
+  accuracy.trilateration.per_joint.hip_right.std_mm.0: 52.6
+  accuracy.trilateration.per_joint.hip_right.std_mm.1: 12.8
+  accuracy.trilateration.per_joint.hip_right.std_mm.2: 18.7
+  accuracy.trilateration.per_joint.knee_right.std_mm.0: 44.8
+  accuracy.trilateration.per_joint.knee_right.std_mm.1: 11.6
+  accuracy.trilateration.per_joint.knee_right.std_mm.2: 11.9
+  accuracy.trilateration.per_joint.ankle_right.std_mm.0: 35.8
+  accuracy.trilateration.per_joint.ankle_right.std_mm.1: 23.3
+  accuracy.trilateration.per_joint.ankle_right.std_mm.2: 34.0
+  accuracy.trilateration.per_joint.hip_left.std_mm.0: 41.2
+  accuracy.trilateration.per_joint.hip_left.std_mm.1: 18.7
+  accuracy.trilateration.per_joint.hip_left.std_mm.2: 38.9
+  accuracy.trilateration.per_joint.knee_left.std_mm.0: 69.0
+  accuracy.trilateration.per_joint.knee_left.std_mm.1: 26.0
+  accuracy.trilateration.per_joint.knee_left.std_mm.2: 43.7
+  accuracy.trilateration.per_joint.ankle_left.std_mm.0: 58.1
+  accuracy.trilateration.per_joint.ankle_left.std_mm.1: 22.7
+  accuracy.trilateration.per_joint.ankle_left.std_mm.2: 42.4
+
 # The first check is the paper's session size; the paper's method cannot meet it here (the hips
 # are never trilaterated: docs/geometry.md). The accuracy bounds are regression guards: the
 # values measured when they were set (seed 1) plus about a quarter (single sensors 118-123 mm,

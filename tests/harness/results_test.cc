@@ -19,6 +19,11 @@ TEST(ResultsTest, LookUpMetricWalksDottedPaths) {
   EXPECT_FALSE(LookUpMetric(results, "fused.elbow", value));
   EXPECT_FALSE(LookUpMetric(results, "scenario", value));  // not a number
   EXPECT_FALSE(LookUpMetric(results, "timing.min", value));  // members are not numbers
+  const nlohmann::json with_list = {{"std_mm", {1.5, 2.5, 3.5}}};
+  ASSERT_TRUE(LookUpMetric(with_list, "std_mm.2", value));
+  EXPECT_DOUBLE_EQ(value, 3.5);
+  EXPECT_FALSE(LookUpMetric(with_list, "std_mm.3", value));
+  EXPECT_FALSE(LookUpMetric(with_list, "std_mm.x", value));
 }
 
 TEST(ResultsTest, ChecksPassFailAndMissing) {
@@ -34,6 +39,25 @@ TEST(ResultsTest, ChecksPassFailAndMissing) {
   EXPECT_EQ(results["checks"].size(), 3u);
   EXPECT_EQ(results["checks"][0]["limit"].get<double>(), 0.0);
   EXPECT_TRUE(results["checks"][2]["value"].is_null());
+}
+
+TEST(ResultsTest, ReferenceFiguresStandNextToTheMeasuredOnes) {
+  nlohmann::json results = {{"accuracy", {{"trilateration", {{"rmse_mm", 14.5}}}}}};
+  AddReference({{"accuracy.trilateration.rmse_mm", 12.2}, {"accuracy.single_k9.rmse_mm", 18.0}},
+               results);
+  ASSERT_EQ(results["reference"].size(), 2u);
+  EXPECT_DOUBLE_EQ(results["reference"][0]["measured"].get<double>(), 14.5);
+  EXPECT_DOUBLE_EQ(results["reference"][0]["reference"].get<double>(), 12.2);
+  EXPECT_TRUE(results["reference"][1]["measured"].is_null());
+  const std::string summary = SummaryTable(
+      {{"fused", nlohmann::json::object()},
+       {"timing", {{"frames", 0}, {"within_1ms_pct", 0.0}, {"designed_interval_ms", 60.0},
+                   {"max_error_ms", 0.0}, {"per_sensor", nlohmann::json::object()},
+                   {"sync_error_ms", {{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}}}}},
+       {"reference", results["reference"]}},
+      {});
+  EXPECT_NE(summary.find("accuracy.trilateration.rmse_mm"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("12.2"), std::string::npos) << summary;
 }
 
 TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
