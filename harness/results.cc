@@ -70,9 +70,10 @@ json BuildResults(const RunOutput& output) {
   results["realtime_factor"] = output.wall_s > 0.0 ? Round(output.simulated_s / output.wall_s, 3) : 0.0;
 
   // Fused positions per joint (trilateration), in the fixed joint order.
-  // Every joint some sensor reported is listed, with 0 when the trilateration never had an
-  // answer for it (so "fused.min" sees it).
+  // Every joint of the world, and every joint some sensor reported, is listed, with 0 when the
+  // trilateration never had an answer for it (so "fused.min" sees it).
   std::map<core::JointId, std::int64_t> fused_counts;
+  for (const core::JointId joint : output.tracked_joints) fused_counts[joint] = 0;
   for (const rig::FusedEstimate& estimate : output.estimates) {
     fused_counts[estimate.joint] += estimate.method == "trilateration" ? 1 : 0;
   }
@@ -153,6 +154,21 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_duplicate", s.rejected_duplicate},
                        {"rejected_stale", s.rejected_stale},
                        {"fusion_failures", s.fusion_failures}};
+  // Each client's counters.
+  json clients = json::object();
+  for (std::size_t i = 0; i < output.client_stats.size() && i < output.sensor_names.size(); ++i) {
+    const rig::RigClient::Stats& c = output.client_stats[i];
+    clients[output.sensor_names[i]] = {{"sent", c.sent},
+                                       {"frames_missing", c.frames_missing},
+                                       {"late_skipped", c.late_skipped},
+                                       {"send_failures", c.send_failures},
+                                       {"sync_requests", c.sync_requests},
+                                       {"sync_responses", c.sync_responses},
+                                       {"sync_samples_rejected", c.sync_samples_rejected},
+                                       {"rejected", c.rejected}};
+  }
+  results["clients"] = clients;
+
   // Why estimates were not made, per method, joint and reason.
   json failures = json::object();
   for (const auto& [key, count] : output.failure_counts) {

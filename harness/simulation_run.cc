@@ -44,6 +44,7 @@ RunOutput RunSimulation(const Scenario& scenario) {
   // The simulated world and one renderer shared by every sensor.
   std::unique_ptr<sim::World> world_storage = BuildWorld(scenario);
   sim::World& world = *world_storage;
+  output.tracked_joints = world.tracked_points();
   sim::DepthRenderer renderer(world, scenario.sensors[0].placement.intrinsics.width_px,
                               scenario.sensors[0].placement.intrinsics.height_px);
 
@@ -114,7 +115,10 @@ RunOutput RunSimulation(const Scenario& scenario) {
 
   const core::TimeNs end_ns = core::SecondsToNs(scenario.duration_s);
   simulator.RunUntil(end_ns);
-  for (auto& client : clients) client->Stop();
+  for (auto& client : clients) {
+    client->Stop();
+    output.client_stats.push_back(client->stats());
+  }
 
   // Collect what the rig produced, and the ground truth at each estimate's time: the estimate
   // says "this point was here at time T on the server's clock", so the truth is taken at the

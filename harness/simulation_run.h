@@ -8,8 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "core/joint.h"
 #include "core/vec3.h"
 #include "harness/scenario.h"
+#include "rig/client.h"
 #include "rig/server.h"
 
 namespace trigait::harness {
@@ -30,6 +32,8 @@ struct RunOutput {
   double simulated_s = 0.0;
   double wall_s = 0.0;
   std::vector<std::string> sensor_names;
+  /// The points the world has (in "fused" even when never fused); empty in live runs.
+  std::vector<core::JointId> tracked_joints;
   /// The designed interval between two datagrams of one client (the schedule's cycle), ms.
   double designed_interval_ms = 0.0;
 
@@ -45,6 +49,8 @@ struct RunOutput {
   std::vector<std::vector<double>> sync_sample_time_s;
 
   rig::RigServer::Stats server_stats;
+  /// Each client's counters, in sensor order (empty in live server runs).
+  std::vector<rig::RigClient::Stats> client_stats;
   /// Why estimates were not made: (method, joint, reason) -> count.
   std::map<rig::RigServer::FailureKey, std::uint64_t> failure_counts;
   std::uint64_t rejected_datagrams = 0;
