@@ -338,6 +338,17 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source_n
     scenario.sensors.push_back(ReadSensor(sensor));
   }
   rig_map->RejectUnknown();
+  // One renderer serves every simulated sensor: their images must be the same size.
+  for (std::size_t i = 1; i < scenario.sensors.size(); ++i) {
+    const core::CameraIntrinsics& a = scenario.sensors[0].placement.intrinsics;
+    const core::CameraIntrinsics& b = scenario.sensors[i].placement.intrinsics;
+    if (a.width_px != b.width_px || a.height_px != b.height_px) {
+      throw ScenarioError(source_name, rig_map->Line(sensor_list[i]),
+                          "rig.sensors[" + std::to_string(i) + "].intrinsics",
+                          "every sensor's image must have the size of the first one's (" +
+                              std::to_string(a.width_px) + "x" + std::to_string(a.height_px) + ")");
+    }
+  }
   if (const std::string problem = rig::CheckGeometry(scenario.Geometry()); !problem.empty()) {
     throw ScenarioError(source_name, rig_map->Line(sensor_list), "rig.sensors",
                         "impossible rig geometry: " + problem);

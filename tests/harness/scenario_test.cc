@@ -92,6 +92,14 @@ TEST(ScenarioTest, ImpossibleGeometriesAreErrors) {
             std::string::npos);
 }
 
+TEST(ScenarioTest, ImageSizesMustAgree) {
+  const std::string error = ErrorOf(
+      "rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+      "    - {name: b, position_m: [4, 0, 1], intrinsics: {width_px: 640}}\n"
+      "    - {name: c, position_m: [2, 4, 1]}\n");
+  EXPECT_NE(error.find("test.yaml:4: 'rig.sensors[1].intrinsics'"), std::string::npos) << error;
+}
+
 TEST(ScenarioTest, MissingPiecesAreErrors) {
   EXPECT_NE(ErrorOf("name: x\n").find("'rig': missing"), std::string::npos);
   EXPECT_NE(ErrorOf("").find("empty"), std::string::npos);
