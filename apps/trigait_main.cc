@@ -2,7 +2,6 @@
 // Exit status: 0 all checks pass, 1 a check failed, 2 bad input (file, key, option), 3 an
 // internal error.
 #include <CLI/CLI.hpp>
-
 #include <filesystem>
 #include <iostream>
 
@@ -38,8 +37,8 @@ void PrepareOutputDir(const std::string& dir) {
   std::error_code error;
   std::filesystem::create_directories(dir, error);
   if (error || !std::filesystem::is_directory(dir)) {
-    throw CLI::ValidationError("--out", "cannot create the folder '" + dir + "'" +
-                                            (error ? ": " + error.message() : ""));
+    throw CLI::ValidationError(
+        "--out", "cannot create the folder '" + dir + "'" + (error ? ": " + error.message() : ""));
   }
 }
 
@@ -60,10 +59,12 @@ int Run(const std::string& scenario_path, std::string out_dir,
   trigait::harness::WriteFileAtomically(out_dir + "/results.json", results.dump(2) + "\n");
   trigait::harness::WriteFileAtomically(out_dir + "/trajectories.csv",
                                         trigait::harness::TrajectoriesCsv(output));
-  trigait::harness::WriteFileAtomically(out_dir + "/timing.csv", trigait::harness::TimingCsv(output));
+  trigait::harness::WriteFileAtomically(out_dir + "/timing.csv",
+                                        trigait::harness::TimingCsv(output));
   trigait::harness::WriteFileAtomically(out_dir + "/sync.csv", trigait::harness::SyncCsv(output));
   std::cout << trigait::harness::SummaryTable(results, outcomes);
-  std::cout << "\nresults: " << out_dir << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
+  std::cout << "\nresults: " << out_dir
+            << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
 
   // A check naming a metric that does not exist is a scenario error; a failed check is 1.
   int status = kExitPass;
@@ -106,7 +107,8 @@ int main(int argc, char** argv) {
   CLI::App* server = app.add_subcommand("server", "Run the rig's server over real UDP");
   server->add_option("--scenario", scenario_path, "Scenario file (YAML)")->required();
   server->add_option("--out", out_dir, "Output folder")->required();
-  server->add_option("--duration", duration_s, "How long to run, s")->required()
+  server->add_option("--duration", duration_s, "How long to run, s")
+      ->required()
       ->check(CLI::Range(0.1, 86400.0));
   server->add_option("--listen", listen_text, "Address:port to listen on (default: scenario)");
 
@@ -116,7 +118,8 @@ int main(int argc, char** argv) {
   std::string bind_text;
   CLI::App* client = app.add_subcommand("client", "Run one sensor's client over real UDP");
   client->add_option("--scenario", scenario_path, "Scenario file (YAML)")->required();
-  client->add_option("--sensor", sensor_name, "Sensor name from the scenario (k1, ...)")->required();
+  client->add_option("--sensor", sensor_name, "Sensor name from the scenario (k1, ...)")
+      ->required();
   client->add_option("--server", server_text, "Server address:port (default: scenario)");
   client->add_option("--bind", bind_text, "Own address:port (default: scenario)");
   CLI::Option* client_duration = client->add_option("--duration", duration_s, "Stop after S s")

@@ -36,8 +36,8 @@ void BM_SetTime(benchmark::State& state) {
     world.SetTime(t += 33'333'333);
     benchmark::DoNotOptimize(world.data());
   }
-  state.counters["poses/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                 benchmark::Counter::kIsRate);
+  state.counters["poses/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SetTime);
 
@@ -53,8 +53,8 @@ void BM_RenderDepth(benchmark::State& state) {
     renderer.Render(world, sensor, depth);
     benchmark::DoNotOptimize(depth.data());
   }
-  state.counters["renders/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                   benchmark::Counter::kIsRate);
+  state.counters["renders/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RenderDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -91,8 +91,8 @@ void BM_SensorFrame(benchmark::State& state) {
     clock.now_ns += 33'333'334;
     benchmark::DoNotOptimize(sensor.NewestFrameReceivedBy(clock.now_ns));
   }
-  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                  benchmark::Counter::kIsRate);
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SensorFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -20,9 +20,9 @@ enum class JointId : std::uint8_t {
 inline constexpr int kJointCount = 7;
 
 /// The six gait joints, in output order.
-inline constexpr std::array<JointId, 6> kGaitJoints = {
-    JointId::kHipLeft,  JointId::kHipRight,  JointId::kKneeLeft,
-    JointId::kKneeRight, JointId::kAnkleLeft, JointId::kAnkleRight};
+inline constexpr std::array<JointId, 6> kGaitJoints = {JointId::kHipLeft,   JointId::kHipRight,
+                                                       JointId::kKneeLeft,  JointId::kKneeRight,
+                                                       JointId::kAnkleLeft, JointId::kAnkleRight};
 
 /// The name used in files and results: "hip_left", ..., "target".
 std::string_view JointName(JointId joint);

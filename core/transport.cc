@@ -14,8 +14,8 @@ std::optional<Endpoint> Endpoint::Parse(std::string_view text, bool allow_any_po
   unsigned port = 0;
   const auto [end, error] =
       std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
-  if (error != std::errc() || end != port_text.data() + port_text.size() || (port == 0 && !allow_any_port) ||
-      port > 65535) {
+  if (error != std::errc() || end != port_text.data() + port_text.size() ||
+      (port == 0 && !allow_any_port) || port > 65535) {
     return std::nullopt;
   }
   return Endpoint{std::string(text.substr(0, colon)), static_cast<std::uint16_t>(port)};

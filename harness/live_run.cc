@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "core/os/poll_event_loop.h"
@@ -58,9 +57,10 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   output.seed = scenario.seed;
   output.simulated_s = core::NsToSeconds(clock.NowNs() - start_ns);
   output.wall_s = output.simulated_s;
-  for (const SensorSetup& sensor : scenario.sensors) output.sensor_names.push_back(sensor.placement.name);
-  output.designed_interval_ms = core::NsToMs(rig::Schedule(scenario.schedule,
-      static_cast<int>(scenario.sensors.size())).cycle_ns());
+  for (const SensorSetup& sensor : scenario.sensors)
+    output.sensor_names.push_back(sensor.placement.name);
+  output.designed_interval_ms = core::NsToMs(
+      rig::Schedule(scenario.schedule, static_cast<int>(scenario.sensors.size())).cycle_ns());
   output.estimates = server.estimates();
   output.receptions = server.receptions();
   output.server_stats = server.stats();

@@ -23,8 +23,8 @@ double Round(double value, int decimals) {
 }
 
 json VectorMm(const Eigen::Vector3d& v_m) {
-  return json::array({Round(v_m.x() * 1000.0, 3), Round(v_m.y() * 1000.0, 3),
-                      Round(v_m.z() * 1000.0, 3)});
+  return json::array(
+      {Round(v_m.x() * 1000.0, 3), Round(v_m.y() * 1000.0, 3), Round(v_m.z() * 1000.0, 3)});
 }
 
 std::string Format(double value) {
@@ -52,7 +52,8 @@ json TimingFigures(const std::vector<const rig::ReceptionRecord*>& records) {
   json figures;
   figures["frames"] = frames;
   figures["within_1ms_pct"] =
-      frames == 0 ? 0.0 : Round(100.0 * static_cast<double>(within_1ms) / static_cast<double>(frames), 3);
+      frames == 0 ? 0.0
+                  : Round(100.0 * static_cast<double>(within_1ms) / static_cast<double>(frames), 3);
   figures["max_error_ms"] = Round(max_error_ms, 4);
   figures["mean_abs_error_ms"] =
       frames == 0 ? 0.0 : Round(sum_abs_error_ms / static_cast<double>(frames), 4);
@@ -67,7 +68,8 @@ json BuildResults(const RunOutput& output) {
   results["seed"] = output.seed;
   results["simulated_s"] = Round(output.simulated_s, 6);
   results["wall_s"] = Round(output.wall_s, 3);
-  results["realtime_factor"] = output.wall_s > 0.0 ? Round(output.simulated_s / output.wall_s, 3) : 0.0;
+  results["realtime_factor"] =
+      output.wall_s > 0.0 ? Round(output.simulated_s / output.wall_s, 3) : 0.0;
 
   // Fused positions per joint (trilateration), in the fixed joint order.
   // Every joint of the world, and every joint some sensor reported, is listed, with 0 when the
@@ -79,7 +81,8 @@ json BuildResults(const RunOutput& output) {
   }
   for (const auto& [key, count] : output.failure_counts) fused_counts[std::get<1>(key)] += 0;
   json fused = json::object();
-  for (const auto& [joint, count] : fused_counts) fused[std::string(core::JointName(joint))] = count;
+  for (const auto& [joint, count] : fused_counts)
+    fused[std::string(core::JointName(joint))] = count;
   results["fused"] = fused;
 
   // Accuracy against ground truth, per method and joint.
@@ -123,25 +126,32 @@ json BuildResults(const RunOutput& output) {
   json timing = TimingFigures(all_records);
   timing["designed_interval_ms"] = Round(output.designed_interval_ms, 6);
   json per_sensor = json::object();
-  for (const std::string& name : output.sensor_names) per_sensor[name] = TimingFigures(by_sensor[name]);
+  for (const std::string& name : output.sensor_names)
+    per_sensor[name] = TimingFigures(by_sensor[name]);
   timing["per_sensor"] = per_sensor;
   std::vector<double> abs_sync_ms;
   json sync_per_sensor = json::object();
   for (std::size_t i = 0; i < output.sync_error_ms.size(); ++i) {
     std::vector<double> sensor_abs_ms;
-    for (const double error_ms : output.sync_error_ms[i]) sensor_abs_ms.push_back(std::abs(error_ms));
+    for (const double error_ms : output.sync_error_ms[i])
+      sensor_abs_ms.push_back(std::abs(error_ms));
     abs_sync_ms.insert(abs_sync_ms.end(), sensor_abs_ms.begin(), sensor_abs_ms.end());
     if (i < output.sensor_names.size()) {
       sync_per_sensor[output.sensor_names[i]] = {
           {"p50", Round(fusion::Percentile(sensor_abs_ms, 50.0), 6)},
-          {"max", Round(sensor_abs_ms.empty() ? 0.0 : *std::max_element(sensor_abs_ms.begin(), sensor_abs_ms.end()), 6)},
+          {"max", Round(sensor_abs_ms.empty()
+                            ? 0.0
+                            : *std::max_element(sensor_abs_ms.begin(), sensor_abs_ms.end()),
+                        6)},
           {"samples", sensor_abs_ms.size()}};
     }
   }
   timing["sync_error_ms"] = {
       {"p50", Round(fusion::Percentile(abs_sync_ms, 50.0), 6)},
       {"p99", Round(fusion::Percentile(abs_sync_ms, 99.0), 6)},
-      {"max", Round(abs_sync_ms.empty() ? 0.0 : *std::max_element(abs_sync_ms.begin(), abs_sync_ms.end()), 6)},
+      {"max",
+       Round(abs_sync_ms.empty() ? 0.0 : *std::max_element(abs_sync_ms.begin(), abs_sync_ms.end()),
+             6)},
       {"per_sensor", sync_per_sensor}};
   results["timing"] = timing;
 
@@ -213,7 +223,8 @@ bool LookUpMetric(const json& results, const std::string& metric, double& value)
       for (const auto& [name, member] : node->items()) {
         if (!member.is_number()) return false;
         const double member_value = member.get<double>();
-        if (first || (key == "min" ? member_value < value : member_value > value)) value = member_value;
+        if (first || (key == "min" ? member_value < value : member_value > value))
+          value = member_value;
         first = false;
       }
       return true;
@@ -245,14 +256,14 @@ std::vector<CheckOutcome> EvaluateChecks(const std::vector<Check>& checks, json&
   return outcomes;
 }
 
-void AddReference(const std::vector<std::pair<std::string, double>>& reference,
-                  json& results) {
+void AddReference(const std::vector<std::pair<std::string, double>>& reference, json& results) {
   if (reference.empty()) return;
   json list = json::array();
   for (const auto& [metric, figure] : reference) {
     double measured = 0.0;
     const bool found = LookUpMetric(results, metric, measured);
-    list.push_back({{"metric", metric}, {"reference", figure},
+    list.push_back({{"metric", metric},
+                    {"reference", figure},
                     {"measured", found ? json(measured) : json(nullptr)}});
   }
   results["reference"] = list;
@@ -284,7 +295,8 @@ std::string TrajectoriesCsv(const RunOutput& output) {
     csv << line;
     if (i < output.truths_W_m.size()) {
       const core::Vec3& t = output.truths_W_m[i];
-      std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f\n", t.x * 1000.0, t.y * 1000.0, t.z * 1000.0);
+      std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f\n", t.x * 1000.0, t.y * 1000.0,
+                    t.z * 1000.0);
       csv << line;
     } else {
       csv << ",,,\n";
@@ -300,11 +312,12 @@ std::string TimingCsv(const RunOutput& output) {
   for (const rig::ReceptionRecord& r : output.receptions) {
     if (r.has_interval) {
       std::snprintf(line, sizeof line, "%s,%llu,%.6f,%.4f,%.4f\n", r.sensor.c_str(),
-                    static_cast<unsigned long long>(r.sequence), core::NsToSeconds(r.receive_time_ns),
-                    r.interval_ms, r.error_ms);
+                    static_cast<unsigned long long>(r.sequence),
+                    core::NsToSeconds(r.receive_time_ns), r.interval_ms, r.error_ms);
     } else {
       std::snprintf(line, sizeof line, "%s,%llu,%.6f,,\n", r.sensor.c_str(),
-                    static_cast<unsigned long long>(r.sequence), core::NsToSeconds(r.receive_time_ns));
+                    static_cast<unsigned long long>(r.sequence),
+                    core::NsToSeconds(r.receive_time_ns));
     }
     csv << line;
   }
@@ -317,7 +330,8 @@ std::string SyncCsv(const RunOutput& output) {
   char line[128];
   for (std::size_t i = 0; i < output.sync_error_ms.size() && i < output.sensor_names.size(); ++i) {
     for (std::size_t k = 0; k < output.sync_error_ms[i].size(); ++k) {
-      const double time_s = k < output.sync_sample_time_s[i].size() ? output.sync_sample_time_s[i][k] : 0.0;
+      const double time_s =
+          k < output.sync_sample_time_s[i].size() ? output.sync_sample_time_s[i][k] : 0.0;
       std::snprintf(line, sizeof line, "%.6f,%s,%.6f\n", time_s, output.sensor_names[i].c_str(),
                     output.sync_error_ms[i][k]);
       csv << line;
@@ -335,7 +349,7 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
       << results.value("realtime_factor", 0.0) << "x\n\n";
 
   // Accuracy: a row per method, a column per joint (RMSE in mm, and the count).
-  const std::vector<std::string> joints = {"hip_left", "hip_right", "knee_left", "knee_right",
+  const std::vector<std::string> joints = {"hip_left",   "hip_right",   "knee_left", "knee_right",
                                            "ankle_left", "ankle_right", "target"};
   if (results.contains("accuracy")) {
     std::vector<std::string> present;
@@ -360,7 +374,8 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
       out << line;
       for (const std::string& joint : present) {
         if (entry["per_joint"].contains(joint)) {
-          std::snprintf(line, sizeof line, " %11.2f", entry["per_joint"][joint]["rmse_mm"].get<double>());
+          std::snprintf(line, sizeof line, " %11.2f",
+                        entry["per_joint"][joint]["rmse_mm"].get<double>());
         } else {
           std::snprintf(line, sizeof line, " %11s", "-");
         }
@@ -378,11 +393,12 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
 
   // Timing, next to the paper's figures.
   const json& timing = results["timing"];
-  std::snprintf(line, sizeof line,
-                "timing: %lld frames, %.2f %% within 1 ms of the %.0f ms design, max error %.3f ms\n",
-                static_cast<long long>(timing["frames"].get<std::int64_t>()),
-                timing["within_1ms_pct"].get<double>(), timing["designed_interval_ms"].get<double>(),
-                timing["max_error_ms"].get<double>());
+  std::snprintf(
+      line, sizeof line,
+      "timing: %lld frames, %.2f %% within 1 ms of the %.0f ms design, max error %.3f ms\n",
+      static_cast<long long>(timing["frames"].get<std::int64_t>()),
+      timing["within_1ms_pct"].get<double>(), timing["designed_interval_ms"].get<double>(),
+      timing["max_error_ms"].get<double>());
   out << line;
   for (const auto& [sensor, figures] : timing["per_sensor"].items()) {
     std::snprintf(line, sizeof line, "  %-6s %6lld frames  %7.2f %% within 1 ms  max %.3f ms\n",
@@ -390,9 +406,10 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
                   figures["within_1ms_pct"].get<double>(), figures["max_error_ms"].get<double>());
     out << line;
   }
-  std::snprintf(line, sizeof line, "sync error |synced - server| ms: p50 %.4f  p99 %.4f  max %.4f\n",
-                timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
-                timing["sync_error_ms"]["max"].get<double>());
+  std::snprintf(
+      line, sizeof line, "sync error |synced - server| ms: p50 %.4f  p99 %.4f  max %.4f\n",
+      timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
+      timing["sync_error_ms"]["max"].get<double>());
   out << line;
   out << "rejected datagrams: " << results.value("rejected_datagrams", 0) << "\n";
   // Why the trilateration made no position (the paper's method has no answer near the plane).
@@ -434,9 +451,11 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
     } else {
       std::string bounds;
       if (outcome.check.min > -1e300) bounds += ">= " + Format(outcome.check.min);
-      if (outcome.check.max < 1e300) bounds += std::string(bounds.empty() ? "" : ", ") + "<= " + Format(outcome.check.max);
-      std::snprintf(line, sizeof line, "  %-5s %-32s %12.4f  (%s)\n", outcome.pass ? "pass" : "FAIL",
-                    outcome.check.name.c_str(), outcome.value, bounds.c_str());
+      if (outcome.check.max < 1e300)
+        bounds += std::string(bounds.empty() ? "" : ", ") + "<= " + Format(outcome.check.max);
+      std::snprintf(line, sizeof line, "  %-5s %-32s %12.4f  (%s)\n",
+                    outcome.pass ? "pass" : "FAIL", outcome.check.name.c_str(), outcome.value,
+                    bounds.c_str());
     }
     out << line;
   }

@@ -1,10 +1,9 @@
 #pragma once
 // Turns a run's output into the files CI users script against: results.json (the contract in
 // docs/results.md), trajectories.csv, timing.csv, and the printed summary.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "harness/scenario.h"
 #include "harness/simulation_run.h"

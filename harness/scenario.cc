@@ -68,8 +68,8 @@ class MapReader {
     try {
       out = value.as<T>();
     } catch (const YAML::Exception&) {
-      Fail(KeyPath(key), value, std::string("expected ") + TypeName<T>() + ", got '" +
-                                    value.Scalar() + "'");
+      Fail(KeyPath(key), value,
+           std::string("expected ") + TypeName<T>() + ", got '" + value.Scalar() + "'");
     }
   }
 
@@ -201,8 +201,10 @@ void ReadIntrinsics(MapReader& map, core::CameraIntrinsics& k) {
 SensorSetup ReadSensor(MapReader& map) {
   SensorSetup sensor;
   map.Read("name", sensor.placement.name);
-  if (sensor.placement.name.empty()) map.Fail(map.KeyPath("name"), map.node(), "every sensor needs a name");
-  if (!map.Has("position_m")) map.Fail(map.KeyPath("position_m"), map.node(), "every sensor needs a position");
+  if (sensor.placement.name.empty())
+    map.Fail(map.KeyPath("name"), map.node(), "every sensor needs a name");
+  if (!map.Has("position_m"))
+    map.Fail(map.KeyPath("position_m"), map.node(), "every sensor needs a position");
   map.ReadVec3("position_m", sensor.placement.p_WC_m);
   map.ReadNumber("yaw_deg", sensor.placement.yaw_deg, -360.0, 720.0);
   if (auto k = map.Child("intrinsics")) ReadIntrinsics(*k, sensor.placement.intrinsics);
@@ -233,7 +235,8 @@ void ReadScene(MapReader& map, sim::SceneConfig& scene) {
     const YAML::Node steps = walk->Take("script_steps");
     if (steps) {
       if (!steps.IsSequence() || steps.size() == 0) {
-        walk->Fail(walk->KeyPath("script_steps"), steps, "expected a list of step counts, e.g. [3, -4, 4]");
+        walk->Fail(walk->KeyPath("script_steps"), steps,
+                   "expected a list of step counts, e.g. [3, -4, 4]");
       }
       w.script_steps.clear();
       for (const YAML::Node& step : steps) {
@@ -241,10 +244,12 @@ void ReadScene(MapReader& map, sim::SceneConfig& scene) {
         try {
           count = step.as<int>();
         } catch (const YAML::Exception&) {
-          walk->Fail(walk->KeyPath("script_steps"), step, "expected an integer, got '" + step.Scalar() + "'");
+          walk->Fail(walk->KeyPath("script_steps"), step,
+                     "expected an integer, got '" + step.Scalar() + "'");
         }
         if (count == 0 || std::abs(count) > 100) {
-          walk->Fail(walk->KeyPath("script_steps"), step, "a step count must be non-zero and within +/-100");
+          walk->Fail(walk->KeyPath("script_steps"), step,
+                     "a step count must be non-zero and within +/-100");
         }
         w.script_steps.push_back(count);
       }
@@ -277,7 +282,8 @@ void ReadChecks(MapReader& map, std::vector<Check>& checks) {
     check.line = item.Line(list[i]);
     item.Read("name", check.name);
     item.Read("metric", check.metric);
-    if (check.metric.empty()) item.Fail(item.KeyPath("metric"), list[i], "every check needs a metric");
+    if (check.metric.empty())
+      item.Fail(item.KeyPath("metric"), list[i], "every check needs a metric");
     if (check.name.empty()) check.name = check.metric;
     if (!item.Has("min") && !item.Has("max")) {
       item.Fail(item.KeyPath("min"), list[i], "a check needs a min, a max or both");

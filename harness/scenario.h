@@ -20,8 +20,8 @@ namespace trigait::harness {
 /// One sensor's PC and device, beyond its placement.
 struct SensorSetup {
   rig::SensorPlacement placement;
-  netsim::ClockConfig host_clock;   ///< the client PC's clock
-  sim::SensorTimingConfig device;   ///< the Kinect's frame timing
+  netsim::ClockConfig host_clock;          ///< the client PC's clock
+  sim::SensorTimingConfig device;          ///< the Kinect's frame timing
   core::Endpoint address{"127.0.0.1", 0};  ///< real runs: the client's UDP address (0 = any)
   /// When the scenario gives no frame phase, the run draws one from its seed (free-running
   /// Kinects start at unrelated instants).

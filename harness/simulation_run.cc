@@ -88,9 +88,8 @@ RunOutput RunSimulation(const Scenario& scenario) {
     client_config.schedule = scenario.schedule;
     client_config.sync = scenario.sync;
     client_config.measurement = scenario.measurement;
-    clients.push_back(std::make_unique<rig::RigClient>(client_config, host.loop(),
-                                                       host.OpenTransport(kClientPort),
-                                                       *sensors.back()));
+    clients.push_back(std::make_unique<rig::RigClient>(
+        client_config, host.loop(), host.OpenTransport(kClientPort), *sensors.back()));
   }
 
   // Start everything at true time 0, then sample the clients' sync error once per cycle.
@@ -137,7 +136,8 @@ RunOutput RunSimulation(const Scenario& scenario) {
   output.events_run = simulator.events_run();
   output.trace_hash = simulator.trace_hash();
   output.simulated_s = scenario.duration_s;
-  output.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  output.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return output;
 }
 

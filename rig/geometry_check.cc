@@ -64,8 +64,8 @@ std::string CheckGeometry(const RigGeometry& geometry) {
   const core::Vec3& k3 = sensors[2].p_WC_m;
   const double longest_m = std::max({(k1 - k2).Norm(), (k1 - k3).Norm(), (k2 - k3).Norm()});
   if (HorizontalArea(k1, k2, k3) < 0.01 * longest_m * longest_m) {
-    return "sensors '" + sensors[0].name + "', '" + sensors[1].name + "' and '" +
-           sensors[2].name + "' are (nearly) collinear: trilateration needs a triangle";
+    return "sensors '" + sensors[0].name + "', '" + sensors[1].name + "' and '" + sensors[2].name +
+           "' are (nearly) collinear: trilateration needs a triangle";
   }
   return "";
 }

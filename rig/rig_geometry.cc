@@ -1,11 +1,11 @@
 #include "rig/rig_geometry.h"
 
-#include "rig/geometry_check.h"
-
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include "rig/geometry_check.h"
 
 namespace trigait::rig {
 

@@ -56,7 +56,7 @@ double SensorDistance(const RigGeometry& geometry, int i, int j);
 /// The trilateration frame T of the first three sensors, in W: origin at k1, x toward k2, y
 /// toward k3's side within the sensor plane, z = x cross y (world up or down).
 struct PlaneFrame {
-  core::Vec3 p_WT_m;  ///< Origin (k1's position).
+  core::Vec3 p_WT_m;         ///< Origin (k1's position).
   core::Vec3 x_W, y_W, z_W;  ///< T's unit axes expressed in W.
   /// p_W = p_WT + R_WT p_T.
   core::Vec3 ToWorld(const core::Vec3& p_T_m) const;

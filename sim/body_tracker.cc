@@ -15,11 +15,12 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
     throw std::invalid_argument("tracker config: need margin >= 0 and 0 < min_range < max_range");
   }
   const bool occlusion = config.mode == TrackerConfig::Mode::kOcclusion;
-  const std::size_t pixels =
-      static_cast<std::size_t>(std::max(k.width_px, 0)) * static_cast<std::size_t>(std::max(k.height_px, 0));
+  const std::size_t pixels = static_cast<std::size_t>(std::max(k.width_px, 0)) *
+                             static_cast<std::size_t>(std::max(k.height_px, 0));
   if (occlusion && depth_m.size() != pixels) {
     throw std::invalid_argument("tracker: depth image has " + std::to_string(depth_m.size()) +
-                                " pixels, sensor " + sensor.name + " has " + std::to_string(pixels));
+                                " pixels, sensor " + sensor.name + " has " +
+                                std::to_string(pixels));
   }
   std::vector<core::TrackedJoint> joints;
   joints.reserve(points.size());
@@ -42,8 +43,9 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
       if (in_image && in_range) {
         joint.state = core::TrackingState::kTracked;
         if (occlusion) {
-          const double surface = depth_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width_px) +
-                                         static_cast<std::size_t>(u)];
+          const double surface =
+              depth_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width_px) +
+                      static_cast<std::size_t>(u)];
           if (surface > 0.0 && surface < p.z - config.occlusion_margin_m) {
             joint.state = core::TrackingState::kInferred;
           }

@@ -13,7 +13,8 @@ namespace {
 // A whitespace tokenizer that remembers the line of every token.
 class Tokenizer {
  public:
-  Tokenizer(const std::string& text, std::string source) : text_(text), source_(std::move(source)) {}
+  Tokenizer(const std::string& text, std::string source)
+      : text_(text), source_(std::move(source)) {}
 
   bool AtEnd() {
     SkipSpace();
@@ -59,8 +60,7 @@ class Tokenizer {
                              message);
   }
   [[noreturn]] void Fail(const std::string& message) const {
-    throw std::runtime_error("BVH " + source_ + " line " + std::to_string(line_) + ": " +
-                             message);
+    throw std::runtime_error("BVH " + source_ + " line " + std::to_string(line_) + ": " + message);
   }
 
  private:

@@ -18,7 +18,7 @@ struct BvhJoint {
   int parent = -1;               ///< Index into BvhClip::joints, -1 for the root.
   std::array<double, 3> offset;  ///< Rest offset from the parent, in the file's length unit.
   std::vector<BvhChannel> channels;
-  int first_channel = 0;         ///< Index of this joint's first value in a frame.
+  int first_channel = 0;  ///< Index of this joint's first value in a frame.
   bool end_site = false;
 };
 

@@ -12,7 +12,8 @@ double AxialNoiseSigmaMm(double z_m, double theta_rad) {
   const double theta = std::clamp(theta_rad, 0.0, kMaxTheta);
   const double rest = 0.5 * std::numbers::pi - theta;
   // z^1.5 as z sqrt(z): pow() was a tenth of a whole run's instructions (callgrind).
-  return 1.5 - 0.5 * z_m + 0.3 * z_m * z_m + 0.1 * z_m * std::sqrt(z_m) * theta * theta / (rest * rest);
+  return 1.5 - 0.5 * z_m + 0.3 * z_m * z_m +
+         0.1 * z_m * std::sqrt(z_m) * theta * theta / (rest * rest);
 }
 
 namespace {
@@ -81,16 +82,16 @@ double IncidenceRad(const float* depth_m, int w, int h, const PixelRays& rays, i
 
 double EstimateIncidenceRad(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
                             int u, int v) {
-  const std::size_t count =
-      static_cast<std::size_t>(std::max(k.width_px, 0)) * static_cast<std::size_t>(std::max(k.height_px, 0));
+  const std::size_t count = static_cast<std::size_t>(std::max(k.width_px, 0)) *
+                            static_cast<std::size_t>(std::max(k.height_px, 0));
   if (depth_m.size() != count || u < 0 || v < 0 || u >= k.width_px || v >= k.height_px) return 0.0;
   return IncidenceRad(depth_m.data(), k.width_px, k.height_px, PixelRays(k), u, v);
 }
 
 void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
                      const DepthNoiseConfig& config, core::Rng& rng, core::DepthImage& out) {
-  const std::size_t count =
-      static_cast<std::size_t>(std::max(k.width_px, 0)) * static_cast<std::size_t>(std::max(k.height_px, 0));
+  const std::size_t count = static_cast<std::size_t>(std::max(k.width_px, 0)) *
+                            static_cast<std::size_t>(std::max(k.height_px, 0));
   if (depth_m.size() != count || count == 0) {
     throw std::invalid_argument("depth image has " + std::to_string(depth_m.size()) +
                                 " pixels, the intrinsics " + std::to_string(k.width_px) + "x" +
@@ -99,8 +100,9 @@ void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrin
   if (!(config.min_range_m > 0.0 && config.max_range_m > config.min_range_m &&
         config.max_range_m < 65.0 && config.max_incidence_deg >= 0.0 &&
         config.max_incidence_deg < 90.0)) {
-    throw std::invalid_argument("depth noise config: need 0 < min_range < max_range < 65 m and "
-                                "0 <= max_incidence_deg < 90");
+    throw std::invalid_argument(
+        "depth noise config: need 0 < min_range < max_range < 65 m and "
+        "0 <= max_incidence_deg < 90");
   }
   out.width_px = k.width_px;
   out.height_px = k.height_px;

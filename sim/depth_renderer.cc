@@ -5,8 +5,8 @@
 
 #include <array>
 #include <cmath>
-#include <cstdlib>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <numbers>
 #include <stdexcept>
@@ -29,7 +29,9 @@ struct Mesh {
   // Adds triangle (a, b, c), flipped if needed so that it faces away from the origin (all
   // meshes here are convex around their origin).
   void AddOutwardTriangle(GLuint a, GLuint b, GLuint c) {
-    auto v = [&](GLuint i, int k) { return static_cast<double>(vertices[3 * i + static_cast<GLuint>(k)]); };
+    auto v = [&](GLuint i, int k) {
+      return static_cast<double>(vertices[3 * i + static_cast<GLuint>(k)]);
+    };
     const double e1[3] = {v(b, 0) - v(a, 0), v(b, 1) - v(a, 1), v(b, 2) - v(a, 2)};
     const double e2[3] = {v(c, 0) - v(a, 0), v(c, 1) - v(a, 1), v(c, 2) - v(a, 2)};
     const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
@@ -52,8 +54,8 @@ Mesh UnitSphere(int slices, int stacks) {
     const double phi = pi * i / stacks;
     for (int j = 0; j <= slices; ++j) {
       const double theta = 2.0 * pi * j / slices;
-      grid.push_back(mesh.AddVertex(std::sin(phi) * std::cos(theta), std::sin(phi) * std::sin(theta),
-                                    std::cos(phi)));
+      grid.push_back(mesh.AddVertex(std::sin(phi) * std::cos(theta),
+                                    std::sin(phi) * std::sin(theta), std::cos(phi)));
     }
   }
   auto at = [&](int i, int j) { return grid[static_cast<std::size_t>(i * (slices + 1) + j)]; };
@@ -127,7 +129,8 @@ Mat4 Multiply(const Mat4& a, const Mat4& b) {
   for (int col = 0; col < 4; ++col) {
     for (int row = 0; row < 4; ++row) {
       double sum = 0.0;
-      for (int k = 0; k < 4; ++k) sum += a[static_cast<std::size_t>(k * 4 + row)] * b[static_cast<std::size_t>(col * 4 + k)];
+      for (int k = 0; k < 4; ++k)
+        sum += a[static_cast<std::size_t>(k * 4 + row)] * b[static_cast<std::size_t>(col * 4 + k)];
       c[static_cast<std::size_t>(col * 4 + row)] = sum;
     }
   }
@@ -174,8 +177,7 @@ struct DepthRenderer::Impl {
 
 DepthRenderer::DepthRenderer(const World& world, int width_px, int height_px,
                              DepthRendererConfig config)
-    : impl_(std::make_unique<Impl>()), width_px_(width_px), height_px_(height_px),
-      config_(config) {
+    : impl_(std::make_unique<Impl>()), width_px_(width_px), height_px_(height_px), config_(config) {
   if (width_px < 1 || width_px > 4096 || height_px < 1 || height_px > 4096) {
     throw std::invalid_argument("depth image size must be 1..4096 pixels per side");
   }
@@ -245,7 +247,8 @@ DepthRenderer::DepthRenderer(const World& world, int width_px, int height_px,
   if (OSMesaGetDepthBuffer(impl.context, &w, &h, &bytes, &buffer) && buffer != nullptr &&
       w == width_px && h == height_px && (bytes == 2 || bytes == 4) && height_px >= 2) {
     impl.bytes_per_value = bytes;
-    const std::size_t last_row = static_cast<std::size_t>(height_px - 1) * static_cast<std::size_t>(width_px);
+    const std::size_t last_row =
+        static_cast<std::size_t>(height_px - 1) * static_cast<std::size_t>(width_px);
     const double first = impl.RawDepth(buffer, 0);
     const double last = impl.RawDepth(buffer, last_row);
     const double one = std::max(first, last);
@@ -274,7 +277,8 @@ void DepthRenderer::Render(World& world, const rig::SensorPlacement& sensor,
                                 "x" + std::to_string(k.height_px) + " image; the renderer " +
                                 std::to_string(width_px_) + "x" + std::to_string(height_px_));
   }
-  if (!(k.fx_px > 0 && k.fy_px > 0) || !sensor.p_WC_m.IsFinite() || !std::isfinite(sensor.yaw_deg)) {
+  if (!(k.fx_px > 0 && k.fy_px > 0) || !sensor.p_WC_m.IsFinite() ||
+      !std::isfinite(sensor.yaw_deg)) {
     throw std::invalid_argument("sensor " + sensor.name + " has bad intrinsics or pose");
   }
   Impl& impl = *impl_;

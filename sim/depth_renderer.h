@@ -23,8 +23,8 @@ namespace trigait::sim {
 
 /// Depth renderer limits.
 struct DepthRendererConfig {
-  double near_m = 0.1;   ///< near clipping plane
-  double far_m = 12.0;   ///< far clipping plane (beyond: 0)
+  double near_m = 0.1;     ///< near clipping plane
+  double far_m = 12.0;     ///< far clipping plane (beyond: 0)
   int sphere_slices = 16;  ///< tessellation around the axis
   int sphere_stacks = 10;  ///< tessellation pole to pole
 };

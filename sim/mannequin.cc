@@ -54,12 +54,13 @@ Mannequin::Mannequin(const BvhClip& clip, double height_m) : height_m_(height_m)
     const int index = clip.FindJoint(name);
     if (index < 0) throw std::runtime_error(std::string("motion clip has no joint '") + name + "'");
     const double length = Length(clip.joints[static_cast<std::size_t>(index)].offset);
-    if (!(length > 1e-9)) throw std::runtime_error(std::string("clip bone ") + name + " has length 0");
+    if (!(length > 1e-9))
+      throw std::runtime_error(std::string("clip bone ") + name + " has length 0");
     return length;
   };
   for (const char* name : {"LeftUpLeg", "RightUpLeg"}) bone_units(name);
   const double leg_units = 0.5 * (bone_units("LeftLeg") + bone_units("RightLeg") +
-                                   bone_units("LeftFoot") + bone_units("RightFoot"));
+                                  bone_units("LeftFoot") + bone_units("RightFoot"));
   const double clip_height_units = leg_units / (0.245 + 0.246);
   g_m_per_unit_ = H / clip_height_units;
 
@@ -93,8 +94,8 @@ Mannequin::Mannequin(const BvhClip& clip, double height_m) : height_m_(height_m)
       set_factor(side + "ToeBase_End", 0.75 * 0.152 * H / toe_units);
     }
     // Hand: wrist to finger tip 0.108 H.
-    const double hand_units = Length(offset_units(side + "HandIndex1")) +
-                              Length(offset_units(side + "HandIndex1_End"));
+    const double hand_units =
+        Length(offset_units(side + "HandIndex1")) + Length(offset_units(side + "HandIndex1_End"));
     if (hand_units > 1e-9) {
       set_factor(side + "HandIndex1", 0.108 * H / hand_units);
       set_factor(side + "HandIndex1_End", 0.108 * H / hand_units);
@@ -205,8 +206,7 @@ void Mannequin::AppendBody(int index, int depth, std::string& xml) {
   const std::string pad(static_cast<std::size_t>(2 * depth), ' ');
   const std::string& name = body_name(index);
   xml += pad + "<body name=\"" + name + "\" pos=\"" + Fmt(offset_m(index)) + "\">\n";
-  xml += pad + "  <joint name=\"" + name + "\" type=\"" + (index == 0 ? "free" : "ball") +
-         "\"/>\n";
+  xml += pad + "  <joint name=\"" + name + "\" type=\"" + (index == 0 ? "free" : "ball") + "\"/>\n";
   // Kinematic playback only: a token inertia keeps the compiler happy for geom-less bodies.
   xml += pad + "  <inertial pos=\"0 0 0\" mass=\"1\" diaginertia=\"0.01 0.01 0.01\"/>\n";
   AppendGeoms(index, depth, xml);

@@ -16,8 +16,14 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
                                  DepthNoiseConfig noise, TrackerConfig tracker,
                                  const core::Clock& true_clock, const core::Clock& host_clock,
                                  std::uint64_t seed)
-    : world_(world), renderer_(renderer), placement_(std::move(placement)), timing_(timing),
-      noise_(noise), tracker_(tracker), true_clock_(true_clock), host_clock_(host_clock),
+    : world_(world),
+      renderer_(renderer),
+      placement_(std::move(placement)),
+      timing_(timing),
+      noise_(noise),
+      tracker_(tracker),
+      true_clock_(true_clock),
+      host_clock_(host_clock),
       seed_(seed) {
   const std::string who = "sensor " + placement_.name + ": ";
   if (!(timing.frame_period_ms > 1.0 && timing.frame_period_ms <= 1000.0)) {
@@ -48,9 +54,9 @@ core::TimeNs SimulatedSensor::FrameTrueTime(std::uint64_t sequence) const {
 
 std::uint32_t SimulatedSensor::DeviceTimestampTicks(std::uint64_t sequence) const {
   // round((offset + t_k (1 + drift)) / tick) mod 2^32.
-  const double device_ns = timing_.device_clock_offset_s * 1e9 +
-                           static_cast<double>(FrameTrueTime(sequence)) *
-                               (1.0 + timing_.device_drift_ppm * 1e-6);
+  const double device_ns =
+      timing_.device_clock_offset_s * 1e9 +
+      static_cast<double>(FrameTrueTime(sequence)) * (1.0 + timing_.device_drift_ppm * 1e-6);
   const long long ticks = std::llround(device_ns / static_cast<double>(core::kDeviceTickNs));
   constexpr long long kWrap = 1LL << 32;
   return static_cast<std::uint32_t>(((ticks % kWrap) + kWrap) % kWrap);

@@ -48,8 +48,7 @@ class SimulatedSensor : public core::SensorDriver {
   /// do not match the renderer's image size.
   SimulatedSensor(World& world, DepthRenderer& renderer, rig::SensorPlacement placement,
                   SensorTimingConfig timing, DepthNoiseConfig noise, TrackerConfig tracker,
-                  const core::Clock& true_clock, const core::Clock& host_clock,
-                  std::uint64_t seed);
+                  const core::Clock& true_clock, const core::Clock& host_clock, std::uint64_t seed);
 
   // core::SensorDriver:
   const core::CameraIntrinsics& intrinsics() const override { return placement_.intrinsics; }

@@ -33,8 +33,7 @@ core::Vec3 Rotate(const Quat& q, const core::Vec3& v) {
   return {r[1], r[2], r[3]};
 }
 bool IsRotation(BvhChannel c) {
-  return c == BvhChannel::kXrotation || c == BvhChannel::kYrotation ||
-         c == BvhChannel::kZrotation;
+  return c == BvhChannel::kXrotation || c == BvhChannel::kYrotation || c == BvhChannel::kZrotation;
 }
 int RotationAxis(BvhChannel c) {
   return c == BvhChannel::kXrotation ? 0 : (c == BvhChannel::kYrotation ? 1 : 2);
@@ -159,8 +158,10 @@ void WalkMotion::FindCycle(const BvhClip& clip) {
   cycle_.match_error_deg =
       std::sqrt(best / static_cast<double>(kWindow * static_cast<int>(channels.size())));
   if (cycle_.match_error_deg > 10.0) {
-    throw std::runtime_error("motion clip has no repeating gait cycle (best start/end pose "
-                             "mismatch " + Fixed(cycle_.match_error_deg, 1) + " deg RMS)");
+    throw std::runtime_error(
+        "motion clip has no repeating gait cycle (best start/end pose "
+        "mismatch " +
+        Fixed(cycle_.match_error_deg, 1) + " deg RMS)");
   }
 
   // Travel over the cycle and its heading.
@@ -261,8 +262,8 @@ void WalkMotion::BuildSchedule() {
     if (!config_.fit_script_to_line) {
       throw std::invalid_argument(
           "walking line " + Fixed(line_length_m, 2) + " m is too short for the script: it spans " +
-          Fixed(span_steps, 0) + " steps of " + Fixed(cycle_.step_length_m, 2) + " m = " +
-          Fixed(span_steps * cycle_.step_length_m, 2) + " m (clip " + config_.clip_path +
+          Fixed(span_steps, 0) + " steps of " + Fixed(cycle_.step_length_m, 2) +
+          " m = " + Fixed(span_steps * cycle_.step_length_m, 2) + " m (clip " + config_.clip_path +
           "; set fit_script_to_line to shorten the steps)");
     }
     path_step_length_m_ = line_length_m / span_steps;
@@ -321,7 +322,8 @@ MannequinPose WalkMotion::PoseAt(core::TimeNs true_time_ns) const {
   MannequinPose pose;
   pose.q_joint.assign(hierarchy_.joints.size(), Quat{1, 0, 0, 0});
   for (std::size_t j = 1; j < hierarchy_.joints.size(); ++j) {
-    if (!hierarchy_.joints[j].end_site) pose.q_joint[j] = JointRotation(hierarchy_.joints[j], values);
+    if (!hierarchy_.joints[j].end_site)
+      pose.q_joint[j] = JointRotation(hierarchy_.joints[j], values);
   }
 
   // Clip frame B (Y up) into W (z up): Rx(+90 deg) maps y to z and z to -y; Ry(alpha) first
@@ -331,10 +333,10 @@ MannequinPose WalkMotion::PoseAt(core::TimeNs true_time_ns) const {
   const Quat q_M = Mul(Mul(AxisAngle(2, path.heading_rad + 0.5 * kPi), AxisAngle(0, 0.5 * kPi)),
                        AxisAngle(1, alpha_rad_));
   pose.q_W_root = Mul(q_M, JointRotation(hierarchy_.joints.front(), values));
-  const core::Vec3 sway_B_m = g_m_per_unit_ * core::Vec3{
-      values[static_cast<std::size_t>(root_x_channel_)],
-      values[static_cast<std::size_t>(root_y_channel_)],
-      values[static_cast<std::size_t>(root_z_channel_)]};
+  const core::Vec3 sway_B_m =
+      g_m_per_unit_ * core::Vec3{values[static_cast<std::size_t>(root_x_channel_)],
+                                 values[static_cast<std::size_t>(root_y_channel_)],
+                                 values[static_cast<std::size_t>(root_z_channel_)]};
   pose.p_W_root_m = config_.line_start_m + path.s_m * line_direction_ + Rotate(q_M, sway_B_m);
   pose.p_W_root_m.z = Rotate(q_M, sway_B_m).z + ground_offset_m_;
   return pose;

@@ -58,8 +58,8 @@ struct MannequinPose {
 
 /// The gait cycle cut from the clip.
 struct GaitCycle {
-  int first_frame = 0;   ///< clip frame where the cycle starts
-  int frame_count = 0;   ///< frames per cycle (the frame first_frame + frame_count repeats it)
+  int first_frame = 0;  ///< clip frame where the cycle starts
+  int frame_count = 0;  ///< frames per cycle (the frame first_frame + frame_count repeats it)
   double duration_s = 0.0;
   double match_error_deg = 0.0;  ///< RMS leg-angle mismatch between start and end pose
   double speed_m_per_s = 0.0;    ///< travel speed, body-scaled
@@ -68,11 +68,11 @@ struct GaitCycle {
 
 /// One piece of the walking schedule (one period of the looped script).
 struct WalkSegment {
-  double start_s = 0.0;   ///< script time (true time + start_offset_s)
+  double start_s = 0.0;  ///< script time (true time + start_offset_s)
   double end_s = 0.0;
-  bool turning = false;   ///< a turn on the spot (no travel)
-  int direction = 1;      ///< +1 toward line_end, -1 toward line_start (before a turn)
-  double s_start_m = 0.0; ///< distance along the line from line_start at start_s
+  bool turning = false;    ///< a turn on the spot (no travel)
+  int direction = 1;       ///< +1 toward line_end, -1 toward line_start (before a turn)
+  double s_start_m = 0.0;  ///< distance along the line from line_start at start_s
   double s_end_m = 0.0;
 };
 

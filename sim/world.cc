@@ -1,5 +1,7 @@
 #include "sim/world.h"
 
+#include <mujoco/mujoco.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -7,8 +9,6 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
-
-#include <mujoco/mujoco.h>
 
 #include "sim/data_paths.h"
 
@@ -36,12 +36,14 @@ std::string BoardMjcf(const BoardConfig& board) {
   return "<mujoco model=\"trigait_board\">\n"
          "  <compiler angle=\"radian\"/>\n"
          "  <worldbody>\n"
-         "    <geom name=\"floor\" type=\"plane\" size=\"0 0 1\" contype=\"0\" conaffinity=\"0\"/>\n"
+         "    <geom name=\"floor\" type=\"plane\" size=\"0 0 1\" contype=\"0\" "
+         "conaffinity=\"0\"/>\n"
          "    <geom name=\"board\" type=\"box\" contype=\"0\" conaffinity=\"0\" pos=\"" +
          Fmt(board.p_W_center_m.x) + " " + Fmt(board.p_W_center_m.y) + " " +
          Fmt(board.p_W_center_m.z) + "\" size=\"" + Fmt(0.5 * board.width_m) + " " +
          Fmt(0.5 * board.thickness_m) + " " + Fmt(0.5 * board.height_m) + "\" euler=\"0 0 " +
-         Fmt(yaw_rad) + "\"/>\n"
+         Fmt(yaw_rad) +
+         "\"/>\n"
          "  </worldbody>\n"
          "</mujoco>\n";
 }
@@ -78,9 +80,9 @@ World::World(const SceneConfig& config) : config_(config) {
   }
   // The tracked joints' bodies.
   const std::pair<core::JointId, const char*> bodies[] = {
-      {core::JointId::kHipLeft, "LeftUpLeg"},   {core::JointId::kHipRight, "RightUpLeg"},
-      {core::JointId::kKneeLeft, "LeftLeg"},    {core::JointId::kKneeRight, "RightLeg"},
-      {core::JointId::kAnkleLeft, "LeftFoot"},  {core::JointId::kAnkleRight, "RightFoot"}};
+      {core::JointId::kHipLeft, "LeftUpLeg"},  {core::JointId::kHipRight, "RightUpLeg"},
+      {core::JointId::kKneeLeft, "LeftLeg"},   {core::JointId::kKneeRight, "RightLeg"},
+      {core::JointId::kAnkleLeft, "LeftFoot"}, {core::JointId::kAnkleRight, "RightFoot"}};
   for (const auto& [joint, name] : bodies) {
     const int id = mj_name2id(model_, mjOBJ_BODY, name);
     if (id < 0) throw std::runtime_error(std::string("mannequin has no body ") + name);
@@ -108,7 +110,8 @@ void World::Load(const std::string& xml) {
   char error[1000] = "";
   model_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
   mj_deleteVFS(vfs.get());
-  if (model_ == nullptr) throw std::runtime_error(std::string("MuJoCo cannot load the scene: ") + error);
+  if (model_ == nullptr)
+    throw std::runtime_error(std::string("MuJoCo cannot load the scene: ") + error);
   data_ = mj_makeData(model_);
   if (data_ == nullptr) throw std::runtime_error("MuJoCo: mj_makeData failed");
 }

@@ -89,8 +89,8 @@ class World {
   mjData* data_ = nullptr;
   std::vector<core::JointId> tracked_points_;
   int point_body_[7] = {-1, -1, -1, -1, -1, -1, -1};  // body id per JointId (walk)
-  core::Vec3 target_m_;                                 // board centre
-  std::vector<int> joint_qpos_address_;                 // per BVH joint, -1 if none
+  core::Vec3 target_m_;                               // board centre
+  std::vector<int> joint_qpos_address_;               // per BVH joint, -1 if none
   core::TimeNs time_ns_ = 0;
   bool posed_ = false;
 };

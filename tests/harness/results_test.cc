@@ -17,7 +17,7 @@ TEST(ResultsTest, LookUpMetricWalksDottedPaths) {
   ASSERT_TRUE(LookUpMetric(results, "fused.max", value));
   EXPECT_DOUBLE_EQ(value, 1003);
   EXPECT_FALSE(LookUpMetric(results, "fused.elbow", value));
-  EXPECT_FALSE(LookUpMetric(results, "scenario", value));  // not a number
+  EXPECT_FALSE(LookUpMetric(results, "scenario", value));    // not a number
   EXPECT_FALSE(LookUpMetric(results, "timing.min", value));  // members are not numbers
   const nlohmann::json with_list = {{"std_mm", {1.5, 2.5, 3.5}}};
   ASSERT_TRUE(LookUpMetric(with_list, "std_mm.2", value));
@@ -49,13 +49,17 @@ TEST(ResultsTest, ReferenceFiguresStandNextToTheMeasuredOnes) {
   EXPECT_DOUBLE_EQ(results["reference"][0]["measured"].get<double>(), 14.5);
   EXPECT_DOUBLE_EQ(results["reference"][0]["reference"].get<double>(), 12.2);
   EXPECT_TRUE(results["reference"][1]["measured"].is_null());
-  const std::string summary = SummaryTable(
-      {{"fused", nlohmann::json::object()},
-       {"timing", {{"frames", 0}, {"within_1ms_pct", 0.0}, {"designed_interval_ms", 60.0},
-                   {"max_error_ms", 0.0}, {"per_sensor", nlohmann::json::object()},
-                   {"sync_error_ms", {{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}}}}},
-       {"reference", results["reference"]}},
-      {});
+  const std::string summary =
+      SummaryTable({{"fused", nlohmann::json::object()},
+                    {"timing",
+                     {{"frames", 0},
+                      {"within_1ms_pct", 0.0},
+                      {"designed_interval_ms", 60.0},
+                      {"max_error_ms", 0.0},
+                      {"per_sensor", nlohmann::json::object()},
+                      {"sync_error_ms", {{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}}}}},
+                    {"reference", results["reference"]}},
+                   {});
   EXPECT_NE(summary.find("accuracy.trilateration.rmse_mm"), std::string::npos) << summary;
   EXPECT_NE(summary.find("12.2"), std::string::npos) << summary;
 }
@@ -90,14 +94,17 @@ TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
   EXPECT_EQ(results["fused"]["hip_left"].get<int>(), 2);
   EXPECT_EQ(results["fused"]["knee_left"].get<int>(), 0);
   EXPECT_EQ(results["fused"]["ankle_left"].get<int>(), 0);
-  EXPECT_EQ(results["fusion_failures"]["trilateration"]["ankle_left"]["negative_radicand"].get<int>(), 5);
+  EXPECT_EQ(
+      results["fusion_failures"]["trilateration"]["ankle_left"]["negative_radicand"].get<int>(), 5);
   const auto& hip = results["accuracy"]["trilateration"]["per_joint"]["hip_left"];
   EXPECT_NEAR(hip["rmse_mm"].get<double>(), std::sqrt(12.5), 1e-3);
   EXPECT_NEAR(hip["bias_mm"][0].get<double>(), -0.5, 1e-3);
   EXPECT_NEAR(hip["std_mm"][0].get<double>(), 3.5, 1e-3);
   EXPECT_EQ(results["timing"]["frames"].get<int>(), 0);
   const std::string csv = TrajectoriesCsv(output);
-  EXPECT_NE(csv.find("hip_left,trilateration,1003.000,2000.000,500.000,1000.000"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("hip_left,trilateration,1003.000,2000.000,500.000,1000.000"),
+            std::string::npos)
+      << csv;
 }
 
 }  // namespace

@@ -64,12 +64,16 @@ TEST(ScenarioTest, UnknownKeyNamesLineAndKey) {
 }
 
 TEST(ScenarioTest, WrongTypeAndRangeAreErrors) {
-  EXPECT_NE(ErrorOf(std::string("duration_s: soon\n") + kRig).find("'duration_s': expected a number"),
+  EXPECT_NE(
+      ErrorOf(std::string("duration_s: soon\n") + kRig).find("'duration_s': expected a number"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(std::string("duration_s: -1\n") + kRig).find("must be between"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(std::string("duration_s: -1\n") + kRig).find("must be between"), std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kRig) + "  point_side: sideways\n").find("must be one of: below, above"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kRig) + "network: {link: {loss_pct: 150}}\n").find("network.link.loss_pct"),
+  EXPECT_NE(
+      ErrorOf(std::string(kRig) + "  point_side: sideways\n").find("must be one of: below, above"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "network: {link: {loss_pct: 150}}\n")
+                .find("network.link.loss_pct"),
             std::string::npos);
 }
 
@@ -78,18 +82,22 @@ TEST(ScenarioTest, ImpossibleGeometriesAreErrors) {
                     "    - {name: b, position_m: [1, 0, 1]}\n")
                 .find("at least 3 sensors"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
-                    "    - {name: a, position_m: [1, 0, 1]}\n    - {name: c, position_m: [0, 1, 1]}\n")
-                .find("two sensors are named 'a'"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
-                    "    - {name: b, position_m: [0, 0, 1]}\n    - {name: c, position_m: [0, 1, 1]}\n")
-                .find("apart"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
-                    "    - {name: b, position_m: [1, 0, 1]}\n    - {name: c, position_m: [2, 0.001, 1]}\n")
-                .find("collinear"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+              "    - {name: a, position_m: [1, 0, 1]}\n    - {name: c, position_m: [0, 1, 1]}\n")
+          .find("two sensors are named 'a'"),
+      std::string::npos);
+  EXPECT_NE(
+      ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+              "    - {name: b, position_m: [0, 0, 1]}\n    - {name: c, position_m: [0, 1, 1]}\n")
+          .find("apart"),
+      std::string::npos);
+  EXPECT_NE(
+      ErrorOf(
+          "rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
+          "    - {name: b, position_m: [1, 0, 1]}\n    - {name: c, position_m: [2, 0.001, 1]}\n")
+          .find("collinear"),
+      std::string::npos);
 }
 
 TEST(ScenarioTest, ImageSizesMustAgree) {
@@ -103,9 +111,11 @@ TEST(ScenarioTest, ImageSizesMustAgree) {
 TEST(ScenarioTest, MissingPiecesAreErrors) {
   EXPECT_NE(ErrorOf("name: x\n").find("'rig': missing"), std::string::npos);
   EXPECT_NE(ErrorOf("").find("empty"), std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kRig) + "checks:\n  - {name: c, metric: fused.min}\n").find("a min, a max"),
+  EXPECT_NE(ErrorOf(std::string(kRig) + "checks:\n  - {name: c, metric: fused.min}\n")
+                .find("a min, a max"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: k1}\n").find("needs a position"), std::string::npos);
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: k1}\n").find("needs a position"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kRig) + "server: {address: nowhere}\n").find("address:port"),
             std::string::npos);
 }
@@ -127,7 +137,8 @@ TEST(ScenarioTest, LoadScenarioReportsAMissingFile) {
     LoadScenario("/nonexistent/scenario.yaml");
     FAIL() << "expected an error";
   } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/scenario.yaml: cannot open"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/scenario.yaml: cannot open"),
+              std::string::npos);
   }
 }
 

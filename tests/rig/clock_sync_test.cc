@@ -95,9 +95,7 @@ TEST(ClockSyncTest, JitteryLinkNeverGivesAWildDrift) {
   const Link link{-40 * kNsPerMs, 75.0};
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     core::Rng rng(seed);
-    auto delay = [&]() {
-      return static_cast<TimeNs>(std::max(60e3, rng.Normal(350e3, 150e3)));
-    };
+    auto delay = [&]() { return static_cast<TimeNs>(std::max(60e3, rng.Normal(350e3, 150e3))); };
     ClockSyncEstimator e;
     TimeNs t = kNsPerS;
     for (int i = 0; i < 8; ++i, t += 20 * kNsPerMs) link.Exchange(e, t, delay(), delay());
@@ -105,7 +103,8 @@ TEST(ClockSyncTest, JitteryLinkNeverGivesAWildDrift) {
     for (int i = 0; i < 30; ++i, t += kNsPerS) {
       link.Exchange(e, t, delay(), delay());
       for (TimeNs dt = 0; dt <= kNsPerS; dt += 100 * kNsPerMs) {
-        ASSERT_LT(std::abs(link.TrueError(e, t + dt)), 400 * kNsPerUs) << "seed " << seed << " poll " << i;
+        ASSERT_LT(std::abs(link.TrueError(e, t + dt)), 400 * kNsPerUs)
+            << "seed " << seed << " poll " << i;
       }
     }
     EXPECT_NEAR(e.drift_ppm(), -75.0, 20.0) << "seed " << seed;

@@ -24,7 +24,8 @@ CommandResult RunTrigait(const std::string& arguments) {
   if (pipe == nullptr) return result;
   char buffer[4096];
   std::size_t read = 0;
-  while ((read = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, read);
+  while ((read = std::fread(buffer, 1, sizeof buffer, pipe)) > 0)
+    result.output.append(buffer, read);
   const int status = pclose(pipe);
   result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
@@ -62,7 +63,8 @@ TEST(ScenarioTest, IdealRecoversTheTrueJointCentres) {
   // The bound: trilateration RMSE < 0.01 mm with every error source off.
   const double rmse_mm = results["accuracy"]["trilateration"]["rmse_mm"].get<double>();
   EXPECT_LT(rmse_mm, 0.01) << run.output;
-  for (const char* joint : {"hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"}) {
+  for (const char* joint :
+       {"hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"}) {
     EXPECT_GE(results["fused"][joint].get<int>(), 150) << joint;
   }
   EXPECT_EQ(results["rejected_datagrams"].get<int>(), 0);
@@ -130,13 +132,15 @@ TEST_P(BadScenarioTest, ExitsTwoNamingTheProblem) {
   const std::string out = OutDir(std::string("bad_") + bad.file);
   const CommandResult run = RunTrigait("run " + path + " --out " + out);
   EXPECT_EQ(run.exit_status, 2) << run.output;
-  EXPECT_NE(run.output.find(bad.file), std::string::npos) << "the message must name the file: " << run.output;
+  EXPECT_NE(run.output.find(bad.file), std::string::npos)
+      << "the message must name the file: " << run.output;
   EXPECT_NE(run.output.find(bad.expected_text), std::string::npos) << run.output;
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Files, BadScenarioTest,
-    testing::Values(BadScenario{"unknown_key.yaml", ":8: 'network.link.dealy_ms_jitter': unknown key"},
+    testing::Values(BadScenario{"unknown_key.yaml",
+                                ":8: 'network.link.dealy_ms_jitter': unknown key"},
                     BadScenario{"wrong_type.yaml", ":2: 'duration_s': expected a number"},
                     BadScenario{"collinear.yaml", "collinear"},
                     BadScenario{"not_planar.yaml", "not on one horizontal plane"},
@@ -161,7 +165,8 @@ TEST(ScenarioTest, LiveServerAndClientsOverLoopback) {
                << " --duration 6 --listen " << server_address << " &";
   for (const char* sensor : {"k1", "k2", "k3"}) {
     command_text << " " << TRIGAIT_BINARY << " client --scenario " << scenario << " --sensor "
-                 << sensor << " --server " << server_address << " --bind 127.0.0.1:0 --duration 5.5 &";
+                 << sensor << " --server " << server_address
+                 << " --bind 127.0.0.1:0 --duration 5.5 &";
   }
   std::string command = command_text.str();
   command += " wait) 2>&1";
@@ -192,8 +197,8 @@ TEST(ScenarioTest, CheckValidatesWithoutRunning) {
     EXPECT_NE(ok.output.find(": ok ("), std::string::npos) << ok.output;
   }
   // The scene is checked too: a missing clip is found without a run.
-  const CommandResult bad =
-      RunTrigait("check " + std::string(TRIGAIT_SOURCE_DIR) + "/tests/scenario/bad/missing_clip.yaml");
+  const CommandResult bad = RunTrigait("check " + std::string(TRIGAIT_SOURCE_DIR) +
+                                       "/tests/scenario/bad/missing_clip.yaml");
   EXPECT_EQ(bad.exit_status, 2) << bad.output;
   EXPECT_NE(bad.output.find("missing_clip.yaml:9: 'scene'"), std::string::npos) << bad.output;
 }
@@ -208,7 +213,8 @@ TEST(ScenarioTest, AnUnusableOutputFolderExitsTwoBeforeRunning) {
   const std::string file = std::string(TRIGAIT_TEST_OUT) + "/a_file";
   std::filesystem::create_directories(TRIGAIT_TEST_OUT);
   std::ofstream(file) << "x";
-  const CommandResult run = RunTrigait("run " + Scenario("paper_walk.yaml") + " --out " + file + "/sub");
+  const CommandResult run =
+      RunTrigait("run " + Scenario("paper_walk.yaml") + " --out " + file + "/sub");
   EXPECT_EQ(run.exit_status, 2) << run.output;
   EXPECT_NE(run.output.find("--out"), std::string::npos) << run.output;
   EXPECT_EQ(run.output.find("real-time factor"), std::string::npos) << "it ran anyway";

@@ -80,7 +80,7 @@ TEST(BodyTrackerTest, OutOfRangeIsNotTracked) {
 }
 
 TEST(BodyTrackerTest, OccludedJointIsInferred) {
-  const core::Vec3 p{0.0, 3.0, 0.0};  // at the principal point's pixel (255, 205)
+  const core::Vec3 p{0.0, 3.0, 0.0};                  // at the principal point's pixel (255, 205)
   std::vector<float> depth(512 * 424, 3.0f - 0.08f);  // its own surface, a limb radius nearer
   TrackerConfig config;
   EXPECT_EQ(StateOf(p, config, depth), TrackingState::kTracked);
@@ -108,7 +108,8 @@ TEST(BodyTrackerTest, FarHipInSideViewIsInferred) {
     if (path.turning) continue;
     renderer.Render(world, sensor, depth);
     std::vector<TruePoint> points;
-    for (JointId j : {JointId::kHipLeft, JointId::kHipRight}) points.push_back({j, world.TruePoint(j)});
+    for (JointId j : {JointId::kHipLeft, JointId::kHipRight})
+      points.push_back({j, world.TruePoint(j)});
     const auto joints = TrackPoints(points, sensor, depth, TrackerConfig{});
     ASSERT_EQ(joints.size(), 2u);
     const int far = joints[0].p_CJ_m.z > joints[1].p_CJ_m.z ? 0 : 1;

@@ -68,7 +68,8 @@ TEST(BvhTest, ErrorsNameTheLine) {
 
   std::string short_frame = kSmall;
   short_frame.replace(short_frame.find("0 1 2 0 0 0 11 0 0"), 18, "0 1 2 0 0 0 11 0");
-  EXPECT_NE(ErrorOf(short_frame).find("line 20: frame 1 has fewer"), std::string::npos) << ErrorOf(short_frame);
+  EXPECT_NE(ErrorOf(short_frame).find("line 20: frame 1 has fewer"), std::string::npos)
+      << ErrorOf(short_frame);
 
   std::string long_frame = kSmall;
   long_frame.replace(long_frame.find("0 1 2 0 0 0 11 0 0"), 18, "0 1 2 0 0 0 11 0 0 5");

@@ -10,7 +10,9 @@
 namespace trigait::sim {
 namespace {
 
-double Length(const std::array<double, 3>& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double Length(const std::array<double, 3>& v) {
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 const BvhClip& Clip() {
   static const BvhClip clip = LoadBvh(DataPath("motion/cmu/07_04.bvh"));

@@ -57,9 +57,12 @@ TEST(SimulatedSensorTest, FrameTimingAndDeviceTicks) {
   }
   EXPECT_EQ(sensor.DeviceTimestampTicks(0), 25600u);  // 3.2 s / 0.125 ms
   // Mean period 33.333 ms.
-  EXPECT_NEAR(core::NsToMs(sensor.FrameTrueTime(3000) - sensor.FrameTrueTime(0)) / 3000, 33.3333, 1e-4);
-  EXPECT_NEAR(static_cast<double>(sensor.DeviceTimestampTicks(3000) - sensor.DeviceTimestampTicks(0)) / 3000,
-              266.6667, 1e-3);
+  EXPECT_NEAR(core::NsToMs(sensor.FrameTrueTime(3000) - sensor.FrameTrueTime(0)) / 3000, 33.3333,
+              1e-4);
+  EXPECT_NEAR(
+      static_cast<double>(sensor.DeviceTimestampTicks(3000) - sensor.DeviceTimestampTicks(0)) /
+          3000,
+      266.6667, 1e-3);
 }
 
 TEST(SimulatedSensorTest, DriftAndWrap) {
@@ -170,10 +173,10 @@ TEST(SimulatedSensorTest, RejectsBadConfig) {
   EXPECT_THROW(rig.Make(timing), std::invalid_argument);
   rig::SensorPlacement small = K1();
   small.intrinsics.width_px = 100;
-  EXPECT_THROW(SimulatedSensor(BoardWorld(), Renderer(), small, SensorTimingConfig{},
-                               DepthNoiseConfig{}, TrackerConfig{}, rig.true_clock,
-                               rig.host_clock, 1),
-               std::invalid_argument);
+  EXPECT_THROW(
+      SimulatedSensor(BoardWorld(), Renderer(), small, SensorTimingConfig{}, DepthNoiseConfig{},
+                      TrackerConfig{}, rig.true_clock, rig.host_clock, 1),
+      std::invalid_argument);
 }
 
 // The walking mannequin in front of the sensor: six joints, mostly Tracked.
@@ -194,7 +197,8 @@ TEST(SimulatedSensorTest, WalkingMannequinJoints) {
   EXPECT_GE(tracked, 3);
   // Ground truth at the frame's true time matches the reported camera-space joint.
   const core::Vec3 p = rig::WorldToCamera(
-      placement, world.TruePointAt(core::JointId::kKneeLeft, sensor.FrameTrueTime(frame->sequence)));
+      placement,
+      world.TruePointAt(core::JointId::kKneeLeft, sensor.FrameTrueTime(frame->sequence)));
   EXPECT_NEAR((p - frame->joints[2].p_CJ_m).Norm(), 0.0, 1e-12);
 }
 

@@ -33,7 +33,8 @@ TEST(WalkMotionTest, FindsOneGaitCycle) {
   EXPECT_LT(walk.cycle().match_error_deg, 3.0);
   // SOURCES.md: ~0.9 m/s for 07_04, here times the body scale (1.76 / 1.65).
   EXPECT_NEAR(walk.cycle().speed_m_per_s, 0.9 * 1.76 / 1.65, 0.1);
-  EXPECT_NEAR(walk.cycle().step_length_m, 0.5 * walk.cycle().speed_m_per_s * walk.cycle().duration_s, 1e-12);
+  EXPECT_NEAR(walk.cycle().step_length_m,
+              0.5 * walk.cycle().speed_m_per_s * walk.cycle().duration_s, 1e-12);
 }
 
 // Without repeat: the script exactly, turns between direction changes, then standing at the end.

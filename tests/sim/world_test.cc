@@ -48,19 +48,23 @@ TEST_F(WalkWorldTest, JointCentresArePlausible) {
       min_hip = std::min(min_hip, world_->TruePoint(hip).z);
       max_hip = std::max(max_hip, world_->TruePoint(hip).z);
     }
-    EXPECT_NEAR(Distance(world_->TruePoint(JointId::kKneeLeft), world_->TruePoint(JointId::kAnkleLeft)),
-                0.246 * H, 1e-9);
-    EXPECT_NEAR(Distance(world_->TruePoint(JointId::kKneeRight), world_->TruePoint(JointId::kAnkleRight)),
-                0.246 * H, 1e-9);
-    EXPECT_NEAR(Distance(world_->TruePoint(JointId::kHipLeft), world_->TruePoint(JointId::kKneeLeft)),
-                0.245 * H, 1e-9);
+    EXPECT_NEAR(
+        Distance(world_->TruePoint(JointId::kKneeLeft), world_->TruePoint(JointId::kAnkleLeft)),
+        0.246 * H, 1e-9);
+    EXPECT_NEAR(
+        Distance(world_->TruePoint(JointId::kKneeRight), world_->TruePoint(JointId::kAnkleRight)),
+        0.246 * H, 1e-9);
+    EXPECT_NEAR(
+        Distance(world_->TruePoint(JointId::kHipLeft), world_->TruePoint(JointId::kKneeLeft)),
+        0.245 * H, 1e-9);
     const double left_ankle = world_->TruePoint(JointId::kAnkleLeft).z;
     const double right_ankle = world_->TruePoint(JointId::kAnkleRight).z;
     // Stance: the lower ankle is within a few cm of its standing height 0.039 H = 0.069 m.
     EXPECT_LT(std::min(left_ankle, right_ankle), 0.16) << "t = " << t;
     EXPECT_GT(std::min(left_ankle, right_ankle), 0.03) << "t = " << t;
     // Hip width: the hips stay 0.1-0.3 m apart.
-    const double hip_width = Distance(world_->TruePoint(JointId::kHipLeft), world_->TruePoint(JointId::kHipRight));
+    const double hip_width =
+        Distance(world_->TruePoint(JointId::kHipLeft), world_->TruePoint(JointId::kHipRight));
     EXPECT_GT(hip_width, 0.1);
     EXPECT_LT(hip_width, 0.3);
   }
@@ -76,8 +80,9 @@ TEST_F(WalkWorldTest, LeftIsLeft) {
   const TimeNs t = core::SecondsToNs(0.5 * (first.start_s + first.end_s));
   world_->SetTime(t);
   const core::Vec3 d = walk.line_direction();  // walking forward along the line
-  const core::Vec3 left{-d.y, d.x, 0.0};        // z x d
-  const core::Vec3 lr = world_->TruePoint(JointId::kHipLeft) - world_->TruePoint(JointId::kHipRight);
+  const core::Vec3 left{-d.y, d.x, 0.0};       // z x d
+  const core::Vec3 lr =
+      world_->TruePoint(JointId::kHipLeft) - world_->TruePoint(JointId::kHipRight);
   EXPECT_GT(lr.x * left.x + lr.y * left.y, 0.1);
 }
 
@@ -98,14 +103,18 @@ TEST_F(WalkWorldTest, PathFollowsTheScript) {
   const core::Vec3 d = walk.line_direction();
   auto along = [&](TimeNs t) {
     world_->SetTime(t);
-    const core::Vec3 p = 0.5 * (world_->TruePoint(JointId::kHipLeft) + world_->TruePoint(JointId::kHipRight)) - start;
+    const core::Vec3 p =
+        0.5 * (world_->TruePoint(JointId::kHipLeft) + world_->TruePoint(JointId::kHipRight)) -
+        start;
     return p.x * d.x + p.y * d.y;
   };
   for (std::size_t i = 0; i < walks.size(); ++i) {
     const WalkSegment& s = *walks[i];
-    EXPECT_NEAR(s.end_s - s.start_s, std::abs(expected_steps[i]) * 0.5 * walk.cycle().duration_s, 1e-9);
+    EXPECT_NEAR(s.end_s - s.start_s, std::abs(expected_steps[i]) * 0.5 * walk.cycle().duration_s,
+                1e-9);
     // The mid-hip travels the step count (up to the pelvis sway, a few cm).
-    const double travelled = along(core::SecondsToNs(s.end_s) - 1) - along(core::SecondsToNs(s.start_s) + 1);
+    const double travelled =
+        along(core::SecondsToNs(s.end_s) - 1) - along(core::SecondsToNs(s.start_s) + 1);
     EXPECT_NEAR(travelled, expected_steps[i] * step, 0.08) << "segment " << i;
   }
   // Everything within the 4 m line (the pelvis path, plus sway), and the range centred on it.
@@ -150,7 +159,8 @@ TEST(WorldTest, TooShortLineSaysSo) {
     World world(config);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("too short for the script"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("too short for the script"), std::string::npos)
+        << e.what();
   }
 }
 
