@@ -307,15 +307,17 @@ std::string TrajectoriesCsv(const RunOutput& output) {
 
 std::string TimingCsv(const RunOutput& output) {
   std::ostringstream csv;
-  csv << "sensor,sequence,receive_time_s,interval_ms,error_ms\n";
+  // The columns first, in its order; the receive time (server clock) last.
+  csv << "sensor,sequence,interval_ms,error_ms,receive_time_s\n";
   char line[256];
   for (const rig::ReceptionRecord& r : output.receptions) {
     if (r.has_interval) {
-      std::snprintf(line, sizeof line, "%s,%llu,%.6f,%.4f,%.4f\n", r.sensor.c_str(),
-                    static_cast<unsigned long long>(r.sequence),
-                    core::NsToSeconds(r.receive_time_ns), r.interval_ms, r.error_ms);
+      std::snprintf(line, sizeof line, "%s,%llu,%.4f,%.4f,%.6f\n", r.sensor.c_str(),
+                    static_cast<unsigned long long>(r.sequence), r.interval_ms, r.error_ms,
+                    core::NsToSeconds(r.receive_time_ns));
     } else {
-      std::snprintf(line, sizeof line, "%s,%llu,%.6f,,\n", r.sensor.c_str(),
+      // A client's first datagram has no interval to measure.
+      std::snprintf(line, sizeof line, "%s,%llu,,,%.6f\n", r.sensor.c_str(),
                     static_cast<unsigned long long>(r.sequence),
                     core::NsToSeconds(r.receive_time_ns));
     }

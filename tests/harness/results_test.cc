@@ -101,6 +101,20 @@ TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
   EXPECT_NEAR(hip["bias_mm"][0].get<double>(), -0.5, 1e-3);
   EXPECT_NEAR(hip["std_mm"][0].get<double>(), 3.5, 1e-3);
   EXPECT_EQ(results["timing"]["frames"].get<int>(), 0);
+  rig::ReceptionRecord first;
+  first.sensor = "k1";
+  first.sequence = 7;
+  first.receive_time_ns = 1'500'000'000;
+  rig::ReceptionRecord second = first;
+  second.sequence = 8;
+  second.has_interval = true;
+  second.interval_ms = 60.25;
+  second.error_ms = 0.25;
+  output.receptions = {first, second};
+  EXPECT_EQ(TimingCsv(output),
+            "sensor,sequence,interval_ms,error_ms,receive_time_s\n"
+            "k1,7,,,1.500000\n"
+            "k1,8,60.2500,0.2500,1.500000\n");
   const std::string csv = TrajectoriesCsv(output);
   EXPECT_NE(csv.find("hip_left,trilateration,1003.000,2000.000,500.000,1000.000"),
             std::string::npos)
