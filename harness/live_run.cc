@@ -65,6 +65,7 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   output.receptions = server.receptions();
   output.server_stats = server.stats();
   output.failure_counts = server.failure_counts();
+  output.state_counts = server.state_counts();
   output.rejected_datagrams = server.rejected_total();
   nlohmann::json results = BuildResults(output);
   results["mode"] = "live";

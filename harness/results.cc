@@ -164,6 +164,19 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_duplicate", s.rejected_duplicate},
                        {"rejected_stale", s.rejected_stale},
                        {"fusion_failures", s.fusion_failures}};
+  // What each sensor's tracker said of each joint.
+  json tracking = json::object();
+  for (const auto& [key, count] : output.state_counts) {
+    const auto& [sensor, joint, state] = key;
+    if (sensor < 0 || static_cast<std::size_t>(sensor) >= output.sensor_names.size()) continue;
+    const char* state_name = state == core::TrackingState::kTracked    ? "tracked"
+                             : state == core::TrackingState::kInferred ? "inferred"
+                                                                       : "not_tracked";
+    tracking[output.sensor_names[static_cast<std::size_t>(sensor)]]
+            [std::string(core::JointName(joint))][state_name] = count;
+  }
+  results["tracking"] = tracking;
+
   // Each client's counters.
   json clients = json::object();
   for (std::size_t i = 0; i < output.client_stats.size() && i < output.sensor_names.size(); ++i) {

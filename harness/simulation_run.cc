@@ -126,6 +126,7 @@ RunOutput RunSimulation(const Scenario& scenario) {
   output.receptions = server.receptions();
   output.server_stats = server.stats();
   output.failure_counts = server.failure_counts();
+  output.state_counts = server.state_counts();
   output.rejected_datagrams = server.rejected_total();
   output.truths_W_m.reserve(output.estimates.size());
   for (const rig::FusedEstimate& estimate : output.estimates) {

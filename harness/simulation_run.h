@@ -53,6 +53,8 @@ struct RunOutput {
   std::vector<rig::RigClient::Stats> client_stats;
   /// Why estimates were not made: (method, joint, reason) -> count.
   std::map<rig::RigServer::FailureKey, std::uint64_t> failure_counts;
+  /// What the sensors reported: (sensor index, joint, tracking state) -> count.
+  std::map<rig::RigServer::StateKey, std::uint64_t> state_counts;
   std::uint64_t rejected_datagrams = 0;
   std::uint64_t frames_rendered = 0;
   std::uint64_t events_run = 0;

@@ -121,6 +121,7 @@ void RigServer::OnMeasurement(const MeasurementMessage& message, core::TimeNs re
   }
   cycle_measurements.emplace(sensor, message);
   ++stats_.measurements_accepted;
+  for (const WireJoint& joint : message.joints) ++state_counts_[{sensor, joint.joint, joint.state}];
 
   // The timing record: interval since this sensor's previous datagram vs the design.
   SensorState& state = sensor_state_[static_cast<std::size_t>(sensor)];

@@ -101,6 +101,11 @@ class RigServer {
   using FailureKey = std::tuple<std::string, core::JointId, std::string>;
   const std::map<FailureKey, std::uint64_t>& failure_counts() const { return failure_counts_; }
 
+  /// How often each sensor reported each joint in each tracking state, over the accepted
+  /// measurements: (sensor index, joint, state) -> count.
+  using StateKey = std::tuple<int, core::JointId, core::TrackingState>;
+  const std::map<StateKey, std::uint64_t>& state_counts() const { return state_counts_; }
+
   /// Called for every estimate as it is produced (optional).
   std::function<void(const FusedEstimate&)> on_estimate;
 
@@ -136,6 +141,7 @@ class RigServer {
   std::vector<ReceptionRecord> receptions_;
   Stats stats_;
   std::map<FailureKey, std::uint64_t> failure_counts_;
+  std::map<StateKey, std::uint64_t> state_counts_;
 };
 
 }  // namespace trigait::rig

@@ -163,6 +163,14 @@ TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
   EXPECT_EQ(failures.begin()->first,
             (RigServer::FailureKey{"trilateration", core::JointId::kTarget, "negative_radicand"}));
   EXPECT_EQ(failures.begin()->second, 1u);
+  // And what each sensor's tracker said.
+  const auto& states = f.server->state_counts();
+  ASSERT_EQ(states.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    const RigServer::StateKey key{i, core::JointId::kTarget, core::TrackingState::kInferred};
+    ASSERT_EQ(states.count(key), 1u) << i;
+    EXPECT_EQ(states.at(key), 1u);
+  }
 }
 
 TEST(RigServerTest, EveryRejectionPathIsCounted) {
