@@ -2,7 +2,9 @@
 # three Kinect v2 sensors at the vertices of an isosceles triangle 4.6 m high, a 176 cm subject
 # walking the paper's script (3 steps forward, 4 back, 4 forward, 5 back, 3 forward) on a 3 m
 # line inside it, one fused position per 60 ms cycle, LAN network, PC clocks with offsets and
-# drift. Depth noise on; body tracker with occlusion.
+# drift. Depth noise on; body tracker with occlusion. Each Kinect free-runs at 30 Hz on its own
+# oscillator (drift) with its own device clock (three started together differed by ~3 s:
+# SENSOR_MODEL.md); the frame phases are drawn from the seed.
 #
 # What the paper does not state, chosen here and why (see docs/geometry.md):
 # - base 4.6 m (the sides are then 5.14 m, every pair < 10 m);
@@ -23,19 +25,19 @@ rig:
       position_m: [0.0, 0.0, 1.35]
       yaw_deg: 43.73
       clock: {offset_ms: 37.5, drift_ppm: 42.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
-      device: {transfer_latency_ms: 0.0}
+      device: {drift_ppm: 25.0, clock_offset_s: 1.2, transfer_latency_ms: 0.0}
       address: "127.0.0.1:7611"
     - name: k2
       position_m: [4.6, 0.0, 1.35]
       yaw_deg: 136.27
       clock: {offset_ms: -120.25, drift_ppm: -18.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
-      device: {transfer_latency_ms: 0.0}
+      device: {drift_ppm: -40.0, clock_offset_s: 4.1, transfer_latency_ms: 0.0}
       address: "127.0.0.1:7612"
     - name: k3
       position_m: [2.3, 4.6, 1.35]
       yaw_deg: 270.0
       clock: {offset_ms: 250.0, drift_ppm: 75.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
-      device: {transfer_latency_ms: 0.0}
+      device: {drift_ppm: 60.0, clock_offset_s: 7.4, transfer_latency_ms: 0.0}
       address: "127.0.0.1:7613"
 
 server:
