@@ -40,11 +40,7 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   // A 1 MiB receive buffer: bursts of datagrams must not overflow the default one.
   core::os::UdpTransport transport(loop, listen, 1 << 20);
 
-  rig::ServerConfig config;
-  config.listen = transport.local_endpoint();
-  config.geometry = scenario.Geometry();
-  config.schedule = scenario.schedule;
-  rig::RigServer server(config, loop, transport);
+  rig::RigServer server(scenario.ServerConfig(transport.local_endpoint()), loop, transport);
   server.Start();
   std::cout << "trigait server listening on " << transport.local_endpoint().ToString() << " for "
             << options.duration_s << " s" << std::endl;
@@ -52,21 +48,10 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   loop.RunUntil(start_ns + core::SecondsToNs(options.duration_s));
 
   // What the server made, in the results format (no ground truth in a real run).
-  RunOutput output;
-  output.scenario_name = scenario.name;
-  output.seed = scenario.seed;
+  RunOutput output = StartOutput(scenario);
   output.simulated_s = core::NsToSeconds(clock.NowNs() - start_ns);
   output.wall_s = output.simulated_s;
-  for (const SensorSetup& sensor : scenario.sensors)
-    output.sensor_names.push_back(sensor.placement.name);
-  output.designed_interval_ms = core::NsToMs(
-      rig::Schedule(scenario.schedule, static_cast<int>(scenario.sensors.size())).cycle_ns());
-  output.estimates = server.estimates();
-  output.receptions = server.receptions();
-  output.server_stats = server.stats();
-  output.failure_counts = server.failure_counts();
-  output.state_counts = server.state_counts();
-  output.rejected_datagrams = server.rejected_total();
+  CollectServerOutput(server, output);
   nlohmann::json results = BuildResults(output);
   results["mode"] = "live";
   nlohmann::json positions = nlohmann::json::array();
@@ -113,14 +98,8 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
                               scenario.tracker, world_clock, clock,
                               core::Fnv1a64(setup.placement.name, scenario.seed));
 
-  rig::ClientConfig config;
-  config.sensor_name = setup.placement.name;
-  config.sensor_index = index;
-  config.client_count = static_cast<int>(scenario.sensors.size());
-  config.server = options.server.value_or(scenario.server_address);
-  config.schedule = scenario.schedule;
-  config.sync = scenario.sync;
-  config.measurement = scenario.measurement;
+  const rig::ClientConfig config =
+      scenario.ClientConfig(index, options.server.value_or(scenario.server_address));
   rig::RigClient client(config, loop, transport, sensor);
   client.Start();
   std::cout << "trigait client " << setup.placement.name << " on "

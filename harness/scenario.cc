@@ -311,6 +311,26 @@ rig::RigGeometry Scenario::Geometry() const {
   return geometry;
 }
 
+rig::ServerConfig Scenario::ServerConfig(const core::Endpoint& listen) const {
+  rig::ServerConfig config;
+  config.listen = listen;
+  config.geometry = Geometry();
+  config.schedule = schedule;
+  return config;
+}
+
+rig::ClientConfig Scenario::ClientConfig(int index, const core::Endpoint& server) const {
+  rig::ClientConfig config;
+  config.sensor_name = sensors.at(static_cast<std::size_t>(index)).placement.name;
+  config.sensor_index = index;
+  config.client_count = static_cast<int>(sensors.size());
+  config.server = server;
+  config.schedule = schedule;
+  config.sync = sync;
+  config.measurement = measurement;
+  return config;
+}
+
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name) {
   YAML::Node root;
   try {

@@ -70,6 +70,10 @@ struct Scenario {
 
   /// The rig geometry the server is calibrated with.
   rig::RigGeometry Geometry() const;
+  /// The server's configuration, listening at `listen`.
+  rig::ServerConfig ServerConfig(const core::Endpoint& listen) const;
+  /// The client configuration of sensor `index`, sending to `server`.
+  rig::ClientConfig ClientConfig(int index, const core::Endpoint& server) const;
 };
 
 /// A scenario file that cannot be used: names the file, the line (1-based, 0 if unknown) and

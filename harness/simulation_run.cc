@@ -25,6 +25,27 @@ Scenario WithOptions(Scenario scenario, const RunOptions& options) {
   return scenario;
 }
 
+RunOutput StartOutput(const Scenario& scenario) {
+  RunOutput output;
+  output.scenario_name = scenario.name;
+  output.seed = scenario.seed;
+  for (const SensorSetup& sensor : scenario.sensors) {
+    output.sensor_names.push_back(sensor.placement.name);
+  }
+  output.designed_interval_ms = core::NsToMs(
+      rig::Schedule(scenario.schedule, static_cast<int>(scenario.sensors.size())).cycle_ns());
+  return output;
+}
+
+void CollectServerOutput(const rig::RigServer& server, RunOutput& output) {
+  output.estimates = server.estimates();
+  output.receptions = server.receptions();
+  output.server_stats = server.stats();
+  output.failure_counts = server.failure_counts();
+  output.state_counts = server.state_counts();
+  output.rejected_datagrams = server.rejected_total();
+}
+
 std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario) {
   // The scene is input: what stops it from being built is the scenario's error.
   try {
@@ -36,9 +57,7 @@ std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario) {
 
 RunOutput RunSimulation(const Scenario& scenario) {
   const auto wall_start = std::chrono::steady_clock::now();
-  RunOutput output;
-  output.scenario_name = scenario.name;
-  output.seed = scenario.seed;
+  RunOutput output = StartOutput(scenario);
   const int sensor_count = static_cast<int>(scenario.sensors.size());
 
   // The simulated world and one renderer shared by every sensor.
@@ -55,11 +74,8 @@ RunOutput RunSimulation(const Scenario& scenario) {
   netsim::Host& server_host = network.AddHost(kServerHostName, scenario.server_clock);
 
   // The production server.
-  rig::ServerConfig server_config;
-  server_config.listen = {kServerHostName, scenario.server_address.port};
-  server_config.geometry = scenario.Geometry();
-  server_config.schedule = scenario.schedule;
-  rig::RigServer server(server_config, server_host.loop(),
+  rig::RigServer server(scenario.ServerConfig({kServerHostName, scenario.server_address.port}),
+                        server_host.loop(),
                         server_host.OpenTransport(scenario.server_address.port));
 
   // The sensor PCs: a simulated Kinect each, and the production client.
@@ -68,7 +84,6 @@ RunOutput RunSimulation(const Scenario& scenario) {
   for (int i = 0; i < sensor_count; ++i) {
     const SensorSetup& setup = scenario.sensors[static_cast<std::size_t>(i)];
     const std::string& name = setup.placement.name;
-    output.sensor_names.push_back(name);
     netsim::Host& host = network.AddHost(name, setup.host_clock);
 
     sim::SensorTimingConfig timing = setup.device;
@@ -80,23 +95,15 @@ RunOutput RunSimulation(const Scenario& scenario) {
         world, renderer, setup.placement, timing, scenario.depth_noise, scenario.tracker,
         simulator.true_clock(), host.clock(), core::Fnv1a64(name, scenario.seed)));
 
-    rig::ClientConfig client_config;
-    client_config.sensor_name = name;
-    client_config.sensor_index = i;
-    client_config.client_count = sensor_count;
-    client_config.server = {kServerHostName, scenario.server_address.port};
-    client_config.schedule = scenario.schedule;
-    client_config.sync = scenario.sync;
-    client_config.measurement = scenario.measurement;
     clients.push_back(std::make_unique<rig::RigClient>(
-        client_config, host.loop(), host.OpenTransport(kClientPort), *sensors.back()));
+        scenario.ClientConfig(i, {kServerHostName, scenario.server_address.port}), host.loop(),
+        host.OpenTransport(kClientPort), *sensors.back()));
   }
 
   // Start everything at true time 0, then sample the clients' sync error once per cycle.
   server.Start();
   for (auto& client : clients) client->Start();
   const rig::Schedule schedule(scenario.schedule, sensor_count);
-  output.designed_interval_ms = core::NsToMs(schedule.cycle_ns());
   output.sync_error_ms.resize(static_cast<std::size_t>(sensor_count));
   output.sync_sample_time_s.resize(static_cast<std::size_t>(sensor_count));
   std::function<void()> sample_sync = [&]() {
@@ -122,12 +129,7 @@ RunOutput RunSimulation(const Scenario& scenario) {
   // Collect what the rig produced, and the ground truth at each estimate's time: the estimate
   // says "this point was here at time T on the server's clock", so the truth is taken at the
   // true time the server's clock read T.
-  output.estimates = server.estimates();
-  output.receptions = server.receptions();
-  output.server_stats = server.stats();
-  output.failure_counts = server.failure_counts();
-  output.state_counts = server.state_counts();
-  output.rejected_datagrams = server.rejected_total();
+  CollectServerOutput(server, output);
   output.truths_W_m.reserve(output.estimates.size());
   for (const rig::FusedEstimate& estimate : output.estimates) {
     const core::TimeNs true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);

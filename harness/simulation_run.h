@@ -62,6 +62,12 @@ struct RunOutput {
   std::uint64_t trace_hash = 0;
 };
 
+/// A RunOutput with the scenario's identity: name, seed, sensor names, designed interval.
+RunOutput StartOutput(const Scenario& scenario);
+
+/// Copies what the server produced (estimates, receptions, counters) into `output`.
+void CollectServerOutput(const rig::RigServer& server, RunOutput& output);
+
 /// Builds the scenario's simulated world (the mannequin and its motion, or the board). What
 /// stops it (a missing clip, a line too short for the script) is a ScenarioError with key
 /// "scene".
