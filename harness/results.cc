@@ -163,6 +163,7 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_unknown_sensor", s.rejected_unknown_sensor},
                        {"rejected_duplicate", s.rejected_duplicate},
                        {"rejected_stale", s.rejected_stale},
+                       {"rejected_future", s.rejected_future},
                        {"fusion_failures", s.fusion_failures}};
   // What each sensor's tracker said of each joint.
   json tracking = json::object();
@@ -426,7 +427,16 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
       timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
       timing["sync_error_ms"]["max"].get<double>());
   out << line;
-  out << "rejected datagrams: " << results.value("rejected_datagrams", 0) << "\n";
+  // What the server refused, by reason (only the reasons that occurred).
+  out << "rejected datagrams: " << results.value("rejected_datagrams", 0);
+  if (results.contains("server")) {
+    for (const auto& [name, count] : results["server"].items()) {
+      if (name.rfind("rejected_", 0) == 0 && count.get<std::int64_t>() > 0) {
+        out << " " << name.substr(9) << " " << count.get<std::int64_t>();
+      }
+    }
+  }
+  out << "\n";
   // Why the trilateration made no position (the paper's method has no answer near the plane).
   if (results.contains("fusion_failures") && results["fusion_failures"].contains("trilateration")) {
     out << "trilateration without an answer:";

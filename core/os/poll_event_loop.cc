@@ -215,8 +215,17 @@ void PollEventLoop::PollOnce(const TimeNs* wait_until_ns) {
 
 void PollEventLoop::RunLoop(const TimeNs* host_deadline_ns) {
   while (!stop_requested_.load()) {
+    // Input already waiting goes before the timers now due: when the process was not running
+    // (preempted, a slow callback), a datagram that arrived before a timer's deadline must not
+    // be handled after it (the server would call a measurement sent in time stale).
+    TimeNs now_ns = clock_.NowNs();
+    TimeNs first_deadline_ns = 0;
+    if (!watches_.empty() && NextDeadline(&first_deadline_ns) && first_deadline_ns <= now_ns) {
+      PollOnce(&now_ns);  // a zero timeout: only what is ready
+      if (stop_requested_.load()) break;
+      now_ns = clock_.NowNs();
+    }
     // Timers due now (added before this round).
-    const TimeNs now_ns = clock_.NowNs();
     FireDueTimers(now_ns, next_timer_id_);
     if (stop_requested_.load()) break;
 

@@ -175,6 +175,37 @@ TEST(PollEventLoopTest, WatchReadableDispatchesAndUnwatches) {
   EXPECT_THROW(loop.WatchReadable(0, nullptr), std::invalid_argument);
 }
 
+// A process that was not running when both a timer fell due and input arrived handles the
+// input first: it came before the loop could act on either.
+TEST(PollEventLoopTest, InputWaitingGoesBeforeTimersThatFellDue) {
+  PollEventLoop loop;
+  int fds[2];
+  ASSERT_EQ(pipe2(fds, O_NONBLOCK), 0);
+  std::vector<std::string> order;
+  loop.WatchReadable(fds[0], [&] {
+    char buffer[16];
+    while (read(fds[0], buffer, sizeof(buffer)) > 0) {
+    }
+    order.push_back("input");
+  });
+  // A callback that blocks the loop past the next timer's deadline, with input arriving then.
+  loop.CallAfter(1 * kMs, [&] {
+    ASSERT_EQ(write(fds[1], "x", 1), 1);
+    const TimeNs busy_until_ns = loop.clock().NowNs() + 3 * kMs;
+    while (loop.clock().NowNs() < busy_until_ns) {
+    }
+    order.push_back("first timer");
+  });
+  loop.CallAfter(2 * kMs, [&] {
+    order.push_back("second timer");
+    loop.Stop();
+  });
+  loop.Run();
+  EXPECT_EQ(order, (std::vector<std::string>{"first timer", "input", "second timer"}));
+  close(fds[0]);
+  close(fds[1]);
+}
+
 TEST(PollEventLoopTest, ClosedWatchedFdIsDroppedNotSpunOn) {
   PollEventLoop loop;
   int fds[2];

@@ -1,9 +1,20 @@
 # End-to-end scenario tests: they run the trigait binary on the scenario files (label scenario).
-add_executable(scenario_tests scenario_test.cc)
-target_link_libraries(scenario_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
-target_compile_options(scenario_tests PRIVATE ${TRIGAIT_WARNINGS})
-target_compile_definitions(scenario_tests PRIVATE
-    TRIGAIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TRIGAIT_BINARY="$<TARGET_FILE:trigait>"
-    TRIGAIT_TEST_OUT="${CMAKE_BINARY_DIR}/scenario_test_out")
-add_dependencies(scenario_tests trigait)
+# The program <stem>_tests from <stem>_test.cc.
+function(trigait_end_to_end_test stem)
+  set(target ${stem}_tests)
+  add_executable(${target} ${stem}_test.cc)
+  target_link_libraries(${target} PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_compile_options(${target} PRIVATE ${TRIGAIT_WARNINGS})
+  target_compile_definitions(${target} PRIVATE
+      TRIGAIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TRIGAIT_BINARY="$<TARGET_FILE:trigait>"
+      TRIGAIT_TEST_OUT="${CMAKE_BINARY_DIR}/scenario_test_out")
+  add_dependencies(${target} trigait)
+endfunction()
+
+trigait_end_to_end_test(scenario)
 gtest_discover_tests(scenario_tests PROPERTIES LABELS scenario TIMEOUT 900 DISCOVERY_TIMEOUT 60)
+
+# The live test measures real time, so it runs alone, never beside another test.
+trigait_end_to_end_test(live)
+gtest_discover_tests(live_tests PROPERTIES LABELS scenario RUN_SERIAL TRUE TIMEOUT 120
+                     DISCOVERY_TIMEOUT 60)

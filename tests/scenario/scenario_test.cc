@@ -1,52 +1,19 @@
 // End-to-end: the trigait binary on the scenario files, as a user or CI runs it.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
+
+#include "scenario_test_util.h"
 
 namespace {
 
-struct CommandResult {
-  int exit_status = -1;
-  std::string output;  // stdout and stderr together
-};
-
-// Runs `arguments` with the trigait binary and returns its exit status and output.
-CommandResult RunTrigait(const std::string& arguments) {
-  const std::string command = std::string(TRIGAIT_BINARY) + " " + arguments + " 2>&1";
-  CommandResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  std::size_t read = 0;
-  while ((read = std::fread(buffer, 1, sizeof buffer, pipe)) > 0)
-    result.output.append(buffer, read);
-  const int status = pclose(pipe);
-  result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-std::string Scenario(const std::string& name) {
-  return std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name;
-}
-
-std::string OutDir(const std::string& name) {
-  const std::string dir = std::string(TRIGAIT_TEST_OUT) + "/" + name;
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream file(path);
-  EXPECT_TRUE(file.good()) << "missing " << path;
-  if (!file.good()) return nlohmann::json::object();
-  return nlohmann::json::parse(file);
-}
+using trigait_test::CommandResult;
+using trigait_test::OutDir;
+using trigait_test::ReadJson;
+using trigait_test::RunTrigait;
+using trigait_test::Scenario;
 
 // The results without the fields that depend on the machine's speed.
 nlohmann::json WithoutWallClock(nlohmann::json results) {
@@ -152,43 +119,6 @@ INSTANTIATE_TEST_SUITE_P(
       std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
-
-// The production server and three clients as separate processes over loopback UDP, in real
-// time: the server writes the fused positions it made.
-TEST(ScenarioTest, LiveServerAndClientsOverLoopback) {
-  const std::string out = OutDir("live");
-  const std::string scenario = Scenario("ideal.yaml");
-  const std::string server_address = "127.0.0.1:17630";
-  // (An ostringstream: GCC 12 warns falsely on long chains of std::string +.)
-  std::ostringstream command_text;
-  command_text << "(" << TRIGAIT_BINARY << " server --scenario " << scenario << " --out " << out
-               << " --duration 6 --listen " << server_address << " &";
-  for (const char* sensor : {"k1", "k2", "k3"}) {
-    command_text << " " << TRIGAIT_BINARY << " client --scenario " << scenario << " --sensor "
-                 << sensor << " --server " << server_address
-                 << " --bind 127.0.0.1:0 --duration 5.5 &";
-  }
-  std::string command = command_text.str();
-  command += " wait) 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  char buffer[4096];
-  std::size_t read = 0;
-  while ((read = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, read);
-  pclose(pipe);
-  const nlohmann::json results = ReadJson(out + "/results.json");
-  ASSERT_TRUE(results.contains("fused")) << output;
-  EXPECT_EQ(results["mode"], "live");
-  // About 5 s of 60 ms cycles after the clients synchronize: at least 40 per joint.
-  for (const char* joint : {"hip_left", "knee_right", "ankle_left"}) {
-    ASSERT_TRUE(results["fused"].contains(joint)) << output;
-    EXPECT_GE(results["fused"][joint].get<int>(), 40) << joint << "\n" << output;
-  }
-  EXPECT_GT(results["positions"].size(), 200u);
-  EXPECT_EQ(results["rejected_datagrams"].get<int>(), 0) << output;
-  EXPECT_FALSE(results.contains("accuracy"));
-}
 
 TEST(ScenarioTest, CheckValidatesWithoutRunning) {
   for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
