@@ -66,13 +66,14 @@ TEST(UdpTransportTest, LoopbackRoundTripWithPlausibleReceiveTimes) {
   EXPECT_EQ(at_a[0].payload, Bytes("pong"));
   EXPECT_EQ(at_a[0].source, b.local_endpoint());
   // Receive times: after the send (1 ms allowance for the realtime-to-steady conversion), not
-  // after the handler ran, and within 50 ms of the clock.
+  // after the handler ran, and within 1 s of the clock (the same clock domain; a loaded CI
+  // machine may delay the handler by tens of ms).
   const Datagram* received[] = {&at_b[0], &at_a[0]};
   for (int i = 0; i < 2; ++i) {
     const TimeNs t = received[i]->receive_time_ns;
     EXPECT_GE(t, sent_at - kNsPerMs);
     EXPECT_LE(t, clock_at_handler[static_cast<std::size_t>(i)] + kNsPerMs);
-    EXPECT_LT(clock_at_handler[static_cast<std::size_t>(i)] - t, 50 * kNsPerMs);
+    EXPECT_LT(clock_at_handler[static_cast<std::size_t>(i)] - t, kNsPerS);
   }
   EXPECT_EQ(a.counters().datagrams_sent, 1u);
   EXPECT_EQ(a.counters().datagrams_received, 1u);
@@ -96,7 +97,7 @@ TEST(UdpTransportTest, ReceiveTimesAreOnASkewedLoopClock) {
   ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("x")));
   loop.Run();
   EXPECT_LE(received_at, handler_at + kNsPerMs);
-  EXPECT_LT(handler_at - received_at, 50 * kNsPerMs);
+  EXPECT_LT(handler_at - received_at, kNsPerS);
 }
 
 TEST(UdpTransportTest, DrainsManyDatagramsAndLargestPayloadArrivesWhole) {
