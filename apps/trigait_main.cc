@@ -66,19 +66,18 @@ int Run(const std::string& scenario_path, std::string out_dir,
   std::cout << "\nresults: " << out_dir
             << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
 
-  // A check naming a metric that does not exist is a scenario error; a failed check is 1.
+  // A failed check is 1; so is one whose metric this run did not measure (the loader has made
+  // sure the scenario can have it: e.g. the RMSE of a joint that was never fused).
   int status = kExitPass;
   for (const auto& outcome : outcomes) {
-    if (!outcome.found) {
-      std::cerr << "error: " << scenario.source_path << ":" << outcome.check.line << ": check '"
-                << outcome.check.name << "': metric '" << outcome.check.metric
-                << "' is not in the results" << std::endl;
-      return kExitBadInput;
-    }
-    if (!outcome.pass) {
+    if (outcome.pass) continue;
+    if (outcome.found) {
       std::cerr << "check failed: " << outcome.check.name << " = " << outcome.value << std::endl;
-      status = kExitCheckFailed;
+    } else {
+      std::cerr << "check failed: " << outcome.check.name << ": this run did not measure "
+                << outcome.check.metric << std::endl;
     }
+    status = kExitCheckFailed;
   }
   return status;
 }

@@ -16,6 +16,11 @@ enum class FusionError {
   kNonFiniteResult,     ///< The computation overflowed (a result would be infinite or NaN).
 };
 
+/// Every FusionError, for listings (the results' schema).
+inline constexpr FusionError kAllFusionErrors[] = {
+    FusionError::kInvalidReading, FusionError::kNonFiniteInput, FusionError::kDegenerateGeometry,
+    FusionError::kNegativeRadicand, FusionError::kNonFiniteResult};
+
 /// The name of an error, for logs and results ("negative_radicand").
 std::string_view FusionErrorName(FusionError error);
 

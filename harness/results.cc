@@ -9,6 +9,8 @@
 #include <tuple>
 
 #include "fusion/error_stats.h"
+#include "rig/rig_server.h"
+#include "sim/world.h"
 
 namespace trigait::harness {
 namespace {
@@ -270,17 +272,121 @@ std::vector<CheckOutcome> EvaluateChecks(const std::vector<Check>& checks, json&
   return outcomes;
 }
 
-void AddReference(const std::vector<std::pair<std::string, double>>& reference, json& results) {
+void AddReference(const std::vector<ReferenceFigure>& reference, json& results) {
   if (reference.empty()) return;
   json list = json::array();
-  for (const auto& [metric, figure] : reference) {
+  for (const ReferenceFigure& entry : reference) {
     double measured = 0.0;
-    const bool found = LookUpMetric(results, metric, measured);
-    list.push_back({{"metric", metric},
-                    {"reference", figure},
+    const bool found = LookUpMetric(results, entry.metric, measured);
+    list.push_back({{"metric", entry.metric},
+                    {"reference", entry.figure},
                     {"measured", found ? json(measured) : json(nullptr)}});
   }
   results["reference"] = list;
+}
+
+json ResultsSchema(const Scenario& scenario) {
+  // One of everything a run can produce: every method's estimate of every point (with its
+  // truth), two receptions and a sync sample per sensor, every failure reason, every state.
+  RunOutput output = StartOutput(scenario);
+  output.tracked_joints = sim::World::TrackedPointsOf(scenario.scene);
+  std::vector<std::string> methods = {"trilateration"};
+  for (const std::string& sensor : output.sensor_names) methods.push_back("single_" + sensor);
+  for (const std::string& method : methods) {
+    for (const core::JointId joint : output.tracked_joints) {
+      rig::FusedEstimate estimate;
+      estimate.method = method;
+      estimate.joint = joint;
+      output.estimates.push_back(estimate);
+      output.truths_W_m.push_back({});
+      for (const std::string& reason : rig::RigServer::FailureReasons())
+        output.failure_counts[{method, joint, reason}] = 1;
+    }
+  }
+  for (std::size_t i = 0; i < output.sensor_names.size(); ++i) {
+    for (int k = 0; k < 2; ++k) {
+      rig::ReceptionRecord record;
+      record.sensor = output.sensor_names[i];
+      record.has_interval = true;
+      output.receptions.push_back(record);
+    }
+    output.sync_error_ms.push_back({0.0});
+    output.sync_sample_time_s.push_back({0.0});
+    output.client_stats.emplace_back();
+    for (const core::JointId joint : output.tracked_joints) {
+      for (const core::TrackingState state :
+           {core::TrackingState::kTracked, core::TrackingState::kInferred,
+            core::TrackingState::kNotTracked}) {
+        output.state_counts[{static_cast<int>(i), joint, state}] = 1;
+      }
+    }
+  }
+  return BuildResults(output);
+}
+
+namespace {
+
+// Every metric path of `node` below `prefix`: numbers, list members by index, and "min"/"max"
+// of objects whose members are numbers (as LookUpMetric reads them).
+void CollectMetricPaths(const json& node, const std::string& prefix,
+                        std::vector<std::string>& paths) {
+  const std::string dot = prefix.empty() ? "" : prefix + ".";
+  if (node.is_number()) {
+    paths.push_back(prefix);
+  } else if (node.is_array()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      CollectMetricPaths(node[i], dot + std::to_string(i), paths);
+  } else if (node.is_object()) {
+    bool all_numbers = !node.empty();
+    for (const auto& [key, member] : node.items()) {
+      CollectMetricPaths(member, dot + key, paths);
+      all_numbers = all_numbers && member.is_number();
+    }
+    if (all_numbers) {
+      paths.push_back(dot + "min");
+      paths.push_back(dot + "max");
+    }
+  }
+}
+
+// The edit distance of two strings (insertions, deletions, substitutions).
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::string UnknownMetricProblem(const json& schema, const std::string& metric) {
+  double value = 0.0;
+  if (LookUpMetric(schema, metric, value)) return "";
+  // The closest metric the scenario can have, if it is close.
+  std::vector<std::string> paths;
+  CollectMetricPaths(schema, "", paths);
+  const std::string* closest = nullptr;
+  std::size_t closest_distance = 0;
+  for (const std::string& path : paths) {
+    const std::size_t distance = EditDistance(metric, path);
+    if (closest == nullptr || distance < closest_distance) {
+      closest = &path;
+      closest_distance = distance;
+    }
+  }
+  std::string problem = "unknown metric '" + metric + "': no run of this scenario has it";
+  if (closest != nullptr && closest_distance <= std::max<std::size_t>(3, metric.size() / 4)) {
+    problem += " (did you mean '" + *closest + "'?)";
+  }
+  return problem;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {
@@ -471,7 +577,8 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
   if (!checks.empty()) out << "\nchecks:\n";
   for (const CheckOutcome& outcome : checks) {
     if (!outcome.found) {
-      std::snprintf(line, sizeof line, "  ERROR %-32s metric '%s' is not in the results\n",
+      std::snprintf(line, sizeof line,
+                    "  FAIL  %-32s     no value  (this run did not measure %s)\n",
                     outcome.check.name.c_str(), outcome.check.metric.c_str());
     } else {
       std::string bounds;

@@ -13,7 +13,7 @@ namespace trigait::harness {
 /// One evaluated check.
 struct CheckOutcome {
   Check check;
-  bool found = false;  ///< false: the metric is not in the results (a scenario error)
+  bool found = false;  ///< false: the run did not measure the metric (the check fails)
   double value = 0.0;
   bool pass = false;
 };
@@ -29,10 +29,18 @@ bool LookUpMetric(const nlohmann::json& results, const std::string& metric, doub
 /// Evaluates every check against `results` and appends them as results["checks"].
 std::vector<CheckOutcome> EvaluateChecks(const std::vector<Check>& checks, nlohmann::json& results);
 
-/// Adds results["reference"]: for each (metric, figure) the figure and the measured value
-/// (null when the results do not have the metric).
-void AddReference(const std::vector<std::pair<std::string, double>>& reference,
-                  nlohmann::json& results);
+/// Adds results["reference"]: for each figure the figure and the measured value (null when
+/// the run did not measure the metric).
+void AddReference(const std::vector<ReferenceFigure>& reference, nlohmann::json& results);
+
+/// Every metric a run of `scenario` can have: results.json's shape for its sensors, methods,
+/// joints and failure reasons, with every number present. Built by BuildResults from a
+/// synthetic output holding one of everything, so it cannot drift from real results.
+nlohmann::json ResultsSchema(const Scenario& scenario);
+
+/// Why no run of the scenario can have `metric` (its schema is `schema`), naming the closest
+/// metric it can have; "" when `metric` is one it can have.
+std::string UnknownMetricProblem(const nlohmann::json& schema, const std::string& metric);
 
 /// Writes `text` to `path` atomically (temporary file, then rename). Throws std::runtime_error
 /// naming the path on failure.

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "harness/results.h"
 #include "rig/geometry_check.h"
 
 namespace trigait::harness {
@@ -437,11 +438,28 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source_n
       const std::string metric = entry.first.Scalar();
       double value = 0.0;
       reference->ReadNumber(metric, value, -1e12, 1e12);
-      scenario.reference.emplace_back(metric, value);
+      scenario.reference.push_back({metric, value, reference->Line(entry.first)});
     }
     reference->RejectUnknown();
   }
   top.RejectUnknown();
+
+  // Every metric a check or reference names must be one a run of this scenario can have.
+  const nlohmann::json schema = ResultsSchema(scenario);
+  for (std::size_t i = 0; i < scenario.checks.size(); ++i) {
+    const Check& check = scenario.checks[i];
+    const std::string problem = UnknownMetricProblem(schema, check.metric);
+    if (!problem.empty()) {
+      throw ScenarioError(source_name, check.line, "checks[" + std::to_string(i) + "].metric",
+                          problem);
+    }
+  }
+  for (const ReferenceFigure& reference : scenario.reference) {
+    const std::string problem = UnknownMetricProblem(schema, reference.metric);
+    if (!problem.empty()) {
+      throw ScenarioError(source_name, reference.line, "reference." + reference.metric, problem);
+    }
+  }
   return scenario;
 }
 

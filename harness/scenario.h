@@ -39,6 +39,13 @@ struct Check {
   int line = 0;  ///< where the check is in the scenario file (1-based), for messages
 };
 
+/// A figure from elsewhere (the paper) to print beside the run's value of the same metric.
+struct ReferenceFigure {
+  std::string metric;
+  double figure = 0.0;
+  int line = 0;  ///< where it is in the scenario file (1-based), for messages
+};
+
 struct Scenario {
   std::string name = "unnamed";
   std::string description;
@@ -66,7 +73,7 @@ struct Scenario {
 
   /// Figures the experiment is compared with (the paper's), by metric path into results.json
   /// ("accuracy.trilateration.rmse_mm" -> 12.20); printed next to the measured values.
-  std::vector<std::pair<std::string, double>> reference;
+  std::vector<ReferenceFigure> reference;
 
   /// The rig geometry the server is calibrated with.
   rig::RigGeometry Geometry() const;

@@ -8,6 +8,16 @@
 namespace trigait::rig {
 namespace {
 
+// The trilateration's reason when not all three sensors had the joint tracked.
+constexpr const char* kIncompleteReason = "incomplete";
+
+// The reason a fusion result is no estimate: its error, or a value that is not finite.
+template <class T>
+std::string FailureName(const fusion::Expected<T>& result) {
+  return std::string(
+      fusion::FusionErrorName(result ? fusion::FusionError::kNonFiniteResult : result.error()));
+}
+
 // The trilateration frame from the calibrated positions (Eq. 1), or a configuration error.
 fusion::TrilaterationFrame MakeFrame(const RigGeometry& geometry) {
   const auto frame =
@@ -202,11 +212,10 @@ void RigServer::Fuse(std::int64_t cycle) {
         Emit(std::move(estimate));
       } else {
         ++stats_.fusion_failures;
-        CountFailure("trilateration", joint,
-                     p_T ? "non_finite_result" : std::string(fusion::FusionErrorName(p_T.error())));
+        CountFailure("trilateration", joint, FailureName(p_T));
       }
     } else {
-      CountFailure("trilateration", joint, "incomplete");
+      CountFailure("trilateration", joint, kIncompleteReason);
     }
 
     // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose.
@@ -220,8 +229,7 @@ void RigServer::Fuse(std::int64_t cycle) {
       const auto p_W = fusion::SingleSensorPosition(Reading(*entry.first), R_WC, p_WC);
       if (!p_W || !p_W.value().allFinite()) {
         ++stats_.fusion_failures;
-        CountFailure("single_" + placement.name, joint,
-                     p_W ? "non_finite_result" : std::string(fusion::FusionErrorName(p_W.error())));
+        CountFailure("single_" + placement.name, joint, FailureName(p_W));
         continue;
       }
       FusedEstimate estimate;
@@ -233,6 +241,13 @@ void RigServer::Fuse(std::int64_t cycle) {
       Emit(std::move(estimate));
     }
   }
+}
+
+std::vector<std::string> RigServer::FailureReasons() {
+  std::vector<std::string> reasons = {kIncompleteReason};
+  for (const fusion::FusionError error : fusion::kAllFusionErrors)
+    reasons.emplace_back(fusion::FusionErrorName(error));
+  return reasons;
 }
 
 void RigServer::CountFailure(const std::string& method, core::JointId joint,

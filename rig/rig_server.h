@@ -99,6 +99,8 @@ class RigServer {
   /// (method, joint, reason): the fusion error's name ("negative_radicand", ...) or
   /// "incomplete" (trilateration: not all of k1, k2, k3 had the joint tracked).
   using FailureKey = std::tuple<std::string, core::JointId, std::string>;
+  /// Every reason a failure can be counted under.
+  static std::vector<std::string> FailureReasons();
   const std::map<FailureKey, std::uint64_t>& failure_counts() const { return failure_counts_; }
 
   /// How often each sensor reported each joint in each tracking state, over the accepted

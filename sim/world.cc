@@ -55,7 +55,7 @@ World::World(const SceneConfig& config) : config_(config) {
     mjcf_ = BoardMjcf(config.board);
     Load(mjcf_);
     target_m_ = config.board.p_W_center_m;
-    tracked_points_ = {core::JointId::kTarget};
+    tracked_points_ = TrackedPointsOf(config);
     mj_kinematics(model_, data_);
     posed_ = true;
     return;
@@ -88,8 +88,13 @@ World::World(const SceneConfig& config) : config_(config) {
     if (id < 0) throw std::runtime_error(std::string("mannequin has no body ") + name);
     point_body_[static_cast<int>(joint)] = id;
   }
-  tracked_points_.assign(core::kGaitJoints.begin(), core::kGaitJoints.end());
+  tracked_points_ = TrackedPointsOf(config);
   GroundTheWalk();
+}
+
+std::vector<core::JointId> World::TrackedPointsOf(const SceneConfig& config) {
+  if (config.kind == SceneConfig::Kind::kStaticBoard) return {core::JointId::kTarget};
+  return {core::kGaitJoints.begin(), core::kGaitJoints.end()};
 }
 
 World::~World() {

@@ -52,6 +52,8 @@ class World {
 
   /// The points with ground truth: the six gait joints, or {kTarget} for the board.
   const std::vector<core::JointId>& tracked_points() const { return tracked_points_; }
+  /// The points a scene of this config tracks, without building it.
+  static std::vector<core::JointId> TrackedPointsOf(const SceneConfig& config);
 
   /// Poses the model at `true_time_ns` (qpos + mj_kinematics); returns at once if unchanged.
   void SetTime(core::TimeNs true_time_ns);

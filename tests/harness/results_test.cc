@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <string>
+#include <vector>
+
 namespace trigait::harness {
 namespace {
 
@@ -36,6 +40,7 @@ TEST(ResultsTest, ChecksPassFailAndMissing) {
   EXPECT_FALSE(outcomes[0].pass);
   EXPECT_TRUE(outcomes[1].pass);
   EXPECT_FALSE(outcomes[2].found);
+  EXPECT_FALSE(outcomes[2].pass);  // not measured: it cannot be shown to pass
   EXPECT_EQ(results["checks"].size(), 3u);
   EXPECT_EQ(results["checks"][0]["limit"].get<double>(), 0.0);
   EXPECT_TRUE(results["checks"][2]["value"].is_null());
@@ -119,6 +124,43 @@ TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
   EXPECT_NE(csv.find("hip_left,trilateration,1003.000,2000.000,500.000,1000.000"),
             std::string::npos)
       << csv;
+}
+
+// Every number of a real run's results.json (paper_walk: noise, failures, every tracking state)
+// is a metric of the scenario's schema, so a check the loader accepts can find it.
+TEST(ResultsTest, SchemaHasEveryMetricOfARealRun) {
+  Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/paper_walk.yaml");
+  scenario.duration_s = 3.0;
+  const RunOutput output = RunSimulation(scenario);
+  nlohmann::json results = BuildResults(output);
+  AddReference(scenario.reference, results);
+  const nlohmann::json schema = ResultsSchema(scenario);
+  // Walk the numbers of the results (not the reference list and the per-check entries, which
+  // are the scenario's own figures).
+  std::vector<std::string> paths;
+  std::function<void(const nlohmann::json&, const std::string&)> walk =
+      [&](const nlohmann::json& node, const std::string& path) {
+        if (node.is_number()) paths.push_back(path);
+        if (node.is_array()) {
+          for (std::size_t i = 0; i < node.size(); ++i)
+            walk(node[i], path + "." + std::to_string(i));
+        }
+        if (node.is_object()) {
+          for (const auto& [key, member] : node.items())
+            walk(member, path.empty() ? key : path + "." + key);
+        }
+      };
+  results.erase("reference");
+  walk(results, "");
+  EXPECT_GT(paths.size(), 250u);
+  for (const std::string& path : paths) {
+    EXPECT_EQ(UnknownMetricProblem(schema, path), "") << path;
+  }
+  // This run measured no hip, so those metrics are valid yet absent from its results.
+  double value = 0.0;
+  EXPECT_EQ(UnknownMetricProblem(schema, "accuracy.trilateration.per_joint.hip_left.rmse_mm"), "");
+  EXPECT_FALSE(LookUpMetric(results, "accuracy.trilateration.per_joint.hip_left.rmse_mm", value));
+  EXPECT_NE(UnknownMetricProblem(schema, "accuracy.kalman.rmse_mm"), "");
 }
 
 }  // namespace

@@ -120,6 +120,39 @@ TEST(ScenarioTest, MissingPiecesAreErrors) {
             std::string::npos);
 }
 
+// A metric no run of the scenario can have is an error at load, before any run, with the
+// closest one it can have; a metric the scenario can have loads (measured or not).
+TEST(ScenarioTest, ChecksAndReferencesNameMetricsTheScenarioCanHave) {
+  const std::string typo = ErrorOf(std::string(kRig) +
+                                   "checks:\n  - {name: c, metric: accuracy.trilateraton.rmse_mm, "
+                                   "max: 5}\n");
+  EXPECT_NE(typo.find("test.yaml:7: 'checks[0].metric': unknown metric "
+                      "'accuracy.trilateraton.rmse_mm'"),
+            std::string::npos)
+      << typo;
+  EXPECT_NE(typo.find("did you mean 'accuracy.trilateration.rmse_mm'"), std::string::npos) << typo;
+  // A sensor the rig does not have, in a reference figure (line 8).
+  const std::string sensor = ErrorOf(std::string(kRig) +
+                                     "reference:\n  accuracy.trilateration.rmse_mm: 12\n"
+                                     "  timing.per_sensor.k4.max_error_ms: 3\n");
+  EXPECT_NE(sensor.find("test.yaml:8: 'reference.timing.per_sensor.k4.max_error_ms'"),
+            std::string::npos)
+      << sensor;
+  // The board scene has a target and no hips; the walk has hips and no target.
+  EXPECT_NE(ErrorOf(std::string(kRig) + "checks:\n  - {metric: fused.target, min: 1}\n")
+                .find("unknown metric 'fused.target'"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(std::string(kRig) +
+                    "checks:\n"
+                    "  - {metric: accuracy.single_k3.per_joint.ankle_right.std_mm.2, max: 50}\n"
+                    "  - {metric: fusion_failures.trilateration.hip_left.negative_radicand, "
+                    "max: 0}\n"
+                    "  - {metric: tracking.k2.knee_left.inferred, max: 10}\n"
+                    "  - {metric: fused.min, min: 10}\n"
+                    "  - {metric: timing.sync_error_ms.per_sensor.k1.max, max: 1}\n"),
+            "");
+}
+
 TEST(ScenarioTest, AKeyGivenTwiceIsAnError) {
   const std::string error = ErrorOf(std::string(kRig) + "seed: 3\nseed: 4\n");
   EXPECT_NE(error.find("'seed': given twice"), std::string::npos) << error;

@@ -51,8 +51,8 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
   // loaded 2-core CI machine we measured 1-5 of ~270 (with six CPU-bound runs beside the test).
   // Bound: at most 5 % of the datagrams received (measurements and sync requests).
   const nlohmann::json& server = results["server"];
-  for (const char* reason : {"rejected_malformed", "rejected_unknown_sensor",
-                             "rejected_duplicate", "rejected_future"}) {
+  for (const char* reason :
+       {"rejected_malformed", "rejected_unknown_sensor", "rejected_duplicate", "rejected_future"}) {
     EXPECT_EQ(server[reason].get<std::int64_t>(), 0) << reason << "\n" << output;
   }
   const auto received = server["received"].get<std::int64_t>();

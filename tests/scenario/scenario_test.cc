@@ -120,6 +120,23 @@ INSTANTIATE_TEST_SUITE_P(
       return name.substr(0, name.find('.'));
     });
 
+// A check on a metric the scenario can have but the run did not measure fails (exit 1) and
+// says so; results.json is written all the same.
+TEST(ScenarioTest, AnUnmeasuredMetricFailsItsCheck) {
+  const std::string out = OutDir("unmeasured");
+  const CommandResult run = RunTrigait("run " + std::string(TRIGAIT_SOURCE_DIR) +
+                                       "/tests/scenario/unmeasured_metric.yaml --out " + out);
+  EXPECT_EQ(run.exit_status, 1) << run.output;
+  EXPECT_NE(run.output.find("trilateration accuracy: this run did not measure "
+                            "accuracy.trilateration.rmse_mm"),
+            std::string::npos)
+      << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  ASSERT_TRUE(results.contains("checks")) << run.output;
+  EXPECT_TRUE(results["checks"][0]["value"].is_null());
+  EXPECT_FALSE(results["checks"][0]["pass"].get<bool>());
+}
+
 TEST(ScenarioTest, CheckValidatesWithoutRunning) {
   for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
     const CommandResult ok = RunTrigait("check " + Scenario(name));
