@@ -1,7 +1,12 @@
 // trigait: run a scenario in simulation, or run the rig's server and clients as real processes.
 // Exit status: 0 all checks pass, 1 a check failed, 2 bad input (file, key, option), 3 an
-// internal error.
+// internal error, 130 a run stopped by Ctrl-C or SIGTERM (its results cover what it simulated).
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 
@@ -18,6 +23,27 @@ constexpr int kExitPass = 0;
 constexpr int kExitCheckFailed = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT, as shells report it
+
+// Set by SIGINT or SIGTERM during `trigait run`; the run then ends and writes what it has.
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "set from a signal handler");
+
+void RequestStop(int signal_number) {
+  g_stop_requested.store(true);
+  // A second signal ends the process at once.
+  struct sigaction default_action {};
+  default_action.sa_handler = SIG_DFL;
+  sigaction(signal_number, &default_action, nullptr);
+}
+
+void StopRunOnSignals() {
+  struct sigaction action {};
+  action.sa_handler = RequestStop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
 
 // Parses "host:port" for an option, or exits 2 naming the option.
 std::optional<trigait::core::Endpoint> EndpointOption(const std::string& option,
@@ -50,7 +76,18 @@ int Run(const std::string& scenario_path, std::string out_dir,
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
   PrepareOutputDir(out_dir);
 
-  const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario);
+  // Ctrl-C ends the run with what it has; on a terminal, the progress on one line.
+  StopRunOnSignals();
+  trigait::harness::RunControl control;
+  control.stop_requested = &g_stop_requested;
+  if (isatty(STDERR_FILENO) != 0) {
+    control.on_progress = [](double simulated_s, double total_s) {
+      std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
+      if (simulated_s >= total_s) std::fprintf(stderr, "\n");
+    };
+  }
+  const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario, control);
+  if (control.on_progress && output.interrupted) std::fprintf(stderr, "\n");
   nlohmann::json results = trigait::harness::BuildResults(output);
   trigait::harness::AddReference(scenario.reference, results);
   const auto outcomes = trigait::harness::EvaluateChecks(scenario.checks, results);
@@ -66,6 +103,11 @@ int Run(const std::string& scenario_path, std::string out_dir,
   std::cout << "\nresults: " << out_dir
             << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
 
+  if (output.interrupted) {
+    std::cerr << "interrupted: the results cover " << output.simulated_s << " of "
+              << scenario.duration_s << " simulated s" << std::endl;
+    return kExitInterrupted;
+  }
   // A failed check is 1; so is one whose metric this run did not measure (the loader has made
   // sure the scenario can have it: e.g. the RMSE of a joint that was never fused).
   int status = kExitPass;

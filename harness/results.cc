@@ -72,6 +72,7 @@ json BuildResults(const RunOutput& output) {
   results["wall_s"] = Round(output.wall_s, 3);
   results["realtime_factor"] =
       output.wall_s > 0.0 ? Round(output.simulated_s / output.wall_s, 3) : 0.0;
+  results["interrupted"] = output.interrupted;
 
   // Fused positions per joint (trilateration), in the fixed joint order.
   // Every joint of the world, and every joint some sensor reported, is listed, with 0 when the
@@ -468,7 +469,11 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
   out << "scenario " << results.value("scenario", "") << "  seed " << results.value("seed", 0)
       << "  simulated " << results.value("simulated_s", 0.0) << " s  wall "
       << results.value("wall_s", 0.0) << " s  real-time factor "
-      << results.value("realtime_factor", 0.0) << "x\n\n";
+      << results.value("realtime_factor", 0.0) << "x\n";
+  if (results.value("interrupted", false)) {
+    out << "INTERRUPTED: every figure below covers only the simulated part\n";
+  }
+  out << "\n";
 
   // Accuracy: a row per method, a column per joint (RMSE in mm, and the count).
   const std::vector<std::string> joints = {"hip_left",   "hip_right",   "knee_left", "knee_right",

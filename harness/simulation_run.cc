@@ -1,5 +1,6 @@
 #include "harness/simulation_run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 
@@ -55,7 +56,7 @@ std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario) {
   }
 }
 
-RunOutput RunSimulation(const Scenario& scenario) {
+RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
   RunOutput output = StartOutput(scenario);
   const int sensor_count = static_cast<int>(scenario.sensors.size());
@@ -119,8 +120,19 @@ RunOutput RunSimulation(const Scenario& scenario) {
   };
   simulator.ScheduleAt(schedule.cycle_ns() / 2, sample_sync);
 
+  // Run a simulated second at a time (the same events in the same order as in one go), so a
+  // stop request ends the run with what it has.
   const core::TimeNs end_ns = core::SecondsToNs(scenario.duration_s);
-  simulator.RunUntil(end_ns);
+  while (simulator.now_ns() < end_ns) {
+    if (control.stop_requested != nullptr && control.stop_requested->load()) {
+      output.interrupted = true;
+      break;
+    }
+    simulator.RunUntil(std::min(end_ns, simulator.now_ns() + core::kNsPerS));
+    if (control.on_progress) {
+      control.on_progress(core::NsToSeconds(simulator.now_ns()), scenario.duration_s);
+    }
+  }
   for (auto& client : clients) {
     client->Stop();
     output.client_stats.push_back(client->stats());
@@ -138,7 +150,7 @@ RunOutput RunSimulation(const Scenario& scenario) {
   for (const auto& sensor : sensors) output.frames_rendered += sensor->frames_rendered();
   output.events_run = simulator.events_run();
   output.trace_hash = simulator.trace_hash();
-  output.simulated_s = scenario.duration_s;
+  output.simulated_s = core::NsToSeconds(simulator.now_ns());
   output.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return output;

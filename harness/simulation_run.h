@@ -1,7 +1,9 @@
 #pragma once
 // The composition root of a simulated run: the unchanged production rig (clients, server)
 // wired to the simulated world (sim/) and the simulated network and clocks (netsim/).
+#include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -31,6 +33,9 @@ struct RunOutput {
   std::uint64_t seed = 0;
   double simulated_s = 0.0;
   double wall_s = 0.0;
+  /// The run was stopped (RunControl::stop_requested) before the scenario's end:
+  /// simulated_s is what it covers.
+  bool interrupted = false;
   std::vector<std::string> sensor_names;
   /// The points the world has (in "fused" even when never fused); empty in live runs.
   std::vector<core::JointId> tracked_joints;
@@ -73,8 +78,17 @@ void CollectServerOutput(const rig::RigServer& server, RunOutput& output);
 /// "scene".
 std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario);
 
+/// How a caller follows and stops a run.
+struct RunControl {
+  /// When it becomes true the run ends at the next simulated second, with what it has so far
+  /// (RunOutput::interrupted). Read from the run's thread; may be set by a signal handler.
+  const std::atomic<bool>* stop_requested = nullptr;
+  /// Called after each simulated second with the simulated and the total time, s.
+  std::function<void(double simulated_s, double total_s)> on_progress;
+};
+
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a
 /// message naming the problem) when the world cannot be built, e.g. a missing motion clip.
-RunOutput RunSimulation(const Scenario& scenario);
+RunOutput RunSimulation(const Scenario& scenario, const RunControl& control = {});
 
 }  // namespace trigait::harness

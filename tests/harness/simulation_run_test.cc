@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <string>
+#include <vector>
 
 namespace trigait::harness {
 namespace {
@@ -59,6 +61,39 @@ TEST(SimulationRunTest, SameSeedSameTraceOtherSeedOtherTrace) {
     ASSERT_EQ(a.estimates[i].p_W_m, b.estimates[i].p_W_m) << i;
   }
   EXPECT_NE(a.trace_hash, c.trace_hash);
+}
+
+// A stop request ends the run at the next simulated second with what it has; progress is
+// reported once per simulated second.
+TEST(SimulationRunTest, AStopRequestEndsTheRunWithWhatItHas) {
+  RunOptions options;
+  options.duration_s = 5.0;
+  const Scenario scenario = WithOptions(LoadShipped("ideal.yaml"), options);
+  std::atomic<bool> stop{false};
+  std::vector<double> progress_s;
+  RunControl control;
+  control.stop_requested = &stop;
+  control.on_progress = [&](double simulated_s, double total_s) {
+    progress_s.push_back(simulated_s);
+    EXPECT_DOUBLE_EQ(total_s, 5.0);
+    if (simulated_s >= 2.0) stop.store(true);
+  };
+  const RunOutput stopped = RunSimulation(scenario, control);
+  EXPECT_TRUE(stopped.interrupted);
+  EXPECT_DOUBLE_EQ(stopped.simulated_s, 2.0);
+  EXPECT_EQ(progress_s, (std::vector<double>{1.0, 2.0}));
+  EXPECT_FALSE(stopped.estimates.empty());
+  // The same two seconds as an uninterrupted 2 s run: chunks do not change the events.
+  options.duration_s = 2.0;
+  const RunOutput whole = RunSimulation(WithOptions(LoadShipped("ideal.yaml"), options));
+  EXPECT_FALSE(whole.interrupted);
+  EXPECT_EQ(whole.trace_hash, stopped.trace_hash);
+  EXPECT_EQ(whole.estimates.size(), stopped.estimates.size());
+  // Stopped before it starts: nothing simulated, still a valid output.
+  const RunOutput at_once = RunSimulation(scenario, control);
+  EXPECT_TRUE(at_once.interrupted);
+  EXPECT_DOUBLE_EQ(at_once.simulated_s, 0.0);
+  EXPECT_TRUE(at_once.estimates.empty());
 }
 
 TEST(SimulationRunTest, AnUnbuildableSceneIsAScenarioError) {

@@ -137,6 +137,22 @@ TEST(ScenarioTest, AnUnmeasuredMetricFailsItsCheck) {
   EXPECT_FALSE(results["checks"][0]["pass"].get<bool>());
 }
 
+// Ctrl-C (SIGINT) during a run: it stops, writes what it simulated (marked interrupted) and
+// exits 130.
+TEST(ScenarioTest, AnInterruptedRunKeepsWhatItSimulated) {
+  const std::string out = OutDir("interrupted");
+  const CommandResult run = trigait_test::RunShell(
+      "timeout --preserve-status -s INT 3 " + std::string(TRIGAIT_BINARY) + " run " +
+      Scenario("paper_walk.yaml") + " --out " + out);
+  EXPECT_EQ(run.exit_status, 130) << run.output;
+  EXPECT_NE(run.output.find("interrupted: the results cover"), std::string::npos) << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  ASSERT_TRUE(results.contains("interrupted")) << run.output;
+  EXPECT_TRUE(results["interrupted"].get<bool>());
+  EXPECT_LT(results["simulated_s"].get<double>(), 62.0);
+  EXPECT_TRUE(std::filesystem::exists(out + "/trajectories.csv"));
+}
+
 TEST(ScenarioTest, CheckValidatesWithoutRunning) {
   for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
     const CommandResult ok = RunTrigait("check " + Scenario(name));
