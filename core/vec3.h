@@ -16,6 +16,10 @@ struct Vec3 {
   friend Vec3 operator*(double s, const Vec3& a) { return {s * a.x, s * a.y, s * a.z}; }
   friend bool operator==(const Vec3&, const Vec3&) = default;
   double Norm() const { return std::sqrt(x * x + y * y + z * z); }
+  double Dot(const Vec3& b) const { return x * b.x + y * b.y + z * b.z; }
+  Vec3 Cross(const Vec3& b) const {
+    return {y * b.z - z * b.y, z * b.x - x * b.z, x * b.y - y * b.x};
+  }
   bool IsFinite() const { return std::isfinite(x) && std::isfinite(y) && std::isfinite(z); }
 };
 

@@ -94,8 +94,8 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
   sim::World& world = *world_storage;
   sim::DepthRenderer renderer(world, setup.placement.intrinsics.width_px,
                               setup.placement.intrinsics.height_px);
-  sim::SimulatedSensor sensor(world, renderer, setup.placement, setup.device, scenario.depth_noise,
-                              scenario.tracker, world_clock, clock,
+  sim::SimulatedSensor sensor(world, renderer, setup.TruePlacement(), setup.device,
+                              scenario.depth_noise, scenario.tracker, world_clock, clock,
                               core::Fnv1a64(setup.placement.name, scenario.seed));
 
   const rig::ClientConfig config =

@@ -208,6 +208,16 @@ SensorSetup ReadSensor(MapReader& map) {
     map.Fail(map.KeyPath("position_m"), map.node(), "every sensor needs a position");
   map.ReadVec3("position_m", sensor.placement.p_WC_m);
   map.ReadNumber("yaw_deg", sensor.placement.yaw_deg, -360.0, 720.0);
+  map.ReadNumber("pitch_deg", sensor.placement.pitch_deg, -89.0, 89.0);
+  map.ReadNumber("roll_deg", sensor.placement.roll_deg, -180.0, 180.0);
+  if (auto error = map.Child("mounting_error")) {
+    MountingError& e = sensor.mounting_error;
+    error->ReadVec3("position_m", e.position_m);
+    error->ReadNumber("yaw_deg", e.yaw_deg, -45.0, 45.0);
+    error->ReadNumber("pitch_deg", e.pitch_deg, -45.0, 45.0);
+    error->ReadNumber("roll_deg", e.roll_deg, -45.0, 45.0);
+    error->RejectUnknown();
+  }
   if (auto k = map.Child("intrinsics")) ReadIntrinsics(*k, sensor.placement.intrinsics);
   if (auto clock = map.Child("clock")) ReadClock(*clock, sensor.host_clock);
   if (auto device = map.Child("device")) {
@@ -304,6 +314,15 @@ ScenarioError::ScenarioError(const std::string& file, int line, const std::strin
       file_(file),
       line_(line),
       key_(key) {}
+
+rig::SensorPlacement SensorSetup::TruePlacement() const {
+  rig::SensorPlacement true_placement = placement;
+  true_placement.p_WC_m = placement.p_WC_m + mounting_error.position_m;
+  true_placement.yaw_deg += mounting_error.yaw_deg;
+  true_placement.pitch_deg += mounting_error.pitch_deg;
+  true_placement.roll_deg += mounting_error.roll_deg;
+  return true_placement;
+}
 
 rig::RigGeometry Scenario::Geometry() const {
   rig::RigGeometry geometry;

@@ -18,8 +18,21 @@
 namespace trigait::harness {
 
 /// One sensor's PC and device, beyond its placement.
+/// How a real sensor's pose differs from its calibration (what the rig's server is told).
+struct MountingError {
+  core::Vec3 position_m;  ///< added to the calibrated position
+  double yaw_deg = 0.0;   ///< added to the calibrated heading
+  double pitch_deg = 0.0;
+  double roll_deg = 0.0;
+};
+
 struct SensorSetup {
+  /// The calibration: the pose the rig's server is given (and, without a mounting error, the
+  /// pose of the simulated sensor).
   rig::SensorPlacement placement;
+  MountingError mounting_error;
+  /// Where the simulated sensor really is: the calibration plus the mounting error.
+  rig::SensorPlacement TruePlacement() const;
   netsim::ClockConfig host_clock;          ///< the client PC's clock
   sim::SensorTimingConfig device;          ///< the Kinect's frame timing
   core::Endpoint address{"127.0.0.1", 0};  ///< real runs: the client's UDP address (0 = any)

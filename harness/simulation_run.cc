@@ -93,7 +93,7 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
       timing.frame_phase_ms = phase_rng.Uniform(0.0, timing.frame_period_ms);
     }
     sensors.push_back(std::make_unique<sim::SimulatedSensor>(
-        world, renderer, setup.placement, timing, scenario.depth_noise, scenario.tracker,
+        world, renderer, setup.TruePlacement(), timing, scenario.depth_noise, scenario.tracker,
         simulator.true_clock(), host.clock(), core::Fnv1a64(name, scenario.seed)));
 
     clients.push_back(std::make_unique<rig::RigClient>(

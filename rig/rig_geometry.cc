@@ -10,14 +10,33 @@
 namespace trigait::rig {
 
 void CameraRotation(const SensorPlacement& sensor, double R_WC[9]) {
-  // Camera axes in W for a horizontal camera with heading psi:
-  //   z_C = (cos psi, sin psi, 0), x_C = (sin psi, -cos psi, 0) (image right), y_C = (0, 0, -1).
+  // Camera axes in W: forward f = z_C, right r = x_C, down d = y_C (r x d = f).
+  // Level camera with heading psi: f = (cos psi, sin psi, 0), r = (sin psi, -cos psi, 0),
+  // d = (0, 0, -1).
   const double psi = sensor.yaw_deg * std::numbers::pi / 180.0;
-  const double c = std::cos(psi);
-  const double s = std::sin(psi);
-  const double columns[3][3] = {{s, -c, 0.0}, {0.0, 0.0, -1.0}, {c, s, 0.0}};
-  for (int row = 0; row < 3; ++row) {
-    for (int col = 0; col < 3; ++col) R_WC[row * 3 + col] = columns[col][row];
+  const core::Vec3 f0{std::cos(psi), std::sin(psi), 0.0};
+  const core::Vec3 r0{std::sin(psi), -std::cos(psi), 0.0};
+  const core::Vec3 d0{0.0, 0.0, -1.0};
+  // Pitch theta about r (positive up): f1 = cos theta f0 - sin theta d0,
+  // d1 = cos theta d0 + sin theta f0.
+  const double theta = sensor.pitch_deg * std::numbers::pi / 180.0;
+  const double ct = std::cos(theta);
+  const double st = std::sin(theta);
+  const core::Vec3 f1 = ct * f0 - st * d0;
+  const core::Vec3 d1 = ct * d0 + st * f0;
+  // Roll phi about f1 (positive: r turns toward d): r2 = cos phi r0 + sin phi d1,
+  // d2 = cos phi d1 - sin phi r0.
+  const double phi = sensor.roll_deg * std::numbers::pi / 180.0;
+  const double cp = std::cos(phi);
+  const double sp = std::sin(phi);
+  const core::Vec3 r2 = cp * r0 + sp * d1;
+  const core::Vec3 d2 = cp * d1 - sp * r0;
+  // R_WC's columns are the camera axes x_C = r2, y_C = d2, z_C = f1.
+  const core::Vec3 columns[3] = {r2, d2, f1};
+  for (int col = 0; col < 3; ++col) {
+    R_WC[0 * 3 + col] = columns[col].x;
+    R_WC[1 * 3 + col] = columns[col].y;
+    R_WC[2 * 3 + col] = columns[col].z;
   }
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 // Where the rig's sensors are: the calibration every part of the rig and the simulation share.
-// World frame W: z up, metres. Every sensor's optical axis is horizontal (the paper's rig: all
-// sensors on one horizontal plane), so a sensor's pose is its position and its yaw.
+// World frame W: z up, metres. The sensors' optical centres lie on one horizontal plane (the
+// paper's rig); each camera has a heading (yaw) and may be tilted (pitch, roll). The
+// trilateration uses ranges only, so tilt does not enter it; the single-sensor positions and
+// what each camera sees do.
 #include <string>
 #include <vector>
 
@@ -18,6 +20,11 @@ struct SensorPlacement {
   core::Vec3 p_WC_m;
   /// Heading of the optical axis in W, degrees from +x toward +y.
   double yaw_deg = 90.0;
+  /// Elevation of the optical axis, degrees (positive up, negative looking down).
+  double pitch_deg = 0.0;
+  /// Rotation about the optical axis, degrees (positive: the image's right side goes down,
+  /// i.e. clockwise as seen from behind the camera).
+  double roll_deg = 0.0;
   core::CameraIntrinsics intrinsics;
 };
 
@@ -31,8 +38,8 @@ struct RigGeometry {
   PointSide point_side = PointSide::kBelowPlane;
 };
 
-/// The camera frame C of a horizontal sensor in W: x right in the image, y down, z along the
-/// optical axis. Returns p_W for a point p_C.
+/// The camera frame C of a sensor in W: x right in the image, y down, z along the optical
+/// axis. Returns p_W for a point p_C.
 core::Vec3 CameraToWorld(const SensorPlacement& sensor, const core::Vec3& p_C_m);
 /// Returns p_C for a point p_W (inverse of CameraToWorld).
 core::Vec3 WorldToCamera(const SensorPlacement& sensor, const core::Vec3& p_W_m);

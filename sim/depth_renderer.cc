@@ -278,7 +278,8 @@ void DepthRenderer::Render(World& world, const rig::SensorPlacement& sensor,
                                 std::to_string(width_px_) + "x" + std::to_string(height_px_));
   }
   if (!(k.fx_px > 0 && k.fy_px > 0) || !sensor.p_WC_m.IsFinite() ||
-      !std::isfinite(sensor.yaw_deg)) {
+      !std::isfinite(sensor.yaw_deg) || !std::isfinite(sensor.pitch_deg) ||
+      !std::isfinite(sensor.roll_deg)) {
     throw std::invalid_argument("sensor " + sensor.name + " has bad intrinsics or pose");
   }
   Impl& impl = *impl_;

@@ -245,12 +245,17 @@ class FakeSensorDriver : public core::SensorDriver {
 /// points below the sensor plane.
 inline RigGeometry PaperLikeGeometry() {
   RigGeometry g;
-  SensorPlacement k1{"k1", {0.0, 0.0, 1.0}, 90.0, {}};
-  SensorPlacement k2{"k2", {3.0, 0.0, 1.0}, 90.0, {}};
-  SensorPlacement k3{"k3", {1.5, 4.6, 1.0}, -90.0, {}};
-  // Turn k1 and k2 a little toward the walking area's centre.
-  k1.yaw_deg = 70.0;
-  k2.yaw_deg = 110.0;
+  // (k1 and k2 turned a little toward the walking area's centre.)
+  const auto placement = [](const char* name, core::Vec3 p_WC_m, double yaw_deg) {
+    SensorPlacement sensor;
+    sensor.name = name;
+    sensor.p_WC_m = p_WC_m;
+    sensor.yaw_deg = yaw_deg;
+    return sensor;
+  };
+  const SensorPlacement k1 = placement("k1", {0.0, 0.0, 1.0}, 70.0);
+  const SensorPlacement k2 = placement("k2", {3.0, 0.0, 1.0}, 110.0);
+  const SensorPlacement k3 = placement("k3", {1.5, 4.6, 1.0}, -90.0);
   g.sensors = {k1, k2, k3};
   g.point_side = PointSide::kBelowPlane;
   return g;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -91,6 +93,49 @@ TEST(RigGeometryTest, CameraFrameRoundTrip) {
     EXPECT_NEAR((CameraToWorld(s, WorldToCamera(s, p)) - p).Norm(), 0.0, 1e-12);
     EXPECT_GT(WorldToCamera(s, p).z, 0.0) << s.name << " sees the walking area";
   }
+}
+
+// Tilted cameras: a rotation (orthonormal, right-handed), the optical axis pitched as asked,
+// roll turning the image's right side down, and the level camera unchanged by zero tilt.
+TEST(RigGeometryTest, PitchAndRollTiltTheCamera) {
+  SensorPlacement level;
+  level.yaw_deg = 90.0;  // looking along +y
+  level.p_WC_m = {0.0, 0.0, 2.0};
+  SensorPlacement tilted = level;
+  tilted.pitch_deg = -20.0;
+  double R[9];
+  CameraRotation(tilted, R);
+  const core::Vec3 x{R[0], R[3], R[6]}, y{R[1], R[4], R[7]}, z{R[2], R[5], R[8]};
+  EXPECT_NEAR(x.Dot(y), 0.0, 1e-15);
+  EXPECT_NEAR(y.Dot(z), 0.0, 1e-15);
+  EXPECT_NEAR(x.Norm(), 1.0, 1e-15);
+  EXPECT_NEAR((x.Cross(y) - z).Norm(), 0.0, 1e-15);  // right-handed
+  // The optical axis looks 20 deg down: a point straight ahead of it is on the axis.
+  EXPECT_NEAR(z.z, -std::sin(20.0 * std::numbers::pi / 180.0), 1e-15);
+  const core::Vec3 on_axis = tilted.p_WC_m + 3.0 * z;
+  const core::Vec3 p_C = WorldToCamera(tilted, on_axis);
+  EXPECT_NEAR(p_C.x, 0.0, 1e-12);
+  EXPECT_NEAR(p_C.y, 0.0, 1e-12);
+  EXPECT_NEAR(p_C.z, 3.0, 1e-12);
+  // The range |p_C| is the same for any tilt (the trilateration's input does not change).
+  const core::Vec3 ankle{0.4, 3.0, 0.1};
+  EXPECT_NEAR(WorldToCamera(tilted, ankle).Norm(), WorldToCamera(level, ankle).Norm(), 1e-12);
+  // A point below the level axis is further down in the level image than in the tilted one.
+  EXPECT_GT(WorldToCamera(level, ankle).y, WorldToCamera(tilted, ankle).y);
+  // Roll +10 deg: the image's right axis points slightly down in W.
+  SensorPlacement rolled = level;
+  rolled.roll_deg = 10.0;
+  CameraRotation(rolled, R);
+  EXPECT_NEAR(R[6], -std::sin(10.0 * std::numbers::pi / 180.0), 1e-15);
+  // Zero tilt is exactly the level camera.
+  double R_level[9];
+  CameraRotation(level, R_level);
+  SensorPlacement zero = level;
+  zero.pitch_deg = 0.0;
+  zero.roll_deg = 0.0;
+  CameraRotation(zero, R);
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(R[i], R_level[i]);
+  EXPECT_EQ(R_level[2 * 3 + 2], 0.0);  // level: the axis is horizontal
 }
 
 }  // namespace
