@@ -57,6 +57,40 @@ TEST(ScenarioTest, ReadsNestedValues) {
   EXPECT_EQ(scenario.checks[0].line, 14);
 }
 
+// Tilt and a mounting error: the calibration is what the scenario says, the simulated sensor
+// sits at the calibration plus the error.
+TEST(ScenarioTest, TiltAndMountingError) {
+  const Scenario scenario = ParseScenario(
+      "rig:\n  sensors:\n"
+      "    - {name: k1, position_m: [0, 0, 2.2], yaw_deg: 43, pitch_deg: -20, roll_deg: 1.5,\n"
+      "       mounting_error: {position_m: [0.01, -0.02, 0.03], yaw_deg: 0.5, pitch_deg: -1}}\n"
+      "    - {name: k2, position_m: [4.6, 0, 2.2], yaw_deg: 137, pitch_deg: -20}\n"
+      "    - {name: k3, position_m: [2.3, 4.6, 2.2], yaw_deg: 270, pitch_deg: -20}\n",
+      "test.yaml");
+  const SensorSetup& k1 = scenario.sensors[0];
+  EXPECT_DOUBLE_EQ(k1.placement.pitch_deg, -20.0);
+  EXPECT_DOUBLE_EQ(k1.placement.roll_deg, 1.5);
+  const rig::SensorPlacement real = k1.TruePlacement();
+  EXPECT_DOUBLE_EQ(real.p_WC_m.x, 0.01);
+  EXPECT_DOUBLE_EQ(real.p_WC_m.z, 2.23);
+  EXPECT_DOUBLE_EQ(real.yaw_deg, 43.5);
+  EXPECT_DOUBLE_EQ(real.pitch_deg, -21.0);
+  EXPECT_DOUBLE_EQ(real.roll_deg, 1.5);
+  // The server is given the calibration.
+  EXPECT_DOUBLE_EQ(scenario.Geometry().sensors[0].p_WC_m.z, 2.2);
+  EXPECT_DOUBLE_EQ(scenario.Geometry().sensors[0].yaw_deg, 43.0);
+  // Without an error the real pose is the calibration.
+  EXPECT_EQ(scenario.sensors[1].TruePlacement().p_WC_m, scenario.sensors[1].placement.p_WC_m);
+  // Out of range, unknown keys.
+  EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: k1, position_m: [0, 0, 1], pitch_deg: 95}\n")
+                .find("'rig.sensors[0].pitch_deg'"),
+            std::string::npos);
+  const std::string unknown = ErrorOf(
+      "rig:\n  sensors:\n    - {name: k1, position_m: [0, 0, 1], mounting_error: {tilt: 1}}\n");
+  EXPECT_NE(unknown.find("'rig.sensors[0].mounting_error.tilt': unknown key"), std::string::npos)
+      << unknown;
+}
+
 TEST(ScenarioTest, UnknownKeyNamesLineAndKey) {
   const std::string error = ErrorOf(std::string(kRig) + "schedule: {slot_ms: 15, slots: 4}\n");
   EXPECT_NE(error.find("test.yaml:6:"), std::string::npos) << error;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,49 @@ TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
     ASSERT_FALSE(samples.empty());
     for (const double error_ms : samples) EXPECT_LT(std::abs(error_ms), 1e-6);
   }
+}
+
+// The ideal rig with every sensor 2.2 m high and looking 20 deg down: the production code
+// handles tilted cameras exactly (trilateration and single-sensor positions).
+TEST(SimulationRunTest, TiltedIdealRigIsStillExact) {
+  RunOptions options;
+  options.duration_s = 2.0;
+  Scenario scenario = WithOptions(LoadShipped("ideal.yaml"), options);
+  for (SensorSetup& sensor : scenario.sensors) {
+    sensor.placement.p_WC_m.z = 2.2;
+    sensor.placement.pitch_deg = -20.0;
+  }
+  const RunOutput output = RunSimulation(scenario);
+  ASSERT_GT(output.estimates.size(), 500u);
+  std::size_t trilaterations = 0;
+  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
+    const core::Vec3 error = output.estimates[i].p_W_m - output.truths_W_m[i];
+    ASSERT_LT(error.Norm(), 1e-5) << output.estimates[i].method << " at " << i;
+    if (output.estimates[i].method == "trilateration") ++trilaterations;
+  }
+  EXPECT_GT(trilaterations, 100u);
+}
+
+// A mounting error the server does not know of: k2 is really 5 cm further along x than
+// calibrated. The trilateration, exact without it, is now off by centimetres.
+TEST(SimulationRunTest, AnUncalibratedMountingErrorShowsInTheEstimates) {
+  RunOptions options;
+  options.duration_s = 2.0;
+  Scenario scenario = WithOptions(LoadShipped("ideal.yaml"), options);
+  scenario.sensors[1].mounting_error.position_m = {0.05, 0.0, 0.0};
+  const RunOutput output = RunSimulation(scenario);
+  double sum_squared_m2 = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
+    if (output.estimates[i].method != "trilateration") continue;
+    sum_squared_m2 += std::pow((output.estimates[i].p_W_m - output.truths_W_m[i]).Norm(), 2);
+    ++n;
+  }
+  ASSERT_GT(n, 100u);
+  const double rmse_m = std::sqrt(sum_squared_m2 / static_cast<double>(n));
+  // A 5 cm error of one sphere centre moves the solution by a few cm (bounds: 1-20 cm).
+  EXPECT_GT(rmse_m, 0.01);
+  EXPECT_LT(rmse_m, 0.20);
 }
 
 TEST(SimulationRunTest, SameSeedSameTraceOtherSeedOtherTrace) {
