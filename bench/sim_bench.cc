@@ -58,12 +58,23 @@ void BM_RenderDepth(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Kinect depth format + Fankhauser noise (with per-pixel incidence) of one rendered image.
+// paper_walk's k1: 2.2 m high, looking 28 deg down toward the walking line (much floor in view).
+trigait::rig::SensorPlacement PaperWalkK1() {
+  trigait::rig::SensorPlacement sensor;
+  sensor.name = "k1";
+  sensor.p_WC_m = {0.0, 0.0, 2.2};
+  sensor.yaw_deg = 48.01;
+  sensor.pitch_deg = -28.0;
+  return sensor;
+}
+
+// Kinect depth format + Fankhauser noise (with per-pixel incidence) of one rendered image:
+// argument 0 the level frontal view, 1 paper_walk's tilted k1.
 void BM_DepthNoise(benchmark::State& state) {
   World& world = WalkWorld();
   trigait::sim::DepthRenderer renderer(world, 512, 424);
   std::vector<float> depth;
-  const auto sensor = Frontal();
+  const auto sensor = state.range(0) == 0 ? Frontal() : PaperWalkK1();
   world.SetTime(1'000'000'000);
   renderer.Render(world, sensor, depth);
   trigait::core::Rng rng(1);
@@ -74,7 +85,7 @@ void BM_DepthNoise(benchmark::State& state) {
     benchmark::DoNotOptimize(image.depth_mm.data());
   }
 }
-BENCHMARK(BM_DepthNoise)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthNoise)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // A whole simulated sensor frame (pose, render, noise, tracker), one new frame per iteration.
 class SteppedClock : public trigait::core::Clock {

@@ -1,19 +1,23 @@
 # paper_walk: the paper's gait session (Yang et al., Sec. IV-C, Fig. 5 and the timing table):
 # three Kinect v2 sensors at the vertices of an isosceles triangle 4.6 m high, a 176 cm subject
 # walking the paper's script (3 steps forward, 4 back, 4 forward, 5 back, 3 forward) on a 3 m
-# line inside it, one fused position per 60 ms cycle, LAN network, PC clocks with offsets and
-# drift. Depth noise on; body tracker with occlusion. Each Kinect free-runs at 30 Hz on its own
-# oscillator (drift) with its own device clock (three started together differed by ~3 s:
+# line in its centre, one fused position per 60 ms cycle, LAN network, PC clocks with offsets
+# and drift. Depth noise on; body tracker with occlusion. Each Kinect free-runs at 30 Hz on its
+# own oscillator (drift) with its own device clock (three started together differed by ~3 s:
 # SENSOR_MODEL.md); the frame phases are drawn from the seed.
 #
 # What the paper does not state, chosen here and why (see docs/geometry.md):
-# - base 4.6 m (the sides are then 5.14 m, every pair < 10 m);
-# - sensors 1.35 m above the floor, optical axes horizontal, joints below the sensor plane: all
-#   six joints stay on one side of the plane (the paper's sign rule needs that) and the ankles
-#   stay in every sensor's vertical field of view (+/-30 deg) along the whole line;
-# - the walking line runs parallel to k1-k2 at y = 2.2 m: along it every joint is 2.3-4.4 m
-#   from every sensor (inside the Kinect's 0.5-4.5 m range); each sensor is turned toward the
-#   line's centre (the trilateration uses ranges only, so yaw does not enter it).
+# - base 3.6 m (sides 5.0 m, every pair < 10 m);
+# - sensors 2.2 m above the floor, looking 28 deg down, each turned toward the line's centre:
+#   every joint is 1.2-2.1 m below the sensor plane (the paper's z = sqrt(r1^2 - x^2 - y^2) is
+#   ill-conditioned near the plane, and with the patch's short ranges the spheres do not meet
+#   for joints within ~0.9 m of it), and hips to ankles stay in every view (the vertical field
+#   of view is +/-30 deg about the tilted axis) and within the 4.5 m depth range;
+# - the walking line runs parallel to k1-k2 at y = 2.0 m, from x = 0.3 to 3.3 m: every joint
+#   is 2.0-3.9 m from every sensor horizontally. (The triangle is 2.0 m wide there: the ends lie
+#   outside its sides, as with any base for which the far end stays within the depth range.)
+# The level rig of scenarios/paper_walk_level.yaml (1.35 m, axes horizontal) never fuses the
+# hips.
 name: paper_walk
 seed: 1
 duration_s: 62.0   # 60 s of walking after the ~1 s the clients take to synchronize
@@ -22,20 +26,23 @@ rig:
   point_side: below
   sensors:
     - name: k1
-      position_m: [0.0, 0.0, 1.35]
-      yaw_deg: 43.73
+      position_m: [0.0, 0.0, 2.2]
+      yaw_deg: 48.01
+      pitch_deg: -28.0
       clock: {offset_ms: 37.5, drift_ppm: 42.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
       device: {drift_ppm: 25.0, clock_offset_s: 1.2, transfer_latency_ms: 0.0}
       address: "127.0.0.1:7611"
     - name: k2
-      position_m: [4.6, 0.0, 1.35]
-      yaw_deg: 136.27
+      position_m: [3.6, 0.0, 2.2]
+      yaw_deg: 131.99
+      pitch_deg: -28.0
       clock: {offset_ms: -120.25, drift_ppm: -18.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
       device: {drift_ppm: -40.0, clock_offset_s: 4.1, transfer_latency_ms: 0.0}
       address: "127.0.0.1:7612"
     - name: k3
-      position_m: [2.3, 4.6, 1.35]
+      position_m: [1.8, 4.6, 2.2]
       yaw_deg: 270.0
+      pitch_deg: -28.0
       clock: {offset_ms: 250.0, drift_ppm: 75.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
       device: {drift_ppm: 60.0, clock_offset_s: 7.4, transfer_latency_ms: 0.0}
       address: "127.0.0.1:7613"
@@ -56,8 +63,8 @@ scene:
   walk:
     clip: motion/cmu/07_04.bvh
     subject_height_m: 1.76
-    line_start_m: [0.8, 2.2, 0.0]
-    line_end_m: [3.8, 2.2, 0.0]
+    line_start_m: [0.3, 2.0, 0.0]
+    line_end_m: [3.3, 2.0, 0.0]
     script_steps: [3, -4, 4, -5, 3]
     repeat_script: true
 
@@ -92,16 +99,17 @@ reference:
   accuracy.trilateration.per_joint.ankle_left.std_mm.1: 22.7
   accuracy.trilateration.per_joint.ankle_left.std_mm.2: 42.4
 
-# The first check is the paper's session size; the paper's method cannot meet it here (the hips
-# are never trilaterated: docs/geometry.md). The accuracy bounds are regression guards: the
-# values measured when they were set (seed 1) plus about a quarter (single sensors 118-123 mm,
-# trilateration 247 mm).
+# The first check is the paper's session size. The accuracy bounds are regression guards: the
+# values measured when they were set (seed 1) plus about a seventh (single sensors 130-135 mm;
+# trilateration 306 mm: hips 430-436, knees 254-258, ankles 158-171).
 checks:
   - {name: fused positions per joint, metric: fused.min, min: 1000}
   - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 155}
   - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 150}
   - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 150}
-  - {name: trilateration (knees and ankles), metric: accuracy.trilateration.rmse_mm, max: 310}
+  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 350}
+  - {name: trilateration knees, metric: accuracy.trilateration.per_joint.knee_left.rmse_mm, max: 295}
+  - {name: trilateration ankles, metric: accuracy.trilateration.per_joint.ankle_right.rmse_mm, max: 195}
   - {name: frames within 1 ms of the schedule, metric: timing.within_1ms_pct, min: 95.0}
   - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.5}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}

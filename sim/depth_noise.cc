@@ -35,47 +35,67 @@ struct PixelRays {
   }
 };
 
-// The incidence angle at (u, v): see EstimateIncidenceRad.
-double IncidenceRad(const float* depth_m, int w, int h, const PixelRays& rays, int u, int v) {
-  auto z_at = [&](int uu, int vv) -> double {
-    if (uu < 0 || uu >= w || vv < 0 || vv >= h) return 0.0;
-    return depth_m[static_cast<std::size_t>(vv) * static_cast<std::size_t>(w) +
-                   static_cast<std::size_t>(uu)];
-  };
-  const double z = z_at(u, v);
+// acos(x) for x in [0, 1] to within 5e-5 rad (Abramowitz & Stegun 4.4.45): a sixth of a
+// paper_walk run was std::acos (perf); the noise model needs the angle to a degree at best.
+inline double FastAcos01(double x) {
+  return std::sqrt(1.0 - x) * (1.5707288 + x * (-0.2121144 + x * (0.0742610 - 0.0187293 * x)));
+}
+
+// The incidence angle at (u, v): see EstimateIncidenceRad. Depths of 0 (no surface) and pixels
+// outside the image are missing neighbours.
+inline double IncidenceRad(const float* depth_m, int w, int h, const PixelRays& rays, int u,
+                           int v) {
+  const std::size_t index =
+      static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+  const double z = depth_m[index];
   if (!(z > 0.0)) return 0.0;
-  auto point = [&](int uu, int vv, double zz, double p[3]) {
-    p[0] = zz * rays.x_over_z[static_cast<std::size_t>(uu)];
-    p[1] = zz * rays.y_over_z[static_cast<std::size_t>(vv)];
-    p[2] = zz;
-  };
-  double centre[3];
-  point(u, v, z, centre);
-  // A tangent toward the neighbour (on either side) with the smaller depth step.
-  auto tangent = [&](int du, int dv, double t[3]) {
-    const double z_plus = z_at(u + du, v + dv);
-    const double z_minus = z_at(u - du, v - dv);
+  const double x_over_z = rays.x_over_z[static_cast<std::size_t>(u)];
+  const double y_over_z = rays.y_over_z[static_cast<std::size_t>(v)];
+  // The neighbours' depths (0 when missing).
+  const double z_right = u + 1 < w ? depth_m[index + 1] : 0.0;
+  const double z_left = u > 0 ? depth_m[index - 1] : 0.0;
+  const double z_down = v + 1 < h ? depth_m[index + static_cast<std::size_t>(w)] : 0.0;
+  const double z_up = v > 0 ? depth_m[index - static_cast<std::size_t>(w)] : 0.0;
+  // A tangent toward the neighbour (on either side) with the smaller depth step: the
+  // difference of the 3D points z (x_over_z, y_over_z, 1), taken in the +u (+v) direction.
+  auto pick = [z](double z_plus, double z_minus, bool& use_plus) {
     const bool plus_ok = z_plus > 0.0;
     const bool minus_ok = z_minus > 0.0;
     if (!plus_ok && !minus_ok) return false;
-    const bool use_plus = plus_ok && (!minus_ok || std::abs(z_plus - z) <= std::abs(z_minus - z));
-    double p[3];
-    if (use_plus) {
-      point(u + du, v + dv, z_plus, p);
-      for (int i = 0; i < 3; ++i) t[i] = p[i] - centre[i];
-    } else {
-      point(u - du, v - dv, z_minus, p);
-      for (int i = 0; i < 3; ++i) t[i] = centre[i] - p[i];
-    }
+    use_plus = plus_ok && (!minus_ok || std::abs(z_plus - z) <= std::abs(z_minus - z));
     return true;
   };
+  bool right = false, down = false;
+  if (!pick(z_right, z_left, right) || !pick(z_down, z_up, down)) return 0.0;
   double tu[3], tv[3];
-  if (!tangent(1, 0, tu) || !tangent(0, 1, tv)) return 0.0;
+  if (right) {
+    const double x_next = rays.x_over_z[static_cast<std::size_t>(u + 1)];
+    tu[0] = z_right * x_next - z * x_over_z;
+    tu[1] = (z_right - z) * y_over_z;
+    tu[2] = z_right - z;
+  } else {
+    const double x_prev = rays.x_over_z[static_cast<std::size_t>(u - 1)];
+    tu[0] = z * x_over_z - z_left * x_prev;
+    tu[1] = (z - z_left) * y_over_z;
+    tu[2] = z - z_left;
+  }
+  if (down) {
+    const double y_next = rays.y_over_z[static_cast<std::size_t>(v + 1)];
+    tv[0] = (z_down - z) * x_over_z;
+    tv[1] = z_down * y_next - z * y_over_z;
+    tv[2] = z_down - z;
+  } else {
+    const double y_prev = rays.y_over_z[static_cast<std::size_t>(v - 1)];
+    tv[0] = (z - z_up) * x_over_z;
+    tv[1] = z * y_over_z - z_up * y_prev;
+    tv[2] = z - z_up;
+  }
+  // The normal n = tu x tv; the angle between it and the optical axis.
   const double n[3] = {tu[1] * tv[2] - tu[2] * tv[1], tu[2] * tv[0] - tu[0] * tv[2],
                        tu[0] * tv[1] - tu[1] * tv[0]};
   const double norm = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   if (!(norm > 0.0)) return 0.0;
-  return std::acos(std::clamp(std::abs(n[2]) / norm, 0.0, 1.0));
+  return FastAcos01(std::min(std::abs(n[2]) / norm, 1.0));
 }
 
 }  // namespace
@@ -127,9 +147,9 @@ void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrin
               IncidenceRad(depth_m.data(), k.width_px, k.height_px, rays, u, v), max_theta);
           mm += AxialNoiseSigmaMm(z, theta) * row_rng.Normal01();
         }
-        // Round half up (mm > 0 here), at least 1 mm: 0 means "no return".
-        out.depth_mm[index] =
-            static_cast<std::uint16_t>(std::clamp(std::floor(mm + 0.5), 1.0, 65535.0));
+        // Round half up, at least 1 mm (0 means "no return"): truncating the clamped positive
+        // value is floor(mm + 0.5), without floor's cost.
+        out.depth_mm[index] = static_cast<std::uint16_t>(std::clamp(mm + 0.5, 1.0, 65535.0));
       }
     }
   };

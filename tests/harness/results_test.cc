@@ -156,10 +156,11 @@ TEST(ResultsTest, SchemaHasEveryMetricOfARealRun) {
   for (const std::string& path : paths) {
     EXPECT_EQ(UnknownMetricProblem(schema, path), "") << path;
   }
-  // This run measured no hip, so those metrics are valid yet absent from its results.
+  // A validated rig never has a degenerate triangle: a valid metric this run does not have.
+  const std::string never = "fusion_failures.trilateration.hip_left.degenerate_geometry";
   double value = 0.0;
-  EXPECT_EQ(UnknownMetricProblem(schema, "accuracy.trilateration.per_joint.hip_left.rmse_mm"), "");
-  EXPECT_FALSE(LookUpMetric(results, "accuracy.trilateration.per_joint.hip_left.rmse_mm", value));
+  EXPECT_EQ(UnknownMetricProblem(schema, never), "");
+  EXPECT_FALSE(LookUpMetric(results, never, value));
   EXPECT_NE(UnknownMetricProblem(schema, "accuracy.kalman.rmse_mm"), "");
 }
 

@@ -210,7 +210,8 @@ TEST(ScenarioTest, LoadScenarioReportsAMissingFile) {
 }
 
 TEST(ScenarioTest, ShippedScenariosLoad) {
-  for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
+  for (const char* name :
+       {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml", "ideal.yaml"}) {
     const Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name);
     EXPECT_EQ(scenario.sensors.size(), 3u) << name;
     EXPECT_FALSE(scenario.checks.empty()) << name;

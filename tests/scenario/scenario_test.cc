@@ -141,9 +141,9 @@ TEST(ScenarioTest, AnUnmeasuredMetricFailsItsCheck) {
 // exits 130.
 TEST(ScenarioTest, AnInterruptedRunKeepsWhatItSimulated) {
   const std::string out = OutDir("interrupted");
-  const CommandResult run = trigait_test::RunShell(
-      "timeout --preserve-status -s INT 3 " + std::string(TRIGAIT_BINARY) + " run " +
-      Scenario("paper_walk.yaml") + " --out " + out);
+  const CommandResult run =
+      trigait_test::RunShell("timeout --preserve-status -s INT 3 " + std::string(TRIGAIT_BINARY) +
+                             " run " + Scenario("paper_walk.yaml") + " --out " + out);
   EXPECT_EQ(run.exit_status, 130) << run.output;
   EXPECT_NE(run.output.find("interrupted: the results cover"), std::string::npos) << run.output;
   const nlohmann::json results = ReadJson(out + "/results.json");
@@ -154,7 +154,8 @@ TEST(ScenarioTest, AnInterruptedRunKeepsWhatItSimulated) {
 }
 
 TEST(ScenarioTest, CheckValidatesWithoutRunning) {
-  for (const char* name : {"paper_walk.yaml", "paper_static.yaml", "ideal.yaml"}) {
+  for (const char* name :
+       {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml", "ideal.yaml"}) {
     const CommandResult ok = RunTrigait("check " + Scenario(name));
     EXPECT_EQ(ok.exit_status, 0) << ok.output;
     EXPECT_NE(ok.output.find(": ok ("), std::string::npos) << ok.output;
