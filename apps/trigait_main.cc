@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "harness/geometry_preview.h"
 #include "harness/live_run.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
@@ -186,9 +187,12 @@ int main(int argc, char** argv) {
     }
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
-      trigait::harness::BuildWorld(scenario);  // the scene too: clip, line, script
+      // The scene too (clip, line, script), and what the rig can see of it.
+      const auto world = trigait::harness::BuildWorld(scenario);
       std::cout << scenario_path << ": ok (" << scenario.name << ", " << scenario.sensors.size()
-                << " sensors, " << scenario.checks.size() << " checks)\n";
+                << " sensors, " << scenario.checks.size() << " checks)\n\n";
+      std::cout << trigait::harness::GeometryPreviewTable(
+          trigait::harness::PreviewGeometry(scenario, *world));
       return kExitPass;
     }
     const Scenario scenario = trigait::harness::LoadScenario(scenario_path);

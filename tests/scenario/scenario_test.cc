@@ -159,6 +159,7 @@ TEST(ScenarioTest, CheckValidatesWithoutRunning) {
     const CommandResult ok = RunTrigait("check " + Scenario(name));
     EXPECT_EQ(ok.exit_status, 0) << ok.output;
     EXPECT_NE(ok.output.find(": ok ("), std::string::npos) << ok.output;
+    EXPECT_NE(ok.output.find("geometry preview"), std::string::npos) << ok.output;
   }
   // The scene is checked too: a missing clip is found without a run.
   const CommandResult bad = RunTrigait("check " + std::string(TRIGAIT_SOURCE_DIR) +

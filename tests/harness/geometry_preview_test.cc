@@ -1,0 +1,67 @@
+#include "harness/geometry_preview.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "harness/simulation_run.h"
+
+namespace trigait::harness {
+namespace {
+
+Scenario Shipped(const std::string& name, double duration_s) {
+  Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name);
+  scenario.duration_s = duration_s;
+  return scenario;
+}
+
+// paper_walk's tilted rig sees every joint from all three sensors nearly always, at least
+// 1.2 m below the plane; the level rig has the hips 0.4 m below it, with an error gain of ~7.
+TEST(GeometryPreviewTest, TiltedAndLevelRigs) {
+  const Scenario tilted = Shipped("paper_walk.yaml", 20.0);
+  const auto tilted_world = BuildWorld(tilted);
+  const GeometryPreview a = PreviewGeometry(tilted, *tilted_world);
+  EXPECT_EQ(a.samples, 201);
+  ASSERT_EQ(a.points.size(), 6u);
+  ASSERT_EQ(a.sensor_names.size(), 3u);
+  for (const PointPreview& point : a.points) {
+    EXPECT_GE(point.in_view_of_all_three_pct, 98.0) << core::JointName(point.joint);
+    EXPECT_GE(point.plane_distance_min_m, 1.2) << core::JointName(point.joint);
+    EXPECT_LE(point.plane_distance_max_m, 2.2) << core::JointName(point.joint);
+    EXPECT_LT(point.mean_error_gain, 3.0) << core::JointName(point.joint);
+  }
+
+  const Scenario level = Shipped("paper_walk_level.yaml", 20.0);
+  const auto level_world = BuildWorld(level);
+  const GeometryPreview b = PreviewGeometry(level, *level_world);
+  const PointPreview& hip = b.points[0];
+  ASSERT_EQ(hip.joint, core::JointId::kHipLeft);
+  EXPECT_GT(hip.plane_distance_min_m, 0.35);
+  EXPECT_LT(hip.plane_distance_max_m, 0.5);
+  EXPECT_GT(hip.mean_error_gain, 6.0);
+  const std::string table = GeometryPreviewTable(b);
+  EXPECT_NE(table.find("hip_left"), std::string::npos) << table;
+  EXPECT_NE(table.find("k3"), std::string::npos) << table;
+}
+
+// A sensor turned away from the scene sees nothing, so nothing is in view of all three; the
+// preview looks from the true pose, so a mounting error that turns it back makes it see again.
+TEST(GeometryPreviewTest, ASensorTurnedAwaySeesNothing) {
+  Scenario scenario = Shipped("paper_walk.yaml", 5.0);
+  scenario.sensors[2].placement.yaw_deg += 180.0;
+  const auto world = BuildWorld(scenario);
+  const GeometryPreview preview = PreviewGeometry(scenario, *world);
+  for (const PointPreview& point : preview.points) {
+    EXPECT_EQ(point.in_view_pct[2], 0.0);
+    EXPECT_GT(point.in_view_pct[0], 90.0);
+    EXPECT_EQ(point.in_view_of_all_three_pct, 0.0);
+  }
+  // The mounting error turns it back: the real sensor sees again.
+  scenario.sensors[2].mounting_error.yaw_deg = -45.0;
+  scenario.sensors[2].placement.yaw_deg -= 135.0;
+  const GeometryPreview turned_back = PreviewGeometry(scenario, *world);
+  EXPECT_GT(turned_back.points[0].in_view_pct[2], 90.0);
+}
+
+}  // namespace
+}  // namespace trigait::harness
