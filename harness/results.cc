@@ -155,6 +155,7 @@ json BuildResults(const RunOutput& output) {
       {"max",
        Round(abs_sync_ms.empty() ? 0.0 : *std::max_element(abs_sync_ms.begin(), abs_sync_ms.end()),
              6)},
+      {"samples", abs_sync_ms.size()},
       {"per_sensor", sync_per_sensor}};
   results["timing"] = timing;
 
@@ -533,11 +534,18 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
                   figures["within_1ms_pct"].get<double>(), figures["max_error_ms"].get<double>());
     out << line;
   }
-  std::snprintf(
-      line, sizeof line, "sync error |synced - server| ms: p50 %.4f  p99 %.4f  max %.4f\n",
-      timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
-      timing["sync_error_ms"]["max"].get<double>());
-  out << line;
+  // The sync error needs the clients' synchronized clocks next to the server's: a simulation
+  // has both, a live server only its own.
+  if (timing["sync_error_ms"].value("samples", 1) == 0) {
+    out << "sync error: not measured (no samples; a live server cannot read the clients' "
+           "clocks)\n";
+  } else {
+    std::snprintf(
+        line, sizeof line, "sync error |synced - server| ms: p50 %.4f  p99 %.4f  max %.4f\n",
+        timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
+        timing["sync_error_ms"]["max"].get<double>());
+    out << line;
+  }
   // What the server refused, by reason (only the reasons that occurred).
   out << "rejected datagrams: " << results.value("rejected_datagrams", 0);
   if (results.contains("server")) {

@@ -44,6 +44,9 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
   }
   EXPECT_GT(results["positions"].size(), 200u);
   EXPECT_FALSE(results.contains("accuracy"));
+  // A live server cannot read the clients' clocks: the sync error is not measured, and says so.
+  EXPECT_EQ(results["timing"]["sync_error_ms"]["samples"].get<int>(), 0);
+  EXPECT_NE(output.find("sync error: not measured"), std::string::npos) << output;
 
   // Refusals. A malformed, unknown-sensor, duplicate or future datagram from the production
   // client is a bug: none allowed. A stale one (it arrived after its cycle was fused) is the
