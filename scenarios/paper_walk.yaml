@@ -11,7 +11,7 @@
 # - sensors 2.2 m above the floor, looking 28 deg down, each turned toward the line's centre:
 #   every joint is 1.2-2.1 m below the sensor plane (the paper's z = sqrt(r1^2 - x^2 - y^2) is
 #   ill-conditioned near the plane, and with the patch's short ranges the spheres do not meet
-#   for joints within ~0.9 m of it), and hips to ankles stay in every view (the vertical field
+#   for joints within ~1 m of it), and hips to ankles stay in every view (the vertical field
 #   of view is +/-30 deg about the tilted axis) and within the 4.5 m depth range;
 # - the walking line runs parallel to k1-k2 at y = 2.0 m, from x = 0.3 to 3.3 m: every joint
 #   is 2.0-3.9 m from every sensor horizontally. (The triangle is 2.0 m wide there: the ends lie
