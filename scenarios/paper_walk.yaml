@@ -7,7 +7,7 @@
 # SENSOR_MODEL.md); the frame phases are drawn from the seed.
 #
 # What the paper does not state, chosen here and why (see docs/geometry.md):
-# - base 3.6 m (sides 5.0 m, every pair < 10 m);
+# - base 3.6 m (sides 4.9 m, every pair < 10 m);
 # - sensors 2.2 m above the floor, looking 28 deg down, each turned toward the line's centre:
 #   every joint is 1.2-2.1 m below the sensor plane (the paper's z = sqrt(r1^2 - x^2 - y^2) is
 #   ill-conditioned near the plane, and with the patch's short ranges the spheres do not meet
