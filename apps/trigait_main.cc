@@ -168,8 +168,11 @@ int main(int argc, char** argv) {
                                      ->check(CLI::Range(0.1, 86400.0));
 
   // trigait check SCENARIO: load and validate only.
-  CLI::App* check = app.add_subcommand("check", "Validate a scenario file and exit");
+  bool check_json = false;
+  CLI::App* check = app.add_subcommand(
+      "check", "Validate a scenario file and preview what its rig can see, without running it");
   check->add_option("scenario", scenario_path, "Scenario file (YAML)")->required();
+  check->add_flag("--json", check_json, "Print the geometry preview as JSON (for scripts)");
 
   try {
     app.parse(argc, argv);
@@ -189,10 +192,17 @@ int main(int argc, char** argv) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
       // The scene too (clip, line, script), and what the rig can see of it.
       const auto world = trigait::harness::BuildWorld(scenario);
+      const auto preview = trigait::harness::PreviewGeometry(scenario, *world);
+      if (check_json) {
+        const nlohmann::json out = {
+            {"scenario", scenario.name},
+            {"geometry_preview", trigait::harness::GeometryPreviewJson(preview)}};
+        std::cout << out.dump(2) << "\n";
+        return kExitPass;
+      }
       std::cout << scenario_path << ": ok (" << scenario.name << ", " << scenario.sensors.size()
                 << " sensors, " << scenario.checks.size() << " checks)\n\n";
-      std::cout << trigait::harness::GeometryPreviewTable(
-          trigait::harness::PreviewGeometry(scenario, *world));
+      std::cout << trigait::harness::GeometryPreviewTable(preview);
       return kExitPass;
     }
     const Scenario scenario = trigait::harness::LoadScenario(scenario_path);

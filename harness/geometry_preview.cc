@@ -85,6 +85,29 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
   return preview;
 }
 
+nlohmann::json GeometryPreviewJson(const GeometryPreview& preview) {
+  // Rounded like the rest of results.json: shares to 0.01 %, distances to 1 mm.
+  const auto round_to = [](double value, double decimals) {
+    const double scale = std::pow(10.0, decimals);
+    return std::isfinite(value) ? std::round(value * scale) / scale : 0.0;
+  };
+  nlohmann::json points = nlohmann::json::object();
+  for (const PointPreview& point : preview.points) {
+    nlohmann::json in_view = nlohmann::json::object();
+    for (std::size_t k = 0; k < point.in_view_pct.size() && k < preview.sensor_names.size(); ++k)
+      in_view[preview.sensor_names[k]] = round_to(point.in_view_pct[k], 2);
+    points[std::string(core::JointName(point.joint))] = {
+        {"in_view_pct", in_view},
+        {"in_view_of_all_three_pct", round_to(point.in_view_of_all_three_pct, 2)},
+        {"plane_distance_min_m", round_to(point.plane_distance_min_m, 3)},
+        {"plane_distance_max_m", round_to(point.plane_distance_max_m, 3)},
+        {"error_gain", round_to(point.mean_error_gain, 2)}};
+  }
+  return {{"sample_interval_s", preview.sample_interval_s},
+          {"samples", preview.samples},
+          {"points", points}};
+}
+
 std::string GeometryPreviewTable(const GeometryPreview& preview) {
   std::ostringstream out;
   char line[256];

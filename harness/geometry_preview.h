@@ -4,6 +4,7 @@
 // how far it is from the sensor plane, and the paper's error gain r / z (a range error dr
 // becomes a height error of about (r / z) dr). `trigait check` prints it; a what-if study of
 // rig geometry reads it in a second instead of a run.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -44,5 +45,11 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
 
 /// The preview as a table for the terminal.
 std::string GeometryPreviewTable(const GeometryPreview& preview);
+
+/// The preview as JSON (results.json's "geometry_preview", `trigait check --json`):
+/// { "sample_interval_s", "samples", "points": { "<joint>": { "in_view_pct": { "<sensor>": % },
+///   "in_view_of_all_three_pct", "plane_distance_min_m", "plane_distance_max_m",
+///   "error_gain" } } }.
+nlohmann::json GeometryPreviewJson(const GeometryPreview& preview);
 
 }  // namespace trigait::harness

@@ -118,6 +118,11 @@ json BuildResults(const RunOutput& output) {
     results["accuracy"] = accuracy;
   }
 
+  // What the rig could see of the scene, from ground truth (simulated runs).
+  if (!output.geometry_preview.points.empty()) {
+    results["geometry_preview"] = GeometryPreviewJson(output.geometry_preview);
+  }
+
   // Timing: the paper's per-frame time error, and the sync error.
   std::vector<const rig::ReceptionRecord*> all_records;
   std::map<std::string, std::vector<const rig::ReceptionRecord*>> by_sensor;
@@ -289,7 +294,8 @@ void AddReference(const std::vector<ReferenceFigure>& reference, json& results) 
 
 json ResultsSchema(const Scenario& scenario) {
   // One of everything a run can produce: every method's estimate of every point (with its
-  // truth), two receptions and a sync sample per sensor, every failure reason, every state.
+  // truth), two receptions and a sync sample per sensor, every failure reason, every state,
+  // and a geometry preview.
   RunOutput output = StartOutput(scenario);
   output.tracked_joints = sim::World::TrackedPointsOf(scenario.scene);
   std::vector<std::string> methods = {"trilateration"};
@@ -322,6 +328,13 @@ json ResultsSchema(const Scenario& scenario) {
         output.state_counts[{static_cast<int>(i), joint, state}] = 1;
       }
     }
+  }
+  output.geometry_preview.sensor_names = output.sensor_names;
+  for (const core::JointId joint : output.tracked_joints) {
+    PointPreview point;
+    point.joint = joint;
+    point.in_view_pct.assign(output.sensor_names.size(), 0.0);
+    output.geometry_preview.points.push_back(point);
   }
   return BuildResults(output);
 }

@@ -65,6 +65,8 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
   std::unique_ptr<sim::World> world_storage = BuildWorld(scenario);
   sim::World& world = *world_storage;
   output.tracked_joints = world.tracked_points();
+  // The geometry preview first: it poses the world at its own times (SetTime is absolute).
+  output.geometry_preview = PreviewGeometry(scenario, world);
   sim::DepthRenderer renderer(world, scenario.sensors[0].placement.intrinsics.width_px,
                               scenario.sensors[0].placement.intrinsics.height_px);
 

@@ -12,6 +12,7 @@
 
 #include "core/joint.h"
 #include "core/vec3.h"
+#include "harness/geometry_preview.h"
 #include "harness/scenario.h"
 #include "rig/client.h"
 #include "rig/server.h"
@@ -65,6 +66,8 @@ struct RunOutput {
   std::uint64_t events_run = 0;
   /// A hash over the simulator's event trace: equal for equal seeds.
   std::uint64_t trace_hash = 0;
+  /// What the rig can see of the scene, from ground truth (simulated runs only).
+  GeometryPreview geometry_preview;
 };
 
 /// A RunOutput with the scenario's identity: name, seed, sensor names, designed interval.

@@ -42,6 +42,14 @@ TEST(GeometryPreviewTest, TiltedAndLevelRigs) {
   const std::string table = GeometryPreviewTable(b);
   EXPECT_NE(table.find("hip_left"), std::string::npos) << table;
   EXPECT_NE(table.find("k3"), std::string::npos) << table;
+  // The JSON form carries the same figures, by joint and sensor.
+  const nlohmann::json json = GeometryPreviewJson(b);
+  EXPECT_EQ(json["samples"].get<int>(), 201);
+  const nlohmann::json& hip_json = json["points"]["hip_left"];
+  EXPECT_NEAR(hip_json["plane_distance_min_m"].get<double>(), hip.plane_distance_min_m, 5e-4);
+  EXPECT_NEAR(hip_json["error_gain"].get<double>(), hip.mean_error_gain, 5e-3);
+  EXPECT_NEAR(hip_json["in_view_pct"]["k2"].get<double>(), hip.in_view_pct[1], 5e-3);
+  EXPECT_EQ(json["points"].size(), 6u);
 }
 
 // A sensor turned away from the scene sees nothing, so nothing is in view of all three; the

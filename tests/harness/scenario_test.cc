@@ -183,7 +183,8 @@ TEST(ScenarioTest, ChecksAndReferencesNameMetricsTheScenarioCanHave) {
                     "max: 0}\n"
                     "  - {metric: tracking.k2.knee_left.inferred, max: 10}\n"
                     "  - {metric: fused.min, min: 10}\n"
-                    "  - {metric: timing.sync_error_ms.per_sensor.k1.max, max: 1}\n"),
+                    "  - {metric: timing.sync_error_ms.per_sensor.k1.max, max: 1}\n"
+                    "  - {metric: geometry_preview.points.ankle_left.in_view_pct.k2, min: 95}\n"),
             "");
 }
 

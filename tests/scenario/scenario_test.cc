@@ -160,6 +160,12 @@ TEST(ScenarioTest, CheckValidatesWithoutRunning) {
     EXPECT_EQ(ok.exit_status, 0) << ok.output;
     EXPECT_NE(ok.output.find(": ok ("), std::string::npos) << ok.output;
     EXPECT_NE(ok.output.find("geometry preview"), std::string::npos) << ok.output;
+    // --json: the same preview for scripts.
+    const CommandResult json = RunTrigait("check " + Scenario(name) + " --json");
+    EXPECT_EQ(json.exit_status, 0) << json.output;
+    const nlohmann::json parsed = nlohmann::json::parse(json.output, nullptr, false);
+    ASSERT_FALSE(parsed.is_discarded()) << json.output;
+    EXPECT_FALSE(parsed["geometry_preview"]["points"].empty()) << json.output;
   }
   // The scene is checked too: a missing clip is found without a run.
   const CommandResult bad = RunTrigait("check " + std::string(TRIGAIT_SOURCE_DIR) +
