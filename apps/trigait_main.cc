@@ -70,10 +70,10 @@ void PrepareOutputDir(const std::string& dir) {
 }
 
 // `trigait run`: the whole rig against the simulated world and network.
-int Run(const std::string& scenario_path, std::string out_dir,
-        const trigait::harness::RunOptions& options) {
-  const Scenario scenario =
-      trigait::harness::WithOptions(trigait::harness::LoadScenario(scenario_path), options);
+int Run(const std::string& scenario_path, const std::vector<std::string>& overrides,
+        std::string out_dir, const trigait::harness::RunOptions& options) {
+  const Scenario scenario = trigait::harness::WithOptions(
+      trigait::harness::LoadScenario(scenario_path, overrides), options);
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
   PrepareOutputDir(out_dir);
 
@@ -131,7 +131,16 @@ int main(int argc, char** argv) {
   CLI::App app{"trigait: a multi-Kinect gait tracking rig and its simulation harness"};
   app.require_subcommand(1);
 
-  // trigait run SCENARIO [--out DIR] [--seed N] [--duration S]
+  // Every subcommand takes --set PATH=VALUE (repeatable): a scenario value changed for this
+  // invocation, checked like the file (what-if studies without editing it).
+  std::vector<std::string> overrides;
+  const auto add_set_option = [&overrides](CLI::App* command) {
+    command->add_option("--set", overrides, "Change a scenario value: PATH=VALUE (repeatable)")
+        ->expected(1)
+        ->take_all();
+  };
+
+  // trigait run SCENARIO [--out DIR] [--seed N] [--duration S] [--set PATH=VALUE]...
   std::string scenario_path;
   std::string out_dir;
   std::uint64_t seed = 0;
@@ -143,6 +152,7 @@ int main(int argc, char** argv) {
   CLI::Option* duration_option =
       run->add_option("--duration", duration_s, "Override the simulated duration, s")
           ->check(CLI::Range(0.1, 3600.0));
+  add_set_option(run);
 
   // trigait server --scenario F --out DIR --duration S [--listen A:P]
   std::string listen_text;
@@ -153,6 +163,7 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::Range(0.1, 86400.0));
   server->add_option("--listen", listen_text, "Address:port to listen on (default: scenario)");
+  add_set_option(server);
 
   // trigait client --scenario F --sensor NAME [--server A:P] [--bind A:P] [--duration S]
   std::string sensor_name;
@@ -166,6 +177,7 @@ int main(int argc, char** argv) {
   client->add_option("--bind", bind_text, "Own address:port (default: scenario)");
   CLI::Option* client_duration = client->add_option("--duration", duration_s, "Stop after S s")
                                      ->check(CLI::Range(0.1, 86400.0));
+  add_set_option(client);
 
   // trigait check SCENARIO: load and validate only.
   bool check_json = false;
@@ -173,6 +185,7 @@ int main(int argc, char** argv) {
       "check", "Validate a scenario file and preview what its rig can see, without running it");
   check->add_option("scenario", scenario_path, "Scenario file (YAML)")->required();
   check->add_flag("--json", check_json, "Print the geometry preview as JSON (for scripts)");
+  add_set_option(check);
 
   try {
     app.parse(argc, argv);
@@ -186,10 +199,10 @@ int main(int argc, char** argv) {
       trigait::harness::RunOptions options;
       if (*seed_option) options.seed = seed;
       if (*duration_option) options.duration_s = duration_s;
-      return Run(scenario_path, out_dir, options);
+      return Run(scenario_path, overrides, out_dir, options);
     }
     if (*check) {
-      const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
+      const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
       // The scene too (clip, line, script), and what the rig can see of it.
       const auto world = trigait::harness::BuildWorld(scenario);
       const auto preview = trigait::harness::PreviewGeometry(scenario, *world);
@@ -205,7 +218,7 @@ int main(int argc, char** argv) {
       std::cout << trigait::harness::GeometryPreviewTable(preview);
       return kExitPass;
     }
-    const Scenario scenario = trigait::harness::LoadScenario(scenario_path);
+    const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
     if (*server) {
       PrepareOutputDir(out_dir);
       trigait::harness::LiveServerOptions options;

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -283,6 +284,101 @@ void ReadScene(MapReader& map, sim::SceneConfig& scene) {
   map.RejectUnknown();
 }
 
+// A copy of `node` without source marks, so that messages about it carry no line of the file.
+YAML::Node WithoutMarks(const YAML::Node& node) {
+  if (node.IsScalar()) return YAML::Node(node.Scalar());
+  if (node.IsSequence()) {
+    YAML::Node copy(YAML::NodeType::Sequence);
+    for (const YAML::Node& item : node) copy.push_back(WithoutMarks(item));
+    return copy;
+  }
+  if (node.IsMap()) {
+    YAML::Node copy(YAML::NodeType::Map);
+    for (const auto& entry : node) copy[entry.first.Scalar()] = WithoutMarks(entry.second);
+    return copy;
+  }
+  return YAML::Node(YAML::NodeType::Null);
+}
+
+// Applies one "path=value" override to the YAML tree: map keys by name (added when missing),
+// list entries by [index] (which must exist). The value is parsed as YAML. Errors name the
+// override (key "--set").
+void ApplyOverride(YAML::Node& root, const std::string& assignment, const std::string& file) {
+  const auto fail = [&](const std::string& message) {
+    throw ScenarioError(file, 0, "--set " + assignment, message);
+  };
+  const std::size_t equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0) fail("expected PATH=VALUE");
+  const std::string path = assignment.substr(0, equals);
+  YAML::Node value;
+  try {
+    value = WithoutMarks(YAML::Load(assignment.substr(equals + 1)));
+  } catch (const YAML::ParserException& e) {
+    fail("the value is not valid YAML: " + e.msg);
+  }
+  // The path's steps: "a.b[2].c" -> a, b, [2], c.
+  struct Step {
+    std::string key;
+    long index = -1;  // >= 0: a list entry
+  };
+  std::vector<Step> steps;
+  std::size_t at = 0;
+  while (at < path.size()) {
+    if (path[at] == '.') {
+      if (at == 0 || at + 1 == path.size() || path[at + 1] == '.') fail("empty step in the path");
+      ++at;
+      continue;
+    }
+    if (path[at] == '[') {
+      const std::size_t close = path.find(']', at);
+      const std::string digits =
+          path.substr(at + 1, close == std::string::npos ? 0 : close - at - 1);
+      if (close == std::string::npos || digits.empty() ||
+          digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 6) {
+        fail("expected [N] with a list index N");
+      }
+      steps.push_back({"", std::stol(digits)});
+      at = close + 1;
+      continue;
+    }
+    const std::size_t end = path.find_first_of(".[", at);
+    steps.push_back({path.substr(at, end == std::string::npos ? std::string::npos : end - at)});
+    at = end == std::string::npos ? path.size() : end;
+  }
+  if (steps.empty() || steps.front().index >= 0) fail("the path must start with a key");
+  // Walk to the parent of the last step (Node::reset rebinds; assignment would overwrite).
+  YAML::Node node;
+  node.reset(root);
+  std::string walked;
+  for (std::size_t i = 0; i + 1 < steps.size(); ++i) {
+    const Step& step = steps[i];
+    walked += step.index >= 0 ? "[" + std::to_string(step.index) + "]"
+                              : (walked.empty() ? "" : ".") + step.key;
+    if (step.index >= 0) {
+      if (!node.IsSequence() || static_cast<std::size_t>(step.index) >= node.size()) {
+        fail("'" + walked + "': no such list entry");
+      }
+      YAML::Node child = node[static_cast<std::size_t>(step.index)];
+      node.reset(child);
+    } else {
+      if (!node.IsMap() && !node.IsNull()) fail("'" + walked + "' is not a mapping");
+      if (!node[step.key]) node[step.key] = YAML::Node(YAML::NodeType::Map);
+      YAML::Node child = node[step.key];
+      node.reset(child);
+    }
+  }
+  const Step& last = steps.back();
+  if (last.index >= 0) {
+    if (!node.IsSequence() || static_cast<std::size_t>(last.index) >= node.size()) {
+      fail("no such list entry");
+    }
+    node[static_cast<std::size_t>(last.index)] = value;
+  } else {
+    if (!node.IsMap() && !node.IsNull()) fail("'" + walked + "' is not a mapping");
+    node[last.key] = value;
+  }
+}
+
 void ReadChecks(MapReader& map, std::vector<Check>& checks) {
   const YAML::Node list = map.Take("checks");
   if (!list) return;
@@ -313,7 +409,8 @@ ScenarioError::ScenarioError(const std::string& file, int line, const std::strin
     : std::runtime_error(FormatError(file, line, key, message)),
       file_(file),
       line_(line),
-      key_(key) {}
+      key_(key),
+      message_(message) {}
 
 rig::SensorPlacement SensorSetup::TruePlacement() const {
   rig::SensorPlacement true_placement = placement;
@@ -351,14 +448,10 @@ rig::ClientConfig Scenario::ClientConfig(int index, const core::Endpoint& server
   return config;
 }
 
-Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(source_name, e.mark.line + 1, "", "not valid YAML: " + e.msg);
-  }
-  if (!root || root.IsNull()) throw ScenarioError(source_name, 0, "", "the file is empty");
+namespace {
+
+// Reads a parsed scenario tree (the file with its overrides applied) strictly.
+Scenario ReadScenarioTree(const YAML::Node& root, const std::string& source_name) {
   Scenario scenario;
   scenario.source_path = source_name;
   MapReader top(root, "", source_name);
@@ -482,12 +575,40 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source_n
   return scenario;
 }
 
-Scenario LoadScenario(const std::string& path) {
+}  // namespace
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name,
+                       const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(source_name, e.mark.line + 1, "", "not valid YAML: " + e.msg);
+  }
+  if (!root || root.IsNull()) throw ScenarioError(source_name, 0, "", "the file is empty");
+  for (const std::string& assignment : overrides) ApplyOverride(root, assignment, source_name);
+  try {
+    return ReadScenarioTree(root, source_name);
+  } catch (const ScenarioError& e) {
+    // A value given with --set has no line in the file: say where it came from.
+    const auto from_override = [&](const std::string& assignment) {
+      const std::string path = assignment.substr(0, assignment.find('='));
+      return e.key() == path || e.key().rfind(path + ".", 0) == 0 ||
+             e.key().rfind(path + "[", 0) == 0;
+    };
+    if (e.line() == 0 && std::any_of(overrides.begin(), overrides.end(), from_override)) {
+      throw ScenarioError(e.file(), 0, e.key(), e.message() + " (given with --set)");
+    }
+    throw;
+  }
+}
+
+Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream file(path);
   if (!file) throw ScenarioError(path, 0, "", "cannot open the scenario file");
   std::stringstream text;
   text << file.rdbuf();
-  return ParseScenario(text.str(), path);
+  return ParseScenario(text.str(), path, overrides);
 }
 
 }  // namespace trigait::harness

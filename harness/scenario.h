@@ -105,18 +105,23 @@ class ScenarioError : public std::runtime_error {
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   const std::string& key() const { return key_; }
+  const std::string& message() const { return message_; }
 
  private:
   std::string file_;
   int line_;
   std::string key_;
+  std::string message_;
 };
 
 /// Reads and validates a scenario file. Unknown keys, wrong types, out-of-range values and
-/// impossible rig geometries are ScenarioErrors.
-Scenario LoadScenario(const std::string& path);
+/// impossible rig geometries are ScenarioErrors. Each of `overrides` ("path=value", e.g.
+/// "rig.sensors[0].pitch_deg=-20" or "sensor_model.depth_noise=false"; the value is YAML)
+/// replaces or adds one value before the file is read, so it is checked like the file.
+Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
 
-/// Parses scenario text (`source_name` is used in messages).
-Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name);
+/// Parses scenario text (`source_name` is used in messages), with `overrides` as above.
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name,
+                       const std::vector<std::string>& overrides = {});
 
 }  // namespace trigait::harness

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 namespace trigait::harness {
 namespace {
@@ -89,6 +90,49 @@ TEST(ScenarioTest, TiltAndMountingError) {
       "rig:\n  sensors:\n    - {name: k1, position_m: [0, 0, 1], mounting_error: {tilt: 1}}\n");
   EXPECT_NE(unknown.find("'rig.sensors[0].mounting_error.tilt': unknown key"), std::string::npos)
       << unknown;
+}
+
+// --set PATH=VALUE: replaces a value, adds a missing one, reaches list entries; what it gives
+// is checked like the file, and errors say it came from --set.
+TEST(ScenarioTest, OverridesChangeValuesBeforeTheFileIsRead) {
+  const auto parse = [](const std::vector<std::string>& overrides) {
+    return ParseScenario(kRig, "test.yaml", overrides);
+  };
+  const Scenario changed =
+      parse({"rig.sensors[1].pitch_deg=-20", "seed=7", "network.link.loss_pct=2.5",
+             "sensor_model.depth_noise=false", "rig.sensors[2].position_m=[2.3, 4.7, 1.35]"});
+  EXPECT_DOUBLE_EQ(changed.sensors[1].placement.pitch_deg, -20.0);
+  EXPECT_DOUBLE_EQ(changed.sensors[0].placement.pitch_deg, 0.0);
+  EXPECT_EQ(changed.seed, 7u);
+  EXPECT_DOUBLE_EQ(changed.link.loss_pct, 2.5);  // added: the file has no network section
+  EXPECT_FALSE(changed.depth_noise.enabled);
+  EXPECT_DOUBLE_EQ(changed.sensors[2].placement.p_WC_m.y, 4.7);
+  // Later overrides win.
+  EXPECT_EQ(parse({"seed=7", "seed=9"}).seed, 9u);
+
+  const auto error = [&](const std::vector<std::string>& overrides) {
+    try {
+      parse(overrides);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error({"rig.sensors[1].pitch_deg=95"}),
+            "test.yaml: 'rig.sensors[1].pitch_deg': must be between -89 and 89, got 95 "
+            "(given with --set)");
+  EXPECT_NE(error({"rig.sensors[0].pich_deg=1"}).find("unknown key"), std::string::npos);
+  EXPECT_NE(error({"rig.sensors[3].pitch_deg=1"}).find("'rig.sensors[3]': no such list entry"),
+            std::string::npos);
+  EXPECT_NE(error({"seed"}).find("'--set seed': expected PATH=VALUE"), std::string::npos);
+  EXPECT_NE(error({"seed=[1"}).find("not valid YAML"), std::string::npos);
+  EXPECT_NE(error({"rig..x=1"}).find("empty step"), std::string::npos);
+  EXPECT_NE(error({"rig.sensors[x]=1"}).find("list index"), std::string::npos);
+  EXPECT_NE(error({"rig.sensors[0].name.x=1"}).find("'rig.sensors[0].name' is not a mapping"),
+            std::string::npos);
+  // An override that breaks the geometry is the geometry check's error.
+  EXPECT_NE(error({"rig.sensors[1].position_m=[4.6, 0, 2]"}).find("horizontal plane"),
+            std::string::npos);
 }
 
 TEST(ScenarioTest, UnknownKeyNamesLineAndKey) {

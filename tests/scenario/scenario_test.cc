@@ -153,6 +153,25 @@ TEST(ScenarioTest, AnInterruptedRunKeepsWhatItSimulated) {
   EXPECT_TRUE(std::filesystem::exists(out + "/trajectories.csv"));
 }
 
+// --set changes a scenario value for one invocation; a bad one is bad input (exit 2).
+TEST(ScenarioTest, SetOverridesAScenarioValue) {
+  const std::string out = OutDir("set");
+  const CommandResult run = RunTrigait("run " + Scenario("ideal.yaml") +
+                                       " --duration 1 --set seed=5 --set "
+                                       "sensor_model.depth_noise=true --out " +
+                                       out);
+  EXPECT_NE(run.exit_status, 2) << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  EXPECT_EQ(results["seed"].get<int>(), 5) << run.output;
+  const CommandResult bad =
+      RunTrigait("check " + Scenario("paper_walk.yaml") + " --set 'rig.sensors[0].pitch_deg=95'");
+  EXPECT_EQ(bad.exit_status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("'rig.sensors[0].pitch_deg': must be between -89 and 89, got 95 "
+                            "(given with --set)"),
+            std::string::npos)
+      << bad.output;
+}
+
 TEST(ScenarioTest, CheckValidatesWithoutRunning) {
   for (const char* name :
        {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml", "ideal.yaml"}) {
