@@ -64,11 +64,30 @@ TEST(GeometryPreviewTest, ASensorTurnedAwaySeesNothing) {
     EXPECT_GT(point.in_view_pct[0], 90.0);
     EXPECT_EQ(point.in_view_of_all_three_pct, 0.0);
   }
+  const std::string table = GeometryPreviewTable(preview);
+  EXPECT_NE(table.find("warning: hip_left is in view of all three sensors in only 0.0 %"),
+            std::string::npos)
+      << table;
+  EXPECT_EQ(GeometryPreviewTable(PreviewGeometry(Shipped("paper_walk.yaml", 5.0), *world))
+                .find("warning"),
+            std::string::npos);
   // The mounting error turns it back: the real sensor sees again.
   scenario.sensors[2].mounting_error.yaw_deg = -45.0;
   scenario.sensors[2].placement.yaw_deg -= 135.0;
   const GeometryPreview turned_back = PreviewGeometry(scenario, *world);
   EXPECT_GT(turned_back.points[0].in_view_pct[2], 90.0);
+}
+
+// Points on the other side of the plane than the scenario says: negative distances, a warning.
+TEST(GeometryPreviewTest, TheWrongSideOfThePlaneIsNamed) {
+  Scenario scenario = Shipped("paper_walk.yaml", 2.0);
+  scenario.point_side = rig::PointSide::kAbovePlane;
+  const auto world = BuildWorld(scenario);
+  const GeometryPreview preview = PreviewGeometry(scenario, *world);
+  EXPECT_LT(preview.points[0].plane_distance_max_m, -1.2);
+  const std::string table = GeometryPreviewTable(preview);
+  EXPECT_NE(table.find("warning: hip_left reaches 1.30 m onto the other side"), std::string::npos)
+      << table;
 }
 
 }  // namespace
