@@ -54,6 +54,11 @@ TEST(ScenarioTest, ShortPaperWalkRunsAndReports) {
     EXPECT_GT(results["accuracy"][method]["n"].get<int>(), 100) << method;
   }
   EXPECT_GT(results["timing"]["frames"].get<int>(), 400);
+  // The tilted rig fuses every joint in nearly every cycle (measured: 163-164 of 164 in 10 s).
+  for (const char* joint :
+       {"hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"}) {
+    EXPECT_GE(results["fused"][joint].get<int>(), 155) << joint;
+  }
   EXPECT_GT(results["realtime_factor"].get<double>(), 0.0);
 }
 
