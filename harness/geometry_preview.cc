@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "rig/rig_geometry.h"
 #include "sim/body_tracker.h"
@@ -13,6 +14,9 @@ namespace trigait::harness {
 
 GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
                                 double sample_interval_s) {
+  if (!(sample_interval_s > 0.0) || scenario.sensors.size() < 3) {
+    throw std::invalid_argument("geometry preview: needs a positive sample interval and 3 sensors");
+  }
   GeometryPreview preview;
   preview.sample_interval_s = sample_interval_s;
   const std::size_t sensor_count = scenario.sensors.size();

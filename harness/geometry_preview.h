@@ -39,7 +39,8 @@ struct GeometryPreview {
 
 /// Samples the scene of `scenario` (built as `world`) every `sample_interval_s` over its
 /// duration, seen from the sensors' true poses (calibration plus mounting error), and the
-/// plane of their calibration.
+/// plane of their calibration. Throws std::invalid_argument for an interval <= 0 or fewer
+/// than 3 sensors (a loaded scenario always has 3).
 GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
                                 double sample_interval_s = 0.1);
 
