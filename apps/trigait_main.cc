@@ -6,7 +6,9 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 
@@ -28,14 +30,27 @@ constexpr int kExitInterrupted = 130;  // 128 + SIGINT, as shells report it
 
 // Set by SIGINT or SIGTERM during `trigait run`; the run then ends and writes what it has.
 std::atomic<bool> g_stop_requested{false};
+// When the first stop signal came (CLOCK_MONOTONIC, ns; 0: none yet).
+std::atomic<std::int64_t> g_first_stop_ns{0};
 static_assert(std::atomic<bool>::is_always_lock_free, "set from a signal handler");
+static_assert(std::atomic<std::int64_t>::is_always_lock_free, "set from a signal handler");
 
+// The first signal asks the run to stop. Another one more than half a second later (the user
+// pressing Ctrl-C again) ends the process at once; one at the same moment is the same request
+// sent twice (`timeout` signals the command and then its process group).
 void RequestStop(int signal_number) {
-  g_stop_requested.store(true);
-  // A second signal ends the process at once.
-  struct sigaction default_action {};
-  default_action.sa_handler = SIG_DFL;
-  sigaction(signal_number, &default_action, nullptr);
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe (POSIX)
+  const std::int64_t now_ns = static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+  std::int64_t first_ns = 0;
+  if (g_first_stop_ns.compare_exchange_strong(first_ns, now_ns)) {
+    g_stop_requested.store(true);
+    return;
+  }
+  if (now_ns - first_ns > 500'000'000) {
+    signal(signal_number, SIG_DFL);
+    raise(signal_number);
+  }
 }
 
 void StopRunOnSignals() {

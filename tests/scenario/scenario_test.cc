@@ -143,7 +143,8 @@ TEST(ScenarioTest, AnUnmeasuredMetricFailsItsCheck) {
 }
 
 // Ctrl-C (SIGINT) during a run: it stops, writes what it simulated (marked interrupted) and
-// exits 130.
+// exits 130. (`timeout` sends SIGINT twice at once, to the command and to its process group:
+// the same request, which must not kill the run.)
 TEST(ScenarioTest, AnInterruptedRunKeepsWhatItSimulated) {
   const std::string out = OutDir("interrupted");
   const CommandResult run =
