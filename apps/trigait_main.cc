@@ -115,6 +115,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   trigait::harness::WriteFileAtomically(out_dir + "/timing.csv",
                                         trigait::harness::TimingCsv(output));
   trigait::harness::WriteFileAtomically(out_dir + "/sync.csv", trigait::harness::SyncCsv(output));
+  std::cout << trigait::harness::GeometryPreviewWarnings(output.geometry_preview);
   std::cout << trigait::harness::SummaryTable(results, outcomes);
   std::cout << "\nresults: " << out_dir
             << "/results.json, trajectories.csv, timing.csv, sync.csv\n";

@@ -112,6 +112,30 @@ nlohmann::json GeometryPreviewJson(const GeometryPreview& preview) {
           {"points", points}};
 }
 
+std::string GeometryPreviewWarnings(const GeometryPreview& preview) {
+  std::ostringstream out;
+  char line[256];
+  // What the paper's trilateration cannot do in this geometry.
+  for (const PointPreview& point : preview.points) {
+    const std::string name(core::JointName(point.joint));
+    if (point.in_view_of_all_three_pct < 50.0) {
+      std::snprintf(line, sizeof line,
+                    "warning: %s is in view of all three sensors in only %.1f %% of the scene: "
+                    "the trilateration needs all three\n",
+                    name.c_str(), point.in_view_of_all_three_pct);
+      out << line;
+    }
+    if (point.plane_distance_min_m < 0.0) {
+      std::snprintf(line, sizeof line,
+                    "warning: %s reaches %.2f m onto the other side of the sensor plane: the "
+                    "paper's sign rule (point_side) puts it on the wrong side there\n",
+                    name.c_str(), -point.plane_distance_min_m);
+      out << line;
+    }
+  }
+  return out.str();
+}
+
 std::string GeometryPreviewTable(const GeometryPreview& preview) {
   std::ostringstream out;
   char line[256];
@@ -139,24 +163,7 @@ std::string GeometryPreviewTable(const GeometryPreview& preview) {
   }
   out << "  (in view: in the image and 0.5-4.5 m deep; r/z: a range error dr becomes about\n"
          "   (r/z) dr of height error in the paper's trilateration)\n";
-  // What the paper's trilateration cannot do in this geometry.
-  for (const PointPreview& point : preview.points) {
-    const std::string name(core::JointName(point.joint));
-    if (point.in_view_of_all_three_pct < 50.0) {
-      std::snprintf(line, sizeof line,
-                    "warning: %s is in view of all three sensors in only %.1f %% of the scene: "
-                    "the trilateration needs all three\n",
-                    name.c_str(), point.in_view_of_all_three_pct);
-      out << line;
-    }
-    if (point.plane_distance_min_m < 0.0) {
-      std::snprintf(line, sizeof line,
-                    "warning: %s reaches %.2f m onto the other side of the sensor plane: the "
-                    "paper's sign rule (point_side) puts it on the wrong side there\n",
-                    name.c_str(), -point.plane_distance_min_m);
-      out << line;
-    }
-  }
+  out << GeometryPreviewWarnings(preview);
   return out.str();
 }
 

@@ -44,8 +44,12 @@ struct GeometryPreview {
 GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
                                 double sample_interval_s = 0.1);
 
-/// The preview as a table for the terminal.
+/// The preview as a table for the terminal, with its warnings.
 std::string GeometryPreviewTable(const GeometryPreview& preview);
+
+/// One "warning: ..." line for each joint that is in view of all three sensors less than half
+/// the time, or that crosses to the wrong side of the sensor plane; "" when none.
+std::string GeometryPreviewWarnings(const GeometryPreview& preview);
 
 /// The preview as JSON (results.json's "geometry_preview", `trigait check --json`):
 /// { "sample_interval_s", "samples", "points": { "<joint>": { "in_view_pct": { "<sensor>": % },

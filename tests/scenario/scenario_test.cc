@@ -169,6 +169,10 @@ TEST(ScenarioTest, SetOverridesAScenarioValue) {
   EXPECT_NE(run.exit_status, 2) << run.output;
   const nlohmann::json results = ReadJson(out + "/results.json");
   EXPECT_EQ(results["seed"].get<int>(), 5) << run.output;
+  // The run warns about a geometry the trilateration cannot use (here: the wrong side).
+  const CommandResult above = RunTrigait("run " + Scenario("ideal.yaml") +
+                                         " --duration 1 --set rig.point_side=above --out " + out);
+  EXPECT_NE(above.output.find("warning: hip_left reaches"), std::string::npos) << above.output;
   const CommandResult bad =
       RunTrigait("check " + Scenario("paper_walk.yaml") + " --set 'rig.sensors[0].pitch_deg=95'");
   EXPECT_EQ(bad.exit_status, 2) << bad.output;
