@@ -14,9 +14,11 @@
 
 #include "harness/geometry_preview.h"
 #include "harness/live_run.h"
+#include "harness/checks.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
 #include "harness/simulation_run.h"
+#include "harness/summary.h"
 
 namespace {
 
@@ -96,6 +98,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   StopRunOnSignals();
   trigait::harness::RunControl control;
   control.stop_requested = &g_stop_requested;
+  control.out_dir = out_dir;
   if (isatty(STDERR_FILENO) != 0) {
     control.on_progress = [](double simulated_s, double total_s) {
       std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
@@ -108,13 +111,8 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   trigait::harness::AddReference(scenario.reference, results);
   const auto outcomes = trigait::harness::EvaluateChecks(scenario.checks, results);
 
-  // results.json first: it is the contract; then the tables.
+  // The tables were streamed during the run; results.json, the contract, says what they hold.
   trigait::harness::WriteFileAtomically(out_dir + "/results.json", results.dump(2) + "\n");
-  trigait::harness::WriteFileAtomically(out_dir + "/trajectories.csv",
-                                        trigait::harness::TrajectoriesCsv(output));
-  trigait::harness::WriteFileAtomically(out_dir + "/timing.csv",
-                                        trigait::harness::TimingCsv(output));
-  trigait::harness::WriteFileAtomically(out_dir + "/sync.csv", trigait::harness::SyncCsv(output));
   std::cout << trigait::harness::GeometryPreviewWarnings(output.geometry_preview);
   std::cout << trigait::harness::SummaryTable(results, outcomes);
   std::cout << "\nresults: " << out_dir
@@ -128,6 +126,11 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   // A failed check is 1; so is one whose metric this run did not measure (the loader has made
   // sure the scenario can have it: e.g. the RMSE of a joint that was never fused).
   int status = kExitPass;
+  if (output.metrics.lost_row_total() > 0) {
+    std::cerr << "error: " << output.metrics.lost_row_total()
+              << " rows could not be written (see results.json: files)" << std::endl;
+    status = kExitCheckFailed;
+  }
   for (const auto& outcome : outcomes) {
     if (outcome.pass) continue;
     if (outcome.found) {
@@ -167,7 +170,7 @@ int main(int argc, char** argv) {
   CLI::Option* seed_option = run->add_option("--seed", seed, "Override the scenario's seed");
   CLI::Option* duration_option =
       run->add_option("--duration", duration_s, "Override the simulated duration, s")
-          ->check(CLI::Range(0.1, 3600.0));
+          ->check(CLI::Range(0.1, 86400.0));
   add_set_option(run);
 
   // trigait server --scenario F --out DIR --duration S [--listen A:P]

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/config_check.h"
 #include "core/joint.h"
 #include "core/time.h"
 #include "core/vec3.h"
@@ -22,6 +23,10 @@ struct CameraIntrinsics {
   double fy_px = 365.456;
   double cx_px = 254.878;
   double cy_px = 205.395;
+
+  /// What the renderer and the measurement cannot use: an image of 16-4096 pixels a side,
+  /// focal lengths of 1-1e5 px, a principal point on the image.
+  ConfigProblems Problems() const;
 };
 
 /// One depth image, row-major, row 0 at the top, uint16 millimetres, 0 = no return.

@@ -9,6 +9,8 @@
 #include "core/os/steady_clock.h"
 #include "core/os/udp_transport.h"
 #include "harness/results.h"
+#include "harness/run_recorder.h"
+#include "harness/summary.h"
 #include "harness/simulation_run.h"
 #include "rig/client.h"
 #include "rig/server.h"
@@ -40,33 +42,40 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   // A 1 MiB receive buffer: bursts of datagrams must not overflow the default one.
   core::os::UdpTransport transport(loop, listen, 1 << 20);
 
+  // Every estimate and reception goes to its file as it is made (no truth in a real run).
+  RunOutput output = StartOutput(scenario);
+  RunRecorder recorder(output.sensor_names, {}, options.out_dir);
   rig::RigServer server(scenario.ServerConfig(transport.local_endpoint()), loop, transport);
+  server.on_estimate = [&](const rig::FusedEstimate& estimate) {
+    recorder.AddEstimate(estimate, nullptr);
+  };
+  server.on_reception = [&](const rig::ReceptionRecord& record) { recorder.AddReception(record); };
   server.Start();
   std::cout << "trigait server listening on " << transport.local_endpoint().ToString() << " for "
             << options.duration_s << " s" << std::endl;
   const core::TimeNs start_ns = clock.NowNs();
   loop.RunUntil(start_ns + core::SecondsToNs(options.duration_s));
 
-  // What the server made, in the results format (no ground truth in a real run).
-  RunOutput output = StartOutput(scenario);
+  // What the server made, in the results format: the files are closed first, then
+  // results.json says what they hold.
+  server.Stop();
+  recorder.Finish();
   output.simulated_s = core::NsToSeconds(clock.NowNs() - start_ns);
   output.wall_s = output.simulated_s;
+  output.interrupted = loop.stopped_by_signal() != 0;
+  output.metrics = recorder.metrics();
   CollectServerOutput(server, output);
   nlohmann::json results = BuildResults(output);
   results["mode"] = "live";
-  nlohmann::json positions = nlohmann::json::array();
-  for (const rig::FusedEstimate& e : output.estimates) {
-    positions.push_back({{"time_s", core::NsToSeconds(e.time_ns)},
-                         {"joint", std::string(core::JointName(e.joint))},
-                         {"method", e.method},
-                         {"p_mm", {e.p_W_m.x * 1000.0, e.p_W_m.y * 1000.0, e.p_W_m.z * 1000.0}}});
-  }
-  results["positions"] = positions;
-  std::filesystem::create_directories(options.out_dir);
   WriteFileAtomically(options.out_dir + "/results.json", results.dump(2) + "\n");
-  WriteFileAtomically(options.out_dir + "/timing.csv", TimingCsv(output));
-  std::cout << SummaryTable(results, {}) << "results: " << options.out_dir << "/results.json"
-            << std::endl;
+  std::cout << SummaryTable(results, {}) << "results: " << options.out_dir
+            << "/results.json, trajectories.csv, timing.csv" << std::endl;
+  // Rows that could not be written fail the run (exit 1), like a failed check.
+  if (output.metrics.lost_row_total() > 0) {
+    std::cerr << "error: " << output.metrics.lost_row_total()
+              << " rows could not be written (see results.json: files)" << std::endl;
+    return 1;
+  }
   return 0;
 }
 

@@ -39,8 +39,6 @@ RunOutput StartOutput(const Scenario& scenario) {
 }
 
 void CollectServerOutput(const rig::RigServer& server, RunOutput& output) {
-  output.estimates = server.estimates();
-  output.receptions = server.receptions();
   output.server_stats = server.stats();
   output.failure_counts = server.failure_counts();
   output.state_counts = server.state_counts();
@@ -76,10 +74,19 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
   network.SetDefaultLink(scenario.link);
   netsim::Host& server_host = network.AddHost(kServerHostName, scenario.server_clock);
 
-  // The production server.
+  // The production server. Each estimate is compared with the ground truth as it is made: it
+  // says "this point was here at time T on the server's clock", so the truth is taken at the
+  // true time the server's clock read T. Estimates and receptions go to the recorder's files.
   rig::RigServer server(scenario.ServerConfig({kServerHostName, scenario.server_address.port}),
                         server_host.loop(),
                         server_host.OpenTransport(scenario.server_address.port));
+  RunRecorder recorder(output.sensor_names, output.tracked_joints, control.out_dir);
+  server.on_estimate = [&](const rig::FusedEstimate& estimate) {
+    const core::TimeNs true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);
+    const core::Vec3 truth_W_m = world.TruePointAt(estimate.joint, true_time_ns);
+    recorder.AddEstimate(estimate, &truth_W_m);
+  };
+  server.on_reception = [&](const rig::ReceptionRecord& record) { recorder.AddReception(record); };
 
   // The sensor PCs: a simulated Kinect each, and the production client.
   std::vector<std::unique_ptr<sim::SimulatedSensor>> sensors;
@@ -107,16 +114,12 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
   server.Start();
   for (auto& client : clients) client->Start();
   const rig::Schedule schedule(scenario.schedule, sensor_count);
-  output.sync_error_ms.resize(static_cast<std::size_t>(sensor_count));
-  output.sync_sample_time_s.resize(static_cast<std::size_t>(sensor_count));
   std::function<void()> sample_sync = [&]() {
     for (int i = 0; i < sensor_count; ++i) {
       const rig::RigClient& client = *clients[static_cast<std::size_t>(i)];
       if (!client.synchronized()) continue;
-      output.sync_error_ms[static_cast<std::size_t>(i)].push_back(
-          core::NsToMs(client.SyncedNowNs() - server_host.clock().NowNs()));
-      output.sync_sample_time_s[static_cast<std::size_t>(i)].push_back(
-          core::NsToSeconds(simulator.now_ns()));
+      recorder.AddSyncSample(i, core::NsToSeconds(simulator.now_ns()),
+                             core::NsToMs(client.SyncedNowNs() - server_host.clock().NowNs()));
     }
     simulator.ScheduleAt(simulator.now_ns() + schedule.cycle_ns(), sample_sync);
   };
@@ -140,15 +143,11 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
     output.client_stats.push_back(client->stats());
   }
 
-  // Collect what the rig produced, and the ground truth at each estimate's time: the estimate
-  // says "this point was here at time T on the server's clock", so the truth is taken at the
-  // true time the server's clock read T.
+  // Close the files and collect what the rig produced.
+  recorder.Finish();
+  output.metrics = recorder.metrics();
+  output.has_truth = true;
   CollectServerOutput(server, output);
-  output.truths_W_m.reserve(output.estimates.size());
-  for (const rig::FusedEstimate& estimate : output.estimates) {
-    const core::TimeNs true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);
-    output.truths_W_m.push_back(world.TruePointAt(estimate.joint, true_time_ns));
-  }
   for (const auto& sensor : sensors) output.frames_rendered += sensor->frames_rendered();
   output.events_run = simulator.events_run();
   output.trace_hash = simulator.trace_hash();

@@ -13,6 +13,7 @@
 #include "core/joint.h"
 #include "core/vec3.h"
 #include "harness/geometry_preview.h"
+#include "harness/run_recorder.h"
 #include "harness/scenario.h"
 #include "rig/client.h"
 #include "rig/server.h"
@@ -43,16 +44,11 @@ struct RunOutput {
   /// The designed interval between two datagrams of one client (the schedule's cycle), ms.
   double designed_interval_ms = 0.0;
 
-  /// Every estimate the server made, and the ground truth at the estimate's time
-  /// (`truths[i]` belongs to `estimates[i]`; empty when the truth is unknown, in real runs).
-  std::vector<rig::FusedEstimate> estimates;
-  std::vector<core::Vec3> truths_W_m;
-  std::vector<rig::ReceptionRecord> receptions;
-  /// Per sensor (in scenario order): the client's synchronized clock minus the server's clock,
-  /// sampled once per cycle while the client is synchronized, ms.
-  std::vector<std::vector<double>> sync_error_ms;
-  /// The true times of those samples, s (parallel to sync_error_ms).
-  std::vector<std::vector<double>> sync_sample_time_s;
+  /// What the run's rows (estimates, receptions, sync samples) add up to; the rows themselves
+  /// were streamed to their files (RunControl::out_dir) as they came.
+  RunMetrics metrics;
+  /// Every estimate was compared with the ground truth (simulated runs; not real ones).
+  bool has_truth = false;
 
   rig::RigServer::Stats server_stats;
   /// Each client's counters, in sensor order (empty in live server runs).
@@ -73,7 +69,7 @@ struct RunOutput {
 /// A RunOutput with the scenario's identity: name, seed, sensor names, designed interval.
 RunOutput StartOutput(const Scenario& scenario);
 
-/// Copies what the server produced (estimates, receptions, counters) into `output`.
+/// Copies the server's counters (stats, failures, tracking states, rejections) into `output`.
 void CollectServerOutput(const rig::RigServer& server, RunOutput& output);
 
 /// Builds the scenario's simulated world (the mannequin and its motion, or the board). What
@@ -88,6 +84,9 @@ struct RunControl {
   const std::atomic<bool>* stop_requested = nullptr;
   /// Called after each simulated second with the simulated and the total time, s.
   std::function<void(double simulated_s, double total_s)> on_progress;
+  /// The folder (it must exist) the run streams trajectories.csv, timing.csv and sync.csv to
+  /// as it goes (run_recorder.h); empty: no files, only the figures.
+  std::string out_dir;
 };
 
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a

@@ -10,39 +10,32 @@
 namespace trigait::netsim {
 namespace {
 
-// Throws unless `value` is finite and within [low, high].
-void CheckRange(const char* field, double value, double low, double high) {
-  if (!std::isfinite(value) || value < low || value > high) {
-    throw std::invalid_argument("netsim::ClockConfig: " + std::string(field) + " = " +
-                                std::to_string(value) + " is outside [" + std::to_string(low) +
-                                ", " + std::to_string(high) + "]");
-  }
-}
-
 core::TimeNs Clamp(core::TimeNs time_ns) {
   return std::clamp(time_ns, -HostClock::kTimeLimitNs, HostClock::kTimeLimitNs);
 }
 
 }  // namespace
 
-void ClockConfig::Validate() const {
-  CheckRange("offset_ms", offset_ms, -1e9, 1e9);
-  CheckRange("drift_ppm", drift_ppm, -1e5, 1e5);
-  CheckRange("read_granularity_us", read_granularity_us, 0.0, 1e9);
-  CheckRange("wakeup_latency_us_mean", wakeup_latency_us_mean, 0.0, 1e9);
-  CheckRange("wakeup_latency_us_std", wakeup_latency_us_std, 0.0, 1e9);
-  CheckRange("timer_tick_us", timer_tick_us, 0.0, 1e9);
-  CheckRange("stall_pct", stall_pct, 0.0, 100.0);
-  CheckRange("stall_ms_mean", stall_ms_mean, 0.0, 1e6);
-  CheckRange("stall_ms_std", stall_ms_std, 0.0, 1e6);
-  if (stall_ms_mean == 0.0 && stall_ms_std > 0.0) {
-    throw std::invalid_argument("netsim::ClockConfig: stall_ms_std > 0 needs stall_ms_mean > 0");
-  }
-  if (wakeup_latency_us_mean == 0.0 && wakeup_latency_us_std > 0.0) {
-    throw std::invalid_argument(
-        "netsim::ClockConfig: wakeup_latency_us_std > 0 needs wakeup_latency_us_mean > 0");
-  }
+core::ConfigProblems ClockConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("offset_ms", offset_ms, -1e9, 1e9)
+      .Range("drift_ppm", drift_ppm, -1e5, 1e5)
+      .Range("read_granularity_us", read_granularity_us, 0.0, 1e9)
+      .Range("wakeup_latency_us_mean", wakeup_latency_us_mean, 0.0, 1e9)
+      .Range("wakeup_latency_us_std", wakeup_latency_us_std, 0.0, 1e9)
+      .Range("timer_tick_us", timer_tick_us, 0.0, 1e9)
+      .Range("stall_pct", stall_pct, 0.0, 100.0)
+      .Range("stall_ms_mean", stall_ms_mean, 0.0, 1e6)
+      .Range("stall_ms_std", stall_ms_std, 0.0, 1e6);
+  // A log-normal with a spread needs a mean (lognormal.h).
+  check.Require(!(stall_ms_mean == 0.0 && stall_ms_std > 0.0), "stall_ms_std",
+                "a spread (> 0) needs stall_ms_mean > 0");
+  check.Require(!(wakeup_latency_us_mean == 0.0 && wakeup_latency_us_std > 0.0),
+                "wakeup_latency_us_std", "a spread (> 0) needs wakeup_latency_us_mean > 0");
+  return check.problems();
 }
+
+void ClockConfig::Validate() const { core::ThrowIfInvalid("netsim::ClockConfig", Problems()); }
 
 core::TimeNs FloorToStep(core::TimeNs time_ns, core::TimeNs step_ns) {
   const core::TimeNs remainder = ((time_ns % step_ns) + step_ns) % step_ns;

@@ -6,6 +6,7 @@
 // oscillator over a minute (PC crystals are within +/- 100 ppm, ~1 ppm per deg C; see
 // ../shared/TIMING.md and the chrony FAQ).
 #include "core/clock.h"
+#include "core/config_check.h"
 #include "core/time.h"
 
 namespace trigait::netsim {
@@ -35,7 +36,9 @@ struct ClockConfig {
   double stall_ms_mean = 0.0;
   double stall_ms_std = 0.0;
 
-  /// Throws std::invalid_argument naming the first field that is not finite or out of range.
+  /// Every field finite and in its range; a spread only with a mean.
+  core::ConfigProblems Problems() const;
+  /// Throws std::invalid_argument naming the first of Problems().
   void Validate() const;
 };
 

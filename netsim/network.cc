@@ -5,25 +5,18 @@
 
 namespace trigait::netsim {
 
-void LinkConfig::Validate() const {
-  // Each field in its range; LogNormal checks the mean/std pair.
-  if (!std::isfinite(delay_ms_mean) || delay_ms_mean < 0.0 || delay_ms_mean > 1e6) {
-    throw std::invalid_argument("netsim::LinkConfig: delay_ms_mean = " +
-                                std::to_string(delay_ms_mean) + " is outside [0, 1e6]");
-  }
-  if (!std::isfinite(delay_ms_jitter) || delay_ms_jitter < 0.0 || delay_ms_jitter > 1e6) {
-    throw std::invalid_argument("netsim::LinkConfig: delay_ms_jitter = " +
-                                std::to_string(delay_ms_jitter) + " is outside [0, 1e6]");
-  }
-  if (delay_ms_mean == 0.0 && delay_ms_jitter > 0.0) {
-    throw std::invalid_argument("netsim::LinkConfig: delay_ms_jitter > 0 needs delay_ms_mean > 0");
-  }
-  if (!std::isfinite(loss_pct) || loss_pct < 0.0 || loss_pct > 100.0) {
-    throw std::invalid_argument("netsim::LinkConfig: loss_pct = " + std::to_string(loss_pct) +
-                                " is outside [0, 100]");
-  }
-  if (queue_limit == 0) throw std::invalid_argument("netsim::LinkConfig: queue_limit must be >= 1");
+core::ConfigProblems LinkConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("delay_ms_mean", delay_ms_mean, 0.0, 1e6)
+      .Range("delay_ms_jitter", delay_ms_jitter, 0.0, 1e6)
+      .Require(!(delay_ms_mean == 0.0 && delay_ms_jitter > 0.0), "delay_ms_jitter",
+               "a jitter (> 0) needs delay_ms_mean > 0")
+      .Range("loss_pct", loss_pct, 0.0, 100.0)
+      .Require(queue_limit >= 1, "queue_limit", "must be at least 1");
+  return check.problems();
 }
+
+void LinkConfig::Validate() const { core::ThrowIfInvalid("netsim::LinkConfig", Problems()); }
 
 // ---- HostTransport ----
 

@@ -39,7 +39,9 @@ struct LinkConfig {
   /// like a full router queue.
   std::size_t queue_limit = 10'000;
 
-  /// Throws std::invalid_argument naming the first field that is not finite or out of range.
+  /// Every field finite and in its range; a jitter only with a mean.
+  core::ConfigProblems Problems() const;
+  /// Throws std::invalid_argument naming the first of Problems().
   void Validate() const;
 };
 

@@ -8,43 +8,36 @@
 #include <vector>
 
 namespace trigait::rig {
-namespace {
-
-void RequireNonNegative(double value, const char* name) {
-  if (!std::isfinite(value) || value < 0.0) {
-    throw std::invalid_argument(std::string("clock sync: ") + name +
-                                " must be a finite number >= 0, got " + std::to_string(value));
-  }
+core::ConfigProblems ClockSyncConfig::Problems() const {
+  core::ConfigCheck check;
+  // The exchanges a client sends.
+  check.IntRange("burst_count", burst_count, 1, 1000)
+      .Require(burst_count >= min_samples, "burst_count",
+               "must be at least min_samples (" + std::to_string(min_samples) +
+                   "): a shorter burst cannot synchronize the client, which would wait for " +
+                   "the polls")
+      .Range("burst_interval_ms", burst_interval_ms, 0.1, 10000.0)
+      .Range("poll_interval_s", poll_interval_s, 0.01, 3600.0);
+  // The estimator's window and filter.
+  check.IntRange("window_size", window_size, 2, 4096)
+      .Require(window_size >= min_samples, "window_size",
+               "must be at least min_samples (" + std::to_string(min_samples) + "), got " +
+                   std::to_string(window_size))
+      .IntRange("min_samples", min_samples, 1, 4096)
+      .Range("reject_excess_factor", reject_excess_factor, 0.0, 1e6)
+      .Range("reject_excess_floor_ms", reject_excess_floor_ms, 0.0, 1e6)
+      .Range("weight_floor_us", weight_floor_us, 1e-3, 1e9)
+      .Range("min_drift_span_s", min_drift_span_s, 0.0, 1e6)
+      .Range("max_drift_standard_error_ppm", max_drift_standard_error_ppm, 0.0, 1e6)
+      .Range("offset_only_window_s", offset_only_window_s, 0.0, 1e6)
+      .Range("max_drift_ppm", max_drift_ppm, 0.0, 99999.0)
+      .Range("step_threshold_ms", step_threshold_ms, 0.0, 1e9)
+      .IntRange("step_after_samples", step_after_samples, 1, window_size);
+  return check.problems();
 }
 
-}  // namespace
-
 ClockSyncEstimator::ClockSyncEstimator(ClockSyncConfig config) : config_(config) {
-  // Validate the window and the filter parameters.
-  if (config_.window_size < 2 || config_.window_size > 4096) {
-    throw std::invalid_argument("clock sync: window_size must be in [2, 4096], got " +
-                                std::to_string(config_.window_size));
-  }
-  if (config_.min_samples < 1 || config_.min_samples > config_.window_size) {
-    throw std::invalid_argument("clock sync: min_samples must be in [1, window_size], got " +
-                                std::to_string(config_.min_samples));
-  }
-  if (config_.step_after_samples < 1 || config_.step_after_samples > config_.window_size) {
-    throw std::invalid_argument("clock sync: step_after_samples must be in [1, window_size], got " +
-                                std::to_string(config_.step_after_samples));
-  }
-  RequireNonNegative(config_.reject_excess_factor, "reject_excess_factor");
-  RequireNonNegative(config_.reject_excess_floor_ms, "reject_excess_floor_ms");
-  RequireNonNegative(config_.weight_floor_us, "weight_floor_us");
-  RequireNonNegative(config_.min_drift_span_s, "min_drift_span_s");
-  RequireNonNegative(config_.max_drift_ppm, "max_drift_ppm");
-  RequireNonNegative(config_.step_threshold_ms, "step_threshold_ms");
-  if (config_.weight_floor_us <= 0.0) {
-    throw std::invalid_argument("clock sync: weight_floor_us must be > 0");
-  }
-  if (config_.max_drift_ppm >= 1e5) {
-    throw std::invalid_argument("clock sync: max_drift_ppm must be < 1e5");
-  }
+  core::ThrowIfInvalid("clock sync", config_.Problems());
 }
 
 bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeNs t3,

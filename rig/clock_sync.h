@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <deque>
 
+#include "core/config_check.h"
 #include "core/time.h"
 
 namespace trigait::rig {
@@ -55,14 +56,18 @@ struct ClockSyncConfig {
   /// restarts the estimator (the server clock stepped, or the client's did).
   double step_threshold_ms = 5.0;
   int step_after_samples = 3;
+
+  /// Every field in its range; window_size and burst_count at least min_samples (a burst of
+  /// fewer answers cannot synchronize a client, which would then wait for poll_interval_s
+  /// polls: 4 s with burst_count 2); step_after_samples at most window_size.
+  core::ConfigProblems Problems() const;
 };
 
 /// Estimates the server clock from a client's host clock. Sans-IO: fed with timestamps only.
 /// Not thread-safe (one event-loop thread).
 class ClockSyncEstimator {
  public:
-  /// Throws std::invalid_argument for a window_size < 2, min_samples outside [1, window_size],
-  /// or a negative/non-finite filter parameter.
+  /// Throws std::invalid_argument for a configuration with Problems().
   explicit ClockSyncEstimator(ClockSyncConfig config = {});
 
   /// Adds one exchange: t1 client send, t2 server receive, t3 server send (server clock), t4

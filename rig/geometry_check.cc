@@ -27,15 +27,10 @@ std::string CheckGeometry(const RigGeometry& geometry) {
   for (const SensorPlacement& sensor : sensors) {
     if (sensor.name.empty()) return "a sensor has no name";
     if (!names.insert(sensor.name).second) return "two sensors are named '" + sensor.name + "'";
-    if (!sensor.p_WC_m.IsFinite() || !std::isfinite(sensor.yaw_deg) ||
-        !std::isfinite(sensor.pitch_deg) || !std::isfinite(sensor.roll_deg)) {
-      return "sensor '" + sensor.name + "' has a non-finite position or orientation";
-    }
-    const core::CameraIntrinsics& k = sensor.intrinsics;
-    if (k.width_px < 16 || k.height_px < 16 || k.width_px > 4096 || k.height_px > 4096 ||
-        !(k.fx_px > 1.0) || !(k.fy_px > 1.0) || !(k.cx_px > 0.0) || !(k.cy_px > 0.0) ||
-        k.cx_px >= k.width_px || k.cy_px >= k.height_px) {
-      return "sensor '" + sensor.name + "' has impossible intrinsics";
+    const core::ConfigProblems problems = sensor.Problems();
+    if (!problems.empty()) {
+      return "sensor '" + sensor.name + "': '" + problems.front().field + "' " +
+             problems.front().message;
     }
   }
   // One horizontal plane.

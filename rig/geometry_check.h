@@ -13,7 +13,8 @@ inline constexpr double kPlaneToleranceM = 0.001;
 
 /// Checks that a rig geometry can be trilaterated: at least three sensors with distinct names,
 /// finite positions, all on one horizontal plane, the first three not collinear, every pair
-/// closer than kMaxSensorSpacingM and farther apart than 0.1 m, sane intrinsics. Returns ""
+/// closer than kMaxSensorSpacingM and farther apart than 0.1 m, each placement without
+/// Problems(). Returns ""
 /// when usable, else a message naming the sensors concerned.
 std::string CheckGeometry(const RigGeometry& geometry);
 

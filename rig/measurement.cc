@@ -36,18 +36,18 @@ double PatchMeanDepthMm(const core::DepthImage& depth, int u_px, int v_px, int p
   return valid_px == 0 ? 0.0 : static_cast<double>(sum_mm) / valid_px;
 }
 
+core::ConfigProblems MeasurementConfig::Problems() const {
+  core::ConfigCheck check;
+  check.IntRange("patch_px", patch_px, 1, 512);
+  return check.problems();
+}
+
 std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
                                             const core::CameraIntrinsics& k,
                                             const MeasurementConfig& config) {
   // Validate the configuration and the intrinsics.
-  if (config.patch_px < 1 || config.patch_px > 512) {
-    throw std::invalid_argument("measurement: patch_px must be in [1, 512], got " +
-                                std::to_string(config.patch_px));
-  }
-  if (!(std::isfinite(k.fx_px) && k.fx_px > 0.0 && std::isfinite(k.fy_px) && k.fy_px > 0.0 &&
-        std::isfinite(k.cx_px) && std::isfinite(k.cy_px))) {
-    throw std::invalid_argument("measurement: intrinsics need finite fx, fy > 0 and cx, cy");
-  }
+  core::ThrowIfInvalid("measurement", config.Problems());
+  core::ThrowIfInvalid("measurement: intrinsics", k.Problems());
 
   std::vector<JointMeasurement> result;
   result.reserve(frame.joints.size());

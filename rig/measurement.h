@@ -22,6 +22,9 @@ struct MeasurementConfig {
   /// joint (the ideal mode: no background pixels, no surface-versus-centre offset).
   enum class DepthSource { kDepthPatch, kTrackerJoint };
   DepthSource depth_source = DepthSource::kDepthPatch;
+
+  /// A patch of 1-512 pixels a side.
+  core::ConfigProblems Problems() const;
 };
 
 /// What a client reports of one joint.
@@ -39,8 +42,8 @@ struct JointMeasurement {
 };
 
 /// Measures every joint of `frame` (in the frame's joint order; a kNotTracked joint is passed
-/// through as kNotTracked). Never produces NaN. Throws std::invalid_argument if patch_px is
-/// not in [1, 512] or the intrinsics have a non-positive or non-finite focal length.
+/// through as kNotTracked). Never produces NaN. Throws std::invalid_argument if the
+/// configuration or the intrinsics have Problems().
 std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
                                             const core::CameraIntrinsics& k,
                                             const MeasurementConfig& config);

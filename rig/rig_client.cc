@@ -10,35 +10,29 @@ namespace trigait::rig {
 namespace {
 
 ClientConfig Validated(ClientConfig config, const core::SensorDriver& driver) {
-  // Index and counts.
-  if (config.client_count < 1 || config.sensor_index < 0 ||
-      config.sensor_index >= config.client_count || config.sensor_index > 65535) {
-    throw std::invalid_argument("rig client " + config.sensor_name + ": sensor_index " +
-                                std::to_string(config.sensor_index) + " is outside [0, " +
-                                std::to_string(config.client_count) + ")");
-  }
-  if (!std::isfinite(config.max_frame_age_ms) || config.max_frame_age_ms <= 0.0 ||
-      !std::isfinite(config.frame_latency_ms) || config.frame_latency_ms < 0.0 ||
-      config.frame_latency_ms > 1000.0) {
-    throw std::invalid_argument("rig client " + config.sensor_name +
-                                ": max_frame_age_ms must be > 0 and frame_latency_ms in [0, 1000]");
-  }
-  if (config.sync.burst_count < 1 || config.sync.burst_count > 1000 ||
-      !std::isfinite(config.sync.burst_interval_ms) || config.sync.burst_interval_ms <= 0.0 ||
-      !std::isfinite(config.sync.poll_interval_s) || config.sync.poll_interval_s <= 0.0) {
-    throw std::invalid_argument("rig client " + config.sensor_name +
-                                ": sync needs burst_count in [1, 1000] and positive intervals");
-  }
-  if (config.max_outstanding_sync < 1) {
-    throw std::invalid_argument("rig client " + config.sensor_name +
-                                ": max_outstanding_sync must be >= 1");
-  }
-  // The measurement configuration and the driver's intrinsics (MeasureJoints throws on both).
-  (void)MeasureJoints(core::SensorFrame{}, driver.intrinsics(), config.measurement);
+  core::ThrowIfInvalid("rig client " + config.sensor_name, config.Problems());
+  core::ThrowIfInvalid("rig client " + config.sensor_name + ": the driver's intrinsics",
+                       driver.intrinsics().Problems());
   return config;
 }
 
 }  // namespace
+
+core::ConfigProblems ClientConfig::Problems() const {
+  core::ConfigCheck check;
+  // Its place in the schedule.
+  check.IntRange("client_count", client_count, 1, 1000)
+      .IntRange("sensor_index", sensor_index, 0, std::max(client_count - 1, 0));
+  // Frame timing and sync bookkeeping.
+  check.Range("max_frame_age_ms", max_frame_age_ms, 0.001, 1e6)
+      .Range("frame_latency_ms", frame_latency_ms, 0.0, 1000.0)
+      .IntRange("max_outstanding_sync", max_outstanding_sync, 1, 1'000'000);
+  // The shared parts.
+  check.Nested("schedule", schedule.Problems())
+      .Nested("sync", sync.Problems())
+      .Nested("measurement", measurement.Problems());
+  return check.problems();
+}
 
 RigClient::RigClient(ClientConfig config, core::EventLoop& loop, core::Transport& transport,
                      core::SensorDriver& driver)

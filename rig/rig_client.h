@@ -37,14 +37,18 @@ struct ClientConfig {
   double frame_latency_ms = 0.0;
   /// Sync requests kept waiting for their answer (older ones are forgotten).
   int max_outstanding_sync = 32;
+
+  /// Every field in its range, and the schedule's, sync's and measurement's Problems() (their
+  /// fields prefixed "schedule.", "sync.", "measurement.").
+  core::ConfigProblems Problems() const;
 };
 
 /// One Kinect client. Runs on the event loop's thread; the loop, transport and driver must
 /// outlive it (or Stop() must be called first).
 class RigClient {
  public:
-  /// Throws std::invalid_argument for a sensor_index outside [0, client_count) or an invalid
-  /// schedule, sync or measurement configuration.
+  /// Throws std::invalid_argument for a configuration with Problems() or a driver whose
+  /// intrinsics have Problems().
   RigClient(ClientConfig config, core::EventLoop& loop, core::Transport& transport,
             core::SensorDriver& driver);
   ~RigClient();

@@ -9,6 +9,20 @@
 
 namespace trigait::rig {
 
+core::ConfigProblems SensorPlacement::Problems() const {
+  core::ConfigCheck check;
+  check.Require(!name.empty(), "name", "every sensor needs a name");
+  const double limit_m = 1000.0;
+  check.Require(p_WC_m.IsFinite() && std::abs(p_WC_m.x) <= limit_m &&
+                    std::abs(p_WC_m.y) <= limit_m && std::abs(p_WC_m.z) <= limit_m,
+                "position_m", "coordinates must be finite and within 1000 m");
+  check.Range("yaw_deg", yaw_deg, -360.0, 720.0)
+      .Range("pitch_deg", pitch_deg, -89.0, 89.0)
+      .Range("roll_deg", roll_deg, -180.0, 180.0)
+      .Nested("intrinsics", intrinsics.Problems());
+  return check.problems();
+}
+
 void CameraRotation(const SensorPlacement& sensor, double R_WC[9]) {
   // Camera axes in W: forward f = z_C, right r = x_C, down d = y_C (r x d = f).
   // Level camera with heading psi: f = (cos psi, sin psi, 0), r = (sin psi, -cos psi, 0),

@@ -26,6 +26,11 @@ struct SensorPlacement {
   /// i.e. clockwise as seen from behind the camera).
   double roll_deg = 0.0;
   core::CameraIntrinsics intrinsics;
+
+  /// A name, a finite position within 1000 m of the origin, yaw in [-360, 720], pitch in
+  /// [-89, 89] (a camera looking straight up or down has no heading), roll in [-180, 180], and
+  /// the intrinsics' Problems() (fields prefixed "intrinsics.").
+  core::ConfigProblems Problems() const;
 };
 
 /// Which side of the sensor plane the tracked points are on (the paper's choice of the sign

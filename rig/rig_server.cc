@@ -5,6 +5,8 @@
 #include <string>
 #include <variant>
 
+#include "rig/geometry_check.h"
+
 namespace trigait::rig {
 namespace {
 
@@ -45,8 +47,25 @@ core::TimeNs MeanTime(const std::vector<core::TimeNs>& times) {
 
 }  // namespace
 
+core::ConfigProblems ServerConfig::Problems() const {
+  core::ConfigCheck check;
+  const std::string geometry_problem = CheckGeometry(geometry);
+  check.Require(geometry_problem.empty(), "geometry", geometry_problem)
+      .Nested("schedule", schedule.Problems());
+  return check.problems();
+}
+
+namespace {
+
+ServerConfig Validated(ServerConfig config) {
+  core::ThrowIfInvalid("rig server", config.Problems());
+  return config;
+}
+
+}  // namespace
+
 RigServer::RigServer(ServerConfig config, core::EventLoop& loop, core::Transport& transport)
-    : config_((ValidateRigGeometry(config.geometry), std::move(config))),
+    : config_(Validated(std::move(config))),
       loop_(loop),
       transport_(transport),
       schedule_(config_.schedule, static_cast<int>(config_.geometry.sensors.size())),
@@ -149,11 +168,7 @@ void RigServer::OnMeasurement(const MeasurementMessage& message, core::TimeNs re
   state.has_previous = true;
   state.previous_cycle = message.cycle;
   state.previous_receive_ns = receive_time_ns;
-  if (receptions_.size() < config_.max_records) {
-    receptions_.push_back(std::move(record));
-  } else {
-    ++stats_.records_dropped;
-  }
+  if (on_reception) on_reception(record);
 }
 
 void RigServer::ArmFusion(std::int64_t cycle) {
@@ -166,12 +181,8 @@ void RigServer::ArmFusion(std::int64_t cycle) {
 }
 
 void RigServer::Emit(FusedEstimate estimate) {
+  ++stats_.estimates;
   if (on_estimate) on_estimate(estimate);
-  if (estimates_.size() < config_.max_records) {
-    estimates_.push_back(std::move(estimate));
-  } else {
-    ++stats_.records_dropped;
-  }
 }
 
 void RigServer::Fuse(std::int64_t cycle) {

@@ -2,8 +2,10 @@
 // The rig's server: answers clock-sync requests at any time (its clock is the synchronized
 // clock), collects each cycle's measurements, and at the cycle's fusion time computes, per joint,
 // one "single_<sensor>" position from every sensor that tracked it (Eq. 8, general form) and one
-// "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4). Records the arrival
-// timing of every accepted measurement (the paper's timing metric: interval minus design).
+// "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4), and measures the arrival
+// timing of every accepted measurement (the paper's timing metric: interval minus design). It
+// keeps neither: each estimate and reception record goes to its callback as it is made, so a
+// server of any uptime runs in flat memory (the harness streams them to files).
 // Touches the world only through the EventLoop (and its clock) and the Transport.
 #include <array>
 #include <cstdint>
@@ -53,28 +55,29 @@ struct ServerConfig {
   core::Endpoint listen;
   RigGeometry geometry;
   ScheduleConfig schedule;
-  /// Bounds on the recorded receptions and estimates (later ones are counted, not stored).
-  std::size_t max_records = 1'000'000;
+
+  /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
+  /// (fields prefixed "schedule.").
+  core::ConfigProblems Problems() const;
 };
 
 /// The server. Runs on the event loop's thread; loop and transport must outlive it.
 class RigServer {
  public:
-  /// Throws std::invalid_argument for an impossible geometry (see ValidateRigGeometry: fewer
-  /// than 3 sensors, not on one horizontal plane within 1 mm, collinear, a pair >= 10 m apart),
-  /// naming the sensors, or an invalid schedule.
+  /// Throws std::invalid_argument for a configuration with Problems(): an impossible geometry
+  /// (fewer than 3 sensors, not on one horizontal plane within 1 mm, collinear, a pair >= 10 m
+  /// apart: rig/geometry_check.h), naming the sensors, or an invalid schedule.
   RigServer(ServerConfig config, core::EventLoop& loop, core::Transport& transport);
   ~RigServer();
   RigServer(const RigServer&) = delete;
   RigServer& operator=(const RigServer&) = delete;
 
-  /// Installs the receive handler and arms the fusion timer of the next cycle.
+  /// Installs the receive handler and arms the fusion timer of the next cycle not yet fused.
   void Start();
-  /// Cancels the fusion timer and detaches from the transport.
+  /// Cancels the fusion timer and detaches from the transport. Start() may be called again:
+  /// measurements pending for unfused cycles are kept, and no cycle is fused twice.
   void Stop();
 
-  const std::vector<FusedEstimate>& estimates() const { return estimates_; }
-  const std::vector<ReceptionRecord>& receptions() const { return receptions_; }
   const Schedule& schedule() const { return schedule_; }
 
   struct Stats {
@@ -90,7 +93,7 @@ class RigServer {
     std::uint64_t measurements_accepted = 0;
     std::uint64_t cycles_fused = 0;
     std::uint64_t trilaterations = 0;
-    std::uint64_t records_dropped = 0;  ///< Receptions/estimates beyond max_records.
+    std::uint64_t estimates = 0;  ///< Estimates handed to on_estimate (every method).
   };
   Stats stats() const { return stats_; }
   std::uint64_t rejected_total() const;
@@ -108,8 +111,10 @@ class RigServer {
   using StateKey = std::tuple<int, core::JointId, core::TrackingState>;
   const std::map<StateKey, std::uint64_t>& state_counts() const { return state_counts_; }
 
-  /// Called for every estimate as it is produced (optional).
+  /// Called for every estimate as it is produced, on the loop's thread (optional).
   std::function<void(const FusedEstimate&)> on_estimate;
+  /// Called for every accepted measurement's reception record as it arrives (optional).
+  std::function<void(const ReceptionRecord&)> on_reception;
 
  private:
   void OnDatagram(const core::Datagram& datagram);
@@ -139,8 +144,6 @@ class RigServer {
   // Pending measurements by cycle, then by sensor index (bounded: cycles within +/- 2).
   std::map<std::int64_t, std::map<int, MeasurementMessage>> pending_;
   std::vector<SensorState> sensor_state_;
-  std::vector<FusedEstimate> estimates_;
-  std::vector<ReceptionRecord> receptions_;
   Stats stats_;
   std::map<FailureKey, std::uint64_t> failure_counts_;
   std::map<StateKey, std::uint64_t> state_counts_;

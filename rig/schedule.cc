@@ -16,16 +16,15 @@ std::int64_t CeilDiv(std::int64_t a, std::int64_t b) {
   return (a % b != 0 && a > 0) ? q + 1 : q;
 }
 
+core::ConfigProblems ScheduleConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("slot_ms", slot_ms, 1e-3, 60000.0).IntRange("fusion_slots", fusion_slots, 0, 1000);
+  return check.problems();
+}
+
 Schedule::Schedule(ScheduleConfig config, int client_count) {
-  // Validate: a slot of at least 1 us and at most an hour, at least one client and fusion slot.
-  if (!std::isfinite(config.slot_ms) || config.slot_ms < 1e-3 || config.slot_ms > 3.6e6) {
-    throw std::invalid_argument("schedule: slot_ms must be in [0.001, 3.6e6] ms, got " +
-                                std::to_string(config.slot_ms));
-  }
-  if (config.fusion_slots < 1 || config.fusion_slots > 1000) {
-    throw std::invalid_argument("schedule: fusion_slots must be in [1, 1000], got " +
-                                std::to_string(config.fusion_slots));
-  }
+  // Validate the configuration and the number of clients sharing it.
+  core::ThrowIfInvalid("schedule", config.Problems());
   if (client_count < 1 || client_count > 1000) {
     throw std::invalid_argument("schedule: client_count must be in [1, 1000], got " +
                                 std::to_string(client_count));

@@ -2,11 +2,13 @@
 // The paper's time schedule (Yang et al., "Time schedule"): the synchronized timeline (the
 // server's clock) is cut into slots of slot_ms; a cycle is one send slot per client, in sensor
 // order, followed by fusion_slots slots in which the server trilaterates (paper: 3 clients + 1
-// fusion slot of 15 ms = 60 ms). Cycle n starts at n * cycle_ns; every client captures at the
+// fusion slot of 15 ms = 60 ms; with fusion_slots 0 the server fuses cycle n at the start of
+// cycle n + 1, the paper's own 45 ms design of 3 slots). Cycle n starts at n * cycle_ns; every client captures at the
 // cycle start, client i sends in [n*T + i*slot, n*T + (i+1)*slot), the server fuses at
 // n*T + client_count*slot.
 #include <cstdint>
 
+#include "core/config_check.h"
 #include "core/time.h"
 
 namespace trigait::rig {
@@ -15,15 +17,19 @@ namespace trigait::rig {
 struct ScheduleConfig {
   /// Length of one slot, milliseconds (paper: 15 ms; 5 ms was not reachable on Windows).
   double slot_ms = 15.0;
-  /// Slots per cycle reserved for the server's fusion (paper: 1).
+  /// Slots per cycle reserved for the server's fusion (paper: 1). 0: the server fuses a cycle
+  /// when the next one starts, right after the last client's slot.
   int fusion_slots = 1;
+
+  /// A slot of 1 us to 1 min, 0-1000 fusion slots.
+  core::ConfigProblems Problems() const;
 };
 
 /// Slot arithmetic on the synchronized clock. Immutable and cheap to copy.
 class Schedule {
  public:
-  /// Throws std::invalid_argument if slot_ms is not a positive finite number of at least 1 us,
-  /// fusion_slots < 1, or client_count < 1 (the message names the field).
+  /// Throws std::invalid_argument for a configuration with Problems() or a client_count outside
+  /// [1, 1000] (the message names the field).
   Schedule(ScheduleConfig config, int client_count);
 
   /// Length of one slot, nanoseconds.

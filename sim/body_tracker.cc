@@ -5,15 +5,21 @@
 
 namespace trigait::sim {
 
+core::ConfigProblems TrackerConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("occlusion_margin_m", occlusion_margin_m, 0.0, 5.0)
+      .Range("min_range_m", min_range_m, 0.01, 100.0)
+      .Range("max_range_m", max_range_m, 0.01, 100.0)
+      .Require(max_range_m > min_range_m, "max_range_m", "must be larger than min_range_m");
+  return check.problems();
+}
+
 std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points,
                                             const rig::SensorPlacement& sensor,
                                             const std::vector<float>& depth_m,
                                             const TrackerConfig& config) {
   const core::CameraIntrinsics& k = sensor.intrinsics;
-  if (!(config.occlusion_margin_m >= 0.0 && config.min_range_m > 0.0 &&
-        config.max_range_m > config.min_range_m)) {
-    throw std::invalid_argument("tracker config: need margin >= 0 and 0 < min_range < max_range");
-  }
+  core::ThrowIfInvalid("tracker", config.Problems());
   const bool occlusion = config.mode == TrackerConfig::Mode::kOcclusion;
   const std::size_t pixels = static_cast<std::size_t>(std::max(k.width_px, 0)) *
                              static_cast<std::size_t>(std::max(k.height_px, 0));
@@ -34,9 +40,10 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
     if (p.IsFinite() && p.z > 0.0) {
       joint.u_px = k.fx_px * p.x / p.z + k.cx_px;
       joint.v_px = k.fy_px * p.y / p.z + k.cy_px;
-      // Pixel (u, v) covers [u - 0.5, u + 0.5).
-      const long u = std::lround(joint.u_px);
-      const long v = std::lround(joint.v_px);
+      // Pixel (u, v) covers [u - 0.5, u + 0.5): floor(x + 0.5), not lround, which rounds
+      // -0.5 (the image's left or top edge) to -1, outside the image.
+      const long u = static_cast<long>(std::floor(joint.u_px + 0.5));
+      const long v = static_cast<long>(std::floor(joint.v_px + 0.5));
       const bool in_image = joint.u_px >= -0.5 && joint.u_px < k.width_px - 0.5 &&
                             joint.v_px >= -0.5 && joint.v_px < k.height_px - 0.5;
       const bool in_range = p.z >= config.min_range_m && p.z <= config.max_range_m;

@@ -28,6 +28,9 @@ struct TrackerConfig {
   /// Valid range of the tracker (the depth camera's range).
   double min_range_m = 0.5;
   double max_range_m = 4.5;
+
+  /// A margin of 0-5 m, 0.01 m <= min_range_m < max_range_m <= 100 m.
+  core::ConfigProblems Problems() const;
 };
 
 /// A point with its ground truth in W (metres).

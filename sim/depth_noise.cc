@@ -7,6 +7,16 @@
 
 namespace trigait::sim {
 
+core::ConfigProblems DepthNoiseConfig::Problems() const {
+  // Depths must fit uint16 millimetres (65.535 m).
+  core::ConfigCheck check;
+  check.Range("max_incidence_deg", max_incidence_deg, 0.0, 89.9)
+      .Range("min_range_m", min_range_m, 0.01, 65.0)
+      .Range("max_range_m", max_range_m, 0.01, 65.0)
+      .Require(max_range_m > min_range_m, "max_range_m", "must be larger than min_range_m");
+  return check.problems();
+}
+
 double AxialNoiseSigmaMm(double z_m, double theta_rad) {
   constexpr double kMaxTheta = 89.9 * std::numbers::pi / 180.0;
   const double theta = std::clamp(theta_rad, 0.0, kMaxTheta);
@@ -117,13 +127,7 @@ void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrin
                                 " pixels, the intrinsics " + std::to_string(k.width_px) + "x" +
                                 std::to_string(k.height_px));
   }
-  if (!(config.min_range_m > 0.0 && config.max_range_m > config.min_range_m &&
-        config.max_range_m < 65.0 && config.max_incidence_deg >= 0.0 &&
-        config.max_incidence_deg < 90.0)) {
-    throw std::invalid_argument(
-        "depth noise config: need 0 < min_range < max_range < 65 m and "
-        "0 <= max_incidence_deg < 90");
-  }
+  core::ThrowIfInvalid("depth noise", config.Problems());
   out.width_px = k.width_px;
   out.height_px = k.height_px;
   out.depth_mm.resize(count);

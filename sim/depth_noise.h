@@ -23,6 +23,10 @@ struct DepthNoiseConfig {
   double max_incidence_deg = 80.0;  ///< cap on theta [E] (sigma 36 mm at 3 m)
   double min_range_m = 0.5;         ///< valid range (libfreenect2)
   double max_range_m = 4.5;
+
+  /// An incidence cap of 0-89.9 deg (the model's own clamp), 0.01 m <= min_range_m <
+  /// max_range_m <= 65 m (uint16 millimetres).
+  core::ConfigProblems Problems() const;
 };
 
 /// Fankhauser et al. 2015: axial noise standard deviation in mm at depth `z_m` and incidence

@@ -11,6 +11,16 @@ constexpr std::size_t kCachedFrames = 8;  // > 100 ms of frames at 30 fps
 
 }  // namespace
 
+core::ConfigProblems SensorTimingConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("frame_period_ms", frame_period_ms, 1.0, 1000.0)
+      .Range("frame_phase_ms", frame_phase_ms, 0.0, 1e6)
+      .Range("device_drift_ppm", device_drift_ppm, -1e5, 1e5)
+      .Range("device_clock_offset_s", device_clock_offset_s, 0.0, 1e6)
+      .Range("transfer_latency_ms", transfer_latency_ms, 0.0, 1000.0);
+  return check.problems();
+}
+
 SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
                                  rig::SensorPlacement placement, SensorTimingConfig timing,
                                  DepthNoiseConfig noise, TrackerConfig tracker,
@@ -26,19 +36,9 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
       host_clock_(host_clock),
       seed_(seed) {
   const std::string who = "sensor " + placement_.name + ": ";
-  if (!(timing.frame_period_ms > 1.0 && timing.frame_period_ms <= 1000.0)) {
-    throw std::invalid_argument(who + "frame_period_ms must be in (1, 1000]");
-  }
-  if (!(std::abs(timing.device_drift_ppm) <= 1e5)) {
-    throw std::invalid_argument(who + "device_drift_ppm must be within +/-1e5");
-  }
-  if (!(timing.transfer_latency_ms >= 0.0 && timing.transfer_latency_ms < 1000.0)) {
-    throw std::invalid_argument(who + "transfer_latency_ms must be in [0, 1000)");
-  }
-  if (!std::isfinite(timing.frame_phase_ms) || !std::isfinite(timing.device_clock_offset_s) ||
-      std::abs(timing.device_clock_offset_s) > 1e9) {
-    throw std::invalid_argument(who + "frame_phase_ms / device_clock_offset_s not finite");
-  }
+  core::ThrowIfInvalid("sensor " + placement_.name, timing.Problems());
+  core::ThrowIfInvalid("sensor " + placement_.name + ": depth noise", noise.Problems());
+  core::ThrowIfInvalid("sensor " + placement_.name + ": tracker", tracker.Problems());
   if (placement_.intrinsics.width_px != renderer.width_px() ||
       placement_.intrinsics.height_px != renderer.height_px()) {
     throw std::invalid_argument(who + "image size does not match the renderer's");

@@ -35,6 +35,10 @@ struct SensorTimingConfig {
   double device_drift_ppm = 0.0;           ///< device oscillator error (+ = runs fast)
   double device_clock_offset_s = 0.0;      ///< device timestamp at true time 0
   double transfer_latency_ms = 0.0;        ///< device -> host handover delay
+
+  /// A period of 1-1000 ms, a phase of 0-1e6 ms, a drift within +/-1e5 ppm, a device clock
+  /// offset of 0-1e6 s, a latency of 0-1000 ms.
+  core::ConfigProblems Problems() const;
 };
 
 /// A Kinect v2 in the simulated world. Called from one thread (the client's event loop); the

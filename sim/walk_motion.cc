@@ -67,26 +67,42 @@ std::string Fixed(double value, int digits) {
 
 }  // namespace
 
+core::ConfigProblems WalkConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Require(!clip_path.empty(), "clip", "needs a motion clip file")
+      .Range("subject_height_m", subject_height_m, 1.0, 2.5);
+  // The line: finite ends, at least 1 mm apart on the floor.
+  const auto within_limit = [](const core::Vec3& p) {
+    return p.IsFinite() && std::abs(p.x) <= 1000.0 && std::abs(p.y) <= 1000.0 &&
+           std::abs(p.z) <= 1000.0;
+  };
+  check.Require(within_limit(line_start_m), "line_start_m",
+                "coordinates must be finite and within 1000 m")
+      .Require(within_limit(line_end_m), "line_end_m",
+               "coordinates must be finite and within 1000 m");
+  const core::Vec3 line = line_end_m - line_start_m;
+  check.Require(!(within_limit(line_start_m) && within_limit(line_end_m)) ||
+                    std::hypot(line.x, line.y) >= 1e-3,
+                "line_end_m", "the walking line must be at least 1 mm long on the floor");
+  // The script.
+  check.Require(!script_steps.empty() && script_steps.size() <= 1000, "script_steps",
+                "needs 1 to 1000 step counts");
+  for (const int steps : script_steps) {
+    check.Require(steps != 0 && std::abs(steps) <= 1000, "script_steps",
+                  "a step count must be non-zero and within +/-1000, got " +
+                      std::to_string(steps));
+  }
+  check.Range("turn_duration_s", turn_duration_s, 0.0, 60.0)
+      .Range("start_offset_s", start_offset_s, 0.0, 1e6);
+  return check.problems();
+}
+
 WalkMotion::WalkMotion(const BvhClip& clip, const Mannequin& mannequin, const WalkConfig& config)
     : config_(config), g_m_per_unit_(mannequin.body_scale_m_per_unit()) {
   // Configuration checks.
-  if (config.script_steps.empty()) throw std::invalid_argument("walk script_steps is empty");
-  for (int steps : config.script_steps) {
-    if (steps == 0 || std::abs(steps) > 1000) {
-      throw std::invalid_argument("walk script_steps entries must be non-zero and |n| <= 1000");
-    }
-  }
-  if (!(config.turn_duration_s >= 0.0 && config.turn_duration_s <= 60.0)) {
-    throw std::invalid_argument("walk turn_duration_s must be in [0, 60] s");
-  }
-  if (!std::isfinite(config.start_offset_s)) {
-    throw std::invalid_argument("walk start_offset_s is not finite");
-  }
+  core::ThrowIfInvalid("walk", config.Problems());
   const core::Vec3 line = config.line_end_m - config.line_start_m;
   const double line_length_m = std::hypot(line.x, line.y);
-  if (!config.line_start_m.IsFinite() || !config.line_end_m.IsFinite() || line_length_m < 1e-3) {
-    throw std::invalid_argument("walking line is degenerate (start == end or not finite)");
-  }
   line_direction_ = {line.x / line_length_m, line.y / line_length_m, 0.0};
   line_heading_rad_ = std::atan2(line_direction_.y, line_direction_.x);
 

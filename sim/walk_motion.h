@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config_check.h"
 #include "core/time.h"
 #include "core/vec3.h"
 #include "sim/bvh.h"
@@ -44,6 +45,12 @@ struct WalkConfig {
   /// along the path to fit (the legs keep the clip's motion, so the stance foot slides);
   /// otherwise the walk cannot be built (an error).
   bool fit_script_to_line = true;
+
+  /// A clip path, a subject of 1.0-2.5 m, a line of at least 1 mm with finite ends within
+  /// 1000 m, a script of 1-1000 non-zero step counts of at most 1000 steps each, a turn of
+  /// 0-60 s, a start offset of 0-1e6 s. (Whether the script fits on the line depends on the
+  /// clip's step length: WalkMotion checks that.)
+  core::ConfigProblems Problems() const;
 };
 
 /// The pose of the mannequin's bodies: what World writes into qpos.

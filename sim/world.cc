@@ -23,14 +23,6 @@ std::string Fmt(double value) {
 }
 
 std::string BoardMjcf(const BoardConfig& board) {
-  for (double size : {board.width_m, board.height_m, board.thickness_m}) {
-    if (!(size > 0.0 && size <= 20.0)) {
-      throw std::invalid_argument("board width/height/thickness must be in (0, 20] m");
-    }
-  }
-  if (!board.p_W_center_m.IsFinite() || !std::isfinite(board.yaw_deg)) {
-    throw std::invalid_argument("board centre or yaw is not finite");
-  }
   const double yaw_rad = board.yaw_deg * std::numbers::pi / 180.0;
   // Box half sizes: x along the board's width, y its thickness (the face normal), z height.
   return "<mujoco model=\"trigait_board\">\n"
@@ -50,7 +42,30 @@ std::string BoardMjcf(const BoardConfig& board) {
 
 }  // namespace
 
+core::ConfigProblems BoardConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Require(p_W_center_m.IsFinite() && std::abs(p_W_center_m.x) <= 1000.0 &&
+                    std::abs(p_W_center_m.y) <= 1000.0 && std::abs(p_W_center_m.z) <= 1000.0,
+                "center_m", "coordinates must be finite and within 1000 m")
+      .Range("width_m", width_m, 0.001, 20.0)
+      .Range("height_m", height_m, 0.001, 20.0)
+      .Range("thickness_m", thickness_m, 0.001, 20.0)
+      .Range("yaw_deg", yaw_deg, -360.0, 360.0);
+  return check.problems();
+}
+
+core::ConfigProblems SceneConfig::Problems() const {
+  core::ConfigCheck check;
+  if (kind == Kind::kStaticBoard) {
+    check.Nested("board", board.Problems());
+  } else {
+    check.Nested("walk", walk.Problems());
+  }
+  return check.problems();
+}
+
 World::World(const SceneConfig& config) : config_(config) {
+  core::ThrowIfInvalid("scene", config.Problems());
   if (config.kind == SceneConfig::Kind::kStaticBoard) {
     mjcf_ = BoardMjcf(config.board);
     Load(mjcf_);

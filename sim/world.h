@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/joint.h"
+#include "core/config_check.h"
 #include "core/time.h"
 #include "core/vec3.h"
 #include "sim/mannequin.h"
@@ -31,6 +32,9 @@ struct BoardConfig {
   double height_m = 0.6;
   double thickness_m = 0.01;
   double yaw_deg = 0.0;
+
+  /// A finite centre within 1000 m, sizes of 1 mm to 20 m, yaw in [-360, 360].
+  core::ConfigProblems Problems() const;
 };
 
 /// Which scene to build.
@@ -38,6 +42,9 @@ struct SceneConfig {
   enum class Kind { kWalk, kStaticBoard } kind = Kind::kWalk;
   WalkConfig walk;
   BoardConfig board;
+
+  /// The Problems() of the scene's kind (fields prefixed "walk." or "board.").
+  core::ConfigProblems Problems() const;
 };
 
 /// The mannequin (or board) in MuJoCo. Not thread-safe: one owner thread poses and renders.

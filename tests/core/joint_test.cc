@@ -35,6 +35,15 @@ TEST(JointTest, GaitJointsAreTheSixLegJoints) {
   std::set<JointId> gait(kGaitJoints.begin(), kGaitJoints.end());
   EXPECT_EQ(gait.size(), 6u);
   EXPECT_FALSE(gait.contains(JointId::kTarget));
+  // "In output order": hips, knees, ankles, left before right (the results' column order).
+  EXPECT_EQ(kGaitJoints, (std::array<JointId, 6>{JointId::kHipLeft, JointId::kHipRight,
+                                                 JointId::kKneeLeft, JointId::kKneeRight,
+                                                 JointId::kAnkleLeft, JointId::kAnkleRight}));
+  // Wire values are the enumerators' (JointFromIndex is their inverse).
+  for (int i = 0; i < kJointCount; ++i) {
+    EXPECT_EQ(static_cast<int>(JointFromIndex(i).value()), i);
+  }
+  EXPECT_EQ(JointFromName("ankle_right"), JointId::kAnkleRight);
 }
 
 }  // namespace

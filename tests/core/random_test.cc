@@ -130,6 +130,28 @@ TEST(Fnv1aTest, KnownValues) {
   EXPECT_EQ(Fnv1a64(""), 0xcbf29ce484222325ULL);
   EXPECT_EQ(Fnv1a64("a"), 0xaf63dc4c8601ec8cULL);
   EXPECT_EQ(Fnv1a64("foobar"), 0x85944171f73967e8ULL);
+  // The hash argument continues a hash: "foo" then "bar" is "foobar".
+  EXPECT_EQ(Fnv1a64("bar", Fnv1a64("foo")), 0x85944171f73967e8ULL);
+  EXPECT_EQ(Fnv1a64("", 12345), 12345u);
+}
+
+TEST(RngTest, NormalIsThePolarMethodOnUniform01) {
+  // Pins Normal01 to an independent transcription of Marsaglia's polar method on Uniform01
+  // (a change would change every scenario's numbers): one accepted point (u, v) of the unit
+  // disc gives u f, then the spare v f, and the pair consumes exactly that point's uniforms.
+  Rng rng(31);
+  Rng shadow(31);
+  const double first = rng.Normal01();
+  const double second = rng.Normal01();
+  double u = 0.0, v = 0.0, s = 0.0;
+  do {
+    u = 2.0 * shadow.Uniform01() - 1.0;
+    v = 2.0 * shadow.Uniform01() - 1.0;
+    s = u * u + v * v;
+  } while (s >= 1.0 || s == 0.0);
+  EXPECT_DOUBLE_EQ(first, u * std::sqrt(-2.0 * std::log(s) / s));
+  EXPECT_DOUBLE_EQ(second, v * std::sqrt(-2.0 * std::log(s) / s));
+  EXPECT_EQ(rng.NextU64(), shadow.NextU64());
 }
 
 }  // namespace

@@ -22,5 +22,21 @@ TEST(Vec3Test, ArithmeticDotCrossNorm) {
   EXPECT_FALSE((Vec3{0.0, std::numeric_limits<double>::infinity(), 0.0}).IsFinite());
 }
 
+TEST(Vec3Test, SubtractionAndFiniteness) {
+  const Vec3 a{1.5, -2.0, 4.0}, b{0.5, 3.0, -1.0};
+  EXPECT_EQ(a - b, (Vec3{1.0, -5.0, 5.0}));
+  EXPECT_EQ(b - a, (Vec3{-1.0, 5.0, -5.0}));
+  EXPECT_EQ(a.Cross(a), Vec3{});
+  EXPECT_EQ(Vec3{}.Norm(), 0.0);
+  EXPECT_TRUE(a.IsFinite());
+  EXPECT_TRUE((Vec3{}).IsFinite());
+  for (const double bad :
+       {std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::infinity()}) {
+    EXPECT_FALSE((Vec3{bad, 0.0, 0.0}).IsFinite());
+    EXPECT_FALSE((Vec3{0.0, bad, 0.0}).IsFinite());
+    EXPECT_FALSE((Vec3{0.0, 0.0, bad}).IsFinite());
+  }
+}
+
 }  // namespace
 }  // namespace trigait::core

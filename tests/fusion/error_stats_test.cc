@@ -85,6 +85,7 @@ TEST(ErrorStatsTest, MatchesTwoPassOnRandomData) {
   EXPECT_NEAR(stats.rmse(), std::sqrt(sum_sq_norm / static_cast<double>(errors.size())), 1e-12);
   // And the sampler's parameters within 5 standard errors (sigma / sqrt(5000)).
   EXPECT_NEAR(stats.bias().x(), 0.01, 5 * 0.05 / std::sqrt(5000.0));
+  // The std's standard error is sigma / sqrt(2 n) = 1e-4: bound 10 standard errors.
   EXPECT_NEAR(stats.stddev().y(), 0.01, 0.001);
 }
 
@@ -97,7 +98,11 @@ TEST(ErrorStatsTest, NonFiniteSamplesAreRejectedNotPoisoning) {
   EXPECT_EQ(stats.count(), 1);
   EXPECT_EQ(stats.rejected_count(), 3);
   EXPECT_NEAR(stats.rmse(), 1.0, 1e-15);
-  EXPECT_TRUE(stats.stddev().allFinite());
+  // Only the one finite sample counts: no spread, and the overflowing pair did not become the
+  // maximum (it would be infinite).
+  EXPECT_EQ(stats.stddev(), Eigen::Vector3d::Zero());
+  EXPECT_EQ(stats.bias(), Eigen::Vector3d(1.0, 0.0, 0.0));
+  EXPECT_EQ(stats.max_error(), 1.0);
 }
 
 TEST(PercentileTest, LinearInterpolation) {
@@ -108,6 +113,18 @@ TEST(PercentileTest, LinearInterpolation) {
   EXPECT_DOUBLE_EQ(Percentile(v, 25.0), 1.75);
   EXPECT_DOUBLE_EQ(Percentile(v, 95.0), 3.85);
   EXPECT_DOUBLE_EQ(Percentile({7.0}, 30.0), 7.0);
+}
+
+TEST(PercentileTest, ExactRanksAndEqualNeighbours) {
+  // Unsorted input with negatives: sorted {-3, 0, 10, 20, 30}, positions pct / 100 * 4.
+  const std::vector<double> v = {20.0, -3.0, 30.0, 0.0, 10.0};
+  EXPECT_EQ(Percentile(v, 25.0), 0.0);          // position 1, an exact rank
+  EXPECT_EQ(Percentile(v, 75.0), 20.0);         // position 3
+  EXPECT_DOUBLE_EQ(Percentile(v, 12.5), -1.5);  // halfway between -3 and 0
+  // Between equal neighbours exactly their value (position 1.5 of {2, 2, 2, 5}); across the
+  // step at position 2.49, 2 + 0.49 * 3 = 3.47.
+  EXPECT_EQ(Percentile({2.0, 2.0, 2.0, 5.0}, 50.0), 2.0);
+  EXPECT_NEAR(Percentile({2.0, 2.0, 2.0, 5.0}, 83.0), 3.47, 1e-12);
 }
 
 TEST(PercentileTest, EdgeCases) {

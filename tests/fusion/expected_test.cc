@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iterator>
 #include <set>
 #include <string>
 
@@ -30,6 +31,29 @@ TEST(ExpectedTest, ErrorNamesAreDistinctSnakeCase) {
   }
   EXPECT_EQ(names.size(), 5u);
   EXPECT_EQ(FusionErrorName(FusionError::kNegativeRadicand), "negative_radicand");
+  EXPECT_EQ(FusionErrorName(FusionError::kInvalidReading), "invalid_reading");
+  EXPECT_EQ(FusionErrorName(FusionError::kNonFiniteInput), "non_finite_input");
+  EXPECT_EQ(FusionErrorName(FusionError::kDegenerateGeometry), "degenerate_geometry");
+  EXPECT_EQ(FusionErrorName(FusionError::kNonFiniteResult), "non_finite_result");
+  // A value outside the enumeration (e.g. a corrupted one) has a name too.
+  EXPECT_EQ(FusionErrorName(static_cast<FusionError>(99)), "unknown");
+}
+
+TEST(ExpectedTest, AllFusionErrorsListsEachErrorOnce) {
+  std::set<FusionError> listed(std::begin(kAllFusionErrors), std::end(kAllFusionErrors));
+  EXPECT_EQ(std::size(kAllFusionErrors), 5u);
+  EXPECT_EQ(listed,
+            (std::set<FusionError>{FusionError::kInvalidReading, FusionError::kNonFiniteInput,
+                                   FusionError::kDegenerateGeometry, FusionError::kNegativeRadicand,
+                                   FusionError::kNonFiniteResult}));
+}
+
+TEST(ExpectedTest, ErrorConvertsToFalse) {
+  const Expected<int> error = FusionError::kDegenerateGeometry;
+  EXPECT_FALSE(static_cast<bool>(error));
+  const Expected<int> zero = 0;  // a falsy value is still a value
+  EXPECT_TRUE(static_cast<bool>(zero));
+  EXPECT_EQ(zero.value(), 0);
 }
 
 }  // namespace

@@ -54,7 +54,7 @@ Expected<TrilaterationFrame> FrameFromVertices(double x2, double x3, double y3) 
 
 TEST(MakeTrilaterationFrameTest, RecoversVerticesOfRandomTrianglesIncludingObtuse) {
   core::Rng rng(kSeed);
-  int obtuse_at_k1 = 0;
+  int negative_x3_out = 0;
   for (int i = 0; i < 2000; ++i) {
     const double x2 = rng.Uniform(0.5, 10.0);
     const double x3 = rng.Uniform(-5.0, 15.0);
@@ -64,11 +64,12 @@ TEST(MakeTrilaterationFrameTest, RecoversVerticesOfRandomTrianglesIncludingObtus
     EXPECT_NEAR(frame.value().x2_m, x2, 1e-12);
     EXPECT_NEAR(frame.value().x3_m, x3, 1e-11) << "seed " << kSeed << " i " << i;
     EXPECT_NEAR(frame.value().y3_m, y3, 1e-11) << "seed " << kSeed << " i " << i;
-    if (x3 < 0.0) ++obtuse_at_k1;
+    if (frame.value().x3_m < 0.0) ++negative_x3_out;
   }
-  // The signed law of cosines matters: the draw includes k3 at x < 0, where the paper's
-  // sqrt(l13^2 - y3^2) would give +|x3|.
-  EXPECT_GT(obtuse_at_k1, 100);
+  // The signed law of cosines matters: the frame puts k3 at x < 0 for an obtuse angle at k1,
+  // where the paper's sqrt(l13^2 - y3^2) would give +|x3|. x3 ~ U(-5, 15): a quarter of the
+  // 2000 draws, 500 expected (binomial sd 19); a code that loses the sign gives 0.
+  EXPECT_GT(negative_x3_out, 400);
 }
 
 TEST(MakeTrilaterationFrameTest, PaperIsoscelesRig) {
@@ -104,7 +105,7 @@ TEST(MakeTrilaterationFrameTest, RejectsDegenerateAndInvalidTriangles) {
 
 TEST(TrilaterateRangesTest, ExactForRandomTrianglesAndTargetsOnBothSides) {
   core::Rng rng(kSeed + 1);
-  int count = 0;
+  int below_plane = 0;
   for (int i = 0; i < 3000; ++i) {
     const auto frame =
         FrameFromVertices(rng.Uniform(1.0, 10.0), rng.Uniform(-5.0, 15.0), rng.Uniform(1.0, 10.0));
@@ -117,9 +118,12 @@ TEST(TrilaterateRangesTest, ExactForRandomTrianglesAndTargetsOnBothSides) {
                                           positive ? PlaneSide::kPositiveZ : PlaneSide::kNegativeZ);
     ASSERT_TRUE(result.has_value()) << "seed " << kSeed + 1 << " i " << i;
     EXPECT_LT((result.value() - p).norm(), 1e-9) << "seed " << kSeed + 1 << " i " << i;
-    ++count;
+    if (result.value().z() < 0.0) ++below_plane;
   }
-  EXPECT_EQ(count, 3000);
+  // The outputs cover both signs of Eq. 4's z, so the check above held on both sides: about
+  // half the 3000 are below the plane (binomial sd 27, bounds 7 sd).
+  EXPECT_GT(below_plane, 1300);
+  EXPECT_LT(below_plane, 1700);
 }
 
 TEST(TrilaterateRangesTest, WrongSideGivesTheMirrorImage) {
@@ -359,6 +363,95 @@ TEST(SingleSensorPositionPaperTest, RejectsBadInput) {
   EXPECT_EQ(
       SingleSensorPositionPaper({1.0, 0.1, 0.1}, Eigen::Vector3d(0, kInf, 0), kPaperK2).error(),
       FusionError::kNonFiniteInput);
+}
+
+// Exact values and the documented thresholds.
+
+TEST(MakeTrilaterationFrameTest, ThreeFourFiveTriangleIsExact) {
+  // k1-k2 3 m, k1-k3 4 m, k2-k3 5 m: a right angle at k1, so k3 = (0, 4). Kahan's product is
+  // 12 * 2 * 4 * 6 = 576, twice the area 12, all exact in binary.
+  const auto frame = MakeTrilaterationFrame(3.0, 4.0, 5.0);
+  ASSERT_TRUE(frame.has_value());
+  EXPECT_EQ(frame.value().x2_m, 3.0);
+  EXPECT_EQ(frame.value().x3_m, 0.0);
+  EXPECT_EQ(frame.value().y3_m, 4.0);
+}
+
+TEST(MakeTrilaterationFrameTest, CollinearThresholdIsTheDocumentedAreaRatio) {
+  // Sides 1, 1, c: twice the area is c sqrt(1 - c^2 / 4) = c to rounding, the longest side 1,
+  // so the ratio is c. Just above kDegenerateAreaRatio (1e-9) is a triangle, just below is not.
+  const auto thin = MakeTrilaterationFrame(1.0, 1.0, 2.0 * kDegenerateAreaRatio);
+  ASSERT_TRUE(thin.has_value());
+  EXPECT_NEAR(thin.value().y3_m, 2.0 * kDegenerateAreaRatio, 1e-20);
+  EXPECT_NEAR(thin.value().x3_m, 1.0, 1e-15);
+  EXPECT_EQ(MakeTrilaterationFrame(1.0, 1.0, 0.5 * kDegenerateAreaRatio).error(),
+            FusionError::kDegenerateGeometry);
+}
+
+TEST(MakeTrilaterationFrameTest, OverflowingLengthsAreANonFiniteResult) {
+  // Finite lengths whose Heron product overflows (1e200^4).
+  EXPECT_EQ(MakeTrilaterationFrame(1e200, 1e200, 1e200).error(), FusionError::kNonFiniteResult);
+}
+
+TEST(TrilaterateRangesTest, RadicandToleranceIsTheDocumentedOne) {
+  // Frame 3-4-5: x2 = 3, x3 = 0, y3 = 4 (exact). The point (1, 2, 0) has r1^2 = 5, r2^2 = 8,
+  // r3^2 = 5; subtracting e from every r^2 keeps x = 1 and y = 2 and makes the radicand -e.
+  const TrilaterationFrame frame = MakeTrilaterationFrame(3.0, 4.0, 5.0).value();
+  const auto ranges_for = [](double e) {
+    return std::array<double, 3>{std::sqrt(5.0 - e), std::sqrt(8.0 - e), std::sqrt(5.0 - e)};
+  };
+  // -e within kRadicandRoundingTolerance * r1^2 (5e-12): a point on the plane, z exactly 0.
+  for (const PlaneSide side : {PlaneSide::kPositiveZ, PlaneSide::kNegativeZ}) {
+    const auto on_plane =
+        TrilaterateRanges(frame, ranges_for(0.5 * kRadicandRoundingTolerance * 5.0), side);
+    ASSERT_TRUE(on_plane.has_value());
+    EXPECT_EQ(on_plane.value().z(), 0.0);
+    EXPECT_NEAR(on_plane.value().x(), 1.0, 1e-14);
+    EXPECT_NEAR(on_plane.value().y(), 2.0, 1e-14);
+  }
+  // Twice the tolerance: the spheres do not meet.
+  EXPECT_EQ(TrilaterateRanges(frame, ranges_for(2.0 * kRadicandRoundingTolerance * 5.0),
+                              PlaneSide::kPositiveZ)
+                .error(),
+            FusionError::kNegativeRadicand);
+}
+
+TEST(RangeFromReadingTest, KnownValue) {
+  // D = 2, tan th1 = 0.5, tan th2 = 0.25: the point (1, -0.5, 2) in C, range sqrt(5.25).
+  const auto range = RangeFromReading({2.0, std::atan(0.5), std::atan(0.25)});
+  ASSERT_TRUE(range.has_value());
+  EXPECT_NEAR(range.value(), std::sqrt(5.25), 1e-15);
+}
+
+TEST(SingleSensorPositionPaperTest, KnownValuesForEachFacing) {
+  // D = 2, tan th1 = 0.5, tan th2 = 0.25 from a sensor at (1.5, 4.6, 0).
+  const SensorReading reading{2.0, std::atan(0.5), std::atan(0.25)};
+  const Eigen::Vector3d p_k(1.5, 4.6, 0.0);
+  // Facing -y (k3): x - D tan th1, y - D, z + D tan th2.
+  const auto k3 = SingleSensorPositionPaper(reading, p_k, PaperSensorFacing::kNegativeY);
+  ASSERT_TRUE(k3.has_value());
+  EXPECT_LT((k3.value() - Eigen::Vector3d(0.5, 2.6, 0.5)).norm(), 1e-15);
+  // Facing +y (k1): x + D tan th1, y + D, z + D tan th2.
+  const auto k1 = SingleSensorPositionPaper(reading, p_k, PaperSensorFacing::kPositiveY);
+  ASSERT_TRUE(k1.has_value());
+  EXPECT_LT((k1.value() - Eigen::Vector3d(2.5, 6.6, 0.5)).norm(), 1e-15);
+  // The printed k2 row: x - D tan th1 facing +y.
+  const auto k2 = SingleSensorPositionPaper(reading, p_k, kPaperK2);
+  ASSERT_TRUE(k2.has_value());
+  EXPECT_LT((k2.value() - Eigen::Vector3d(0.5, 6.6, 0.5)).norm(), 1e-15);
+}
+
+TEST(SingleSensorPositionPaperTest, SignHelpers) {
+  EXPECT_EQ(PaperSignsForFacing(PaperSensorFacing::kPositiveY).theta1_sign, +1);
+  EXPECT_EQ(PaperSignsForFacing(PaperSensorFacing::kPositiveY).facing,
+            PaperSensorFacing::kPositiveY);
+  EXPECT_EQ(PaperSignsForFacing(PaperSensorFacing::kNegativeY).theta1_sign, -1);
+  EXPECT_EQ(PaperSignsForFacing(PaperSensorFacing::kNegativeY).facing,
+            PaperSensorFacing::kNegativeY);
+  const SensorReading converted = PaperK2Reading({2.0, 0.3, -0.2});
+  EXPECT_EQ(converted.depth_m, 2.0);
+  EXPECT_EQ(converted.theta1_rad, -0.3);
+  EXPECT_EQ(converted.theta2_rad, -0.2);
 }
 
 }  // namespace

@@ -2,98 +2,47 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "harness/checks.h"
+#include "harness/run_recorder.h"
+
 namespace trigait::harness {
 namespace {
 
-TEST(ResultsTest, LookUpMetricWalksDottedPaths) {
-  const nlohmann::json results = {{"fused", {{"hip_left", 1003}, {"knee_left", 998}}},
-                                  {"timing", {{"sync_error_ms", {{"p99", 0.25}}}}},
-                                  {"scenario", "x"}};
-  double value = 0.0;
-  ASSERT_TRUE(LookUpMetric(results, "timing.sync_error_ms.p99", value));
-  EXPECT_DOUBLE_EQ(value, 0.25);
-  ASSERT_TRUE(LookUpMetric(results, "fused.min", value));
-  EXPECT_DOUBLE_EQ(value, 998);
-  ASSERT_TRUE(LookUpMetric(results, "fused.max", value));
-  EXPECT_DOUBLE_EQ(value, 1003);
-  EXPECT_FALSE(LookUpMetric(results, "fused.elbow", value));
-  EXPECT_FALSE(LookUpMetric(results, "scenario", value));    // not a number
-  EXPECT_FALSE(LookUpMetric(results, "timing.min", value));  // members are not numbers
-  const nlohmann::json with_list = {{"std_mm", {1.5, 2.5, 3.5}}};
-  ASSERT_TRUE(LookUpMetric(with_list, "std_mm.2", value));
-  EXPECT_DOUBLE_EQ(value, 3.5);
-  EXPECT_FALSE(LookUpMetric(with_list, "std_mm.3", value));
-  EXPECT_FALSE(LookUpMetric(with_list, "std_mm.x", value));
+// Feeds one estimate with its truth to `recorder`.
+void AddEstimate(RunRecorder& recorder, core::JointId joint, const std::string& method,
+                 const core::Vec3& p_W_m, const core::Vec3& truth_W_m) {
+  rig::FusedEstimate estimate;
+  estimate.joint = joint;
+  estimate.method = method;
+  estimate.p_W_m = p_W_m;
+  recorder.AddEstimate(estimate, &truth_W_m);
 }
 
-TEST(ResultsTest, ChecksPassFailAndMissing) {
-  nlohmann::json results = {{"rejected_datagrams", 3}};
-  Check at_most_zero{"none rejected", "rejected_datagrams", -1e300, 0.0, 4};
-  Check at_least_two{"some rejected", "rejected_datagrams", 2.0, 1e300, 5};
-  Check missing{"typo", "rejected_datagram", -1e300, 0.0, 6};
-  const auto outcomes = EvaluateChecks({at_most_zero, at_least_two, missing}, results);
-  ASSERT_EQ(outcomes.size(), 3u);
-  EXPECT_FALSE(outcomes[0].pass);
-  EXPECT_TRUE(outcomes[1].pass);
-  EXPECT_FALSE(outcomes[2].found);
-  EXPECT_FALSE(outcomes[2].pass);  // not measured: it cannot be shown to pass
-  EXPECT_EQ(results["checks"].size(), 3u);
-  EXPECT_EQ(results["checks"][0]["limit"].get<double>(), 0.0);
-  EXPECT_TRUE(results["checks"][2]["value"].is_null());
-}
-
-TEST(ResultsTest, ReferenceFiguresStandNextToTheMeasuredOnes) {
-  nlohmann::json results = {{"accuracy", {{"trilateration", {{"rmse_mm", 14.5}}}}}};
-  AddReference({{"accuracy.trilateration.rmse_mm", 12.2}, {"accuracy.single_k9.rmse_mm", 18.0}},
-               results);
-  ASSERT_EQ(results["reference"].size(), 2u);
-  EXPECT_DOUBLE_EQ(results["reference"][0]["measured"].get<double>(), 14.5);
-  EXPECT_DOUBLE_EQ(results["reference"][0]["reference"].get<double>(), 12.2);
-  EXPECT_TRUE(results["reference"][1]["measured"].is_null());
-  const std::string summary =
-      SummaryTable({{"fused", nlohmann::json::object()},
-                    {"timing",
-                     {{"frames", 0},
-                      {"within_1ms_pct", 0.0},
-                      {"designed_interval_ms", 60.0},
-                      {"max_error_ms", 0.0},
-                      {"per_sensor", nlohmann::json::object()},
-                      {"sync_error_ms", {{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}}}}},
-                    {"reference", results["reference"]}},
-                   {});
-  EXPECT_NE(summary.find("accuracy.trilateration.rmse_mm"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("12.2"), std::string::npos) << summary;
-}
-
-TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
+TEST(ResultsTest, AccuracyAndFusedCountsFromARunOutput) {
   RunOutput output;
   output.scenario_name = "unit";
   output.simulated_s = 2.0;
   output.wall_s = 0.5;
   output.sensor_names = {"k1"};
   output.designed_interval_ms = 60.0;
+  output.has_truth = true;
+  RunRecorder recorder(output.sensor_names, {}, "");
   // Two trilaterated hip positions 3 mm and 4 mm off along x: RMSE sqrt((9 + 16) / 2).
-  rig::FusedEstimate estimate;
-  estimate.joint = core::JointId::kHipLeft;
-  estimate.method = "trilateration";
-  estimate.p_W_m = {1.003, 2.0, 0.5};
-  output.estimates.push_back(estimate);
-  output.truths_W_m.push_back({1.0, 2.0, 0.5});
-  estimate.p_W_m = {0.996, 2.0, 0.5};
-  output.estimates.push_back(estimate);
-  output.truths_W_m.push_back({1.0, 2.0, 0.5});
-  estimate.p_W_m = {1.0, 2.0, 0.5};
+  AddEstimate(recorder, core::JointId::kHipLeft, "trilateration", {1.003, 2.0, 0.5},
+              {1.0, 2.0, 0.5});
+  AddEstimate(recorder, core::JointId::kHipLeft, "trilateration", {0.996, 2.0, 0.5},
+              {1.0, 2.0, 0.5});
   // A knee seen only by one sensor, and an ankle the trilateration never solved: both are
   // listed with 0 fused positions.
-  estimate.joint = core::JointId::kKneeLeft;
-  estimate.method = "single_k1";
-  output.estimates.push_back(estimate);
-  output.truths_W_m.push_back({1.0, 2.0, 0.5});
+  AddEstimate(recorder, core::JointId::kKneeLeft, "single_k1", {1.0, 2.0, 0.5}, {1.0, 2.0, 0.5});
   output.failure_counts[{"trilateration", core::JointId::kAnkleLeft, "negative_radicand"}] = 5;
+  recorder.Finish();
+  output.metrics = recorder.metrics();
   const nlohmann::json results = BuildResults(output);
   EXPECT_DOUBLE_EQ(results["realtime_factor"].get<double>(), 4.0);
   EXPECT_EQ(results["fused"]["hip_left"].get<int>(), 2);
@@ -105,25 +54,76 @@ TEST(ResultsTest, AccuracyAndTimingFromARunOutput) {
   EXPECT_NEAR(hip["rmse_mm"].get<double>(), std::sqrt(12.5), 1e-3);
   EXPECT_NEAR(hip["bias_mm"][0].get<double>(), -0.5, 1e-3);
   EXPECT_NEAR(hip["std_mm"][0].get<double>(), 3.5, 1e-3);
-  EXPECT_EQ(results["timing"]["frames"].get<int>(), 0);
-  rig::ReceptionRecord first;
-  first.sensor = "k1";
-  first.sequence = 7;
-  first.receive_time_ns = 1'500'000'000;
-  rig::ReceptionRecord second = first;
-  second.sequence = 8;
-  second.has_interval = true;
-  second.interval_ms = 60.25;
-  second.error_ms = 0.25;
-  output.receptions = {first, second};
-  EXPECT_EQ(TimingCsv(output),
-            "sensor,sequence,interval_ms,error_ms,receive_time_s\n"
-            "k1,7,,,1.500000\n"
-            "k1,8,60.2500,0.2500,1.500000\n");
-  const std::string csv = TrajectoriesCsv(output);
-  EXPECT_NE(csv.find("hip_left,trilateration,1003.000,2000.000,500.000,1000.000"),
-            std::string::npos)
-      << csv;
+  EXPECT_EQ(results["accuracy"]["single_k1"]["n"].get<int>(), 1);
+  EXPECT_EQ(results["accuracy"]["single_k1"]["rmse_mm"].get<double>(), 0.0);
+  EXPECT_EQ(results["files"]["trajectories"]["rows"].get<int>(), 3);
+  EXPECT_EQ(results["lost_rows"].get<int>(), 0);
+  // Without a truth (a real run) there is no accuracy section.
+  output.has_truth = false;
+  EXPECT_FALSE(BuildResults(output).contains("accuracy"));
+}
+
+// The paper's timing metric on known receptions: |interval - design| per datagram, the share
+// within 1 ms (a value of exactly 1 ms is within), the maximum and the mean, overall and per
+// sensor; a sensor's first datagram has no interval and is not counted.
+TEST(ResultsTest, TimingMetricOnKnownReceptions) {
+  RunOutput output;
+  output.sensor_names = {"k1", "k2"};
+  output.designed_interval_ms = 60.0;
+  RunRecorder recorder(output.sensor_names, {}, "");
+  const auto reception = [&recorder](const std::string& sensor, bool has_interval,
+                                     double error_ms) {
+    rig::ReceptionRecord record;
+    record.sensor = sensor;
+    record.has_interval = has_interval;
+    record.interval_ms = 60.0 + error_ms;
+    record.error_ms = error_ms;
+    recorder.AddReception(record);
+  };
+  reception("k1", false, 0.0);  // first: not measured
+  reception("k1", true, 0.25);
+  reception("k1", true, -1.0);  // exactly 1 ms: within
+  reception("k1", true, 3.5);
+  reception("k2", false, 0.0);
+  reception("k2", true, -0.5);
+  recorder.Finish();
+  output.metrics = recorder.metrics();
+  const nlohmann::json timing = BuildResults(output)["timing"];
+  EXPECT_EQ(timing["frames"].get<int>(), 4);
+  EXPECT_DOUBLE_EQ(timing["within_1ms_pct"].get<double>(), 75.0);
+  EXPECT_DOUBLE_EQ(timing["max_error_ms"].get<double>(), 3.5);
+  EXPECT_DOUBLE_EQ(timing["mean_abs_error_ms"].get<double>(), 1.3125);  // 5.25 / 4
+  EXPECT_DOUBLE_EQ(timing["designed_interval_ms"].get<double>(), 60.0);
+  EXPECT_EQ(timing["per_sensor"]["k1"]["frames"].get<int>(), 3);
+  EXPECT_DOUBLE_EQ(timing["per_sensor"]["k1"]["within_1ms_pct"].get<double>(), 66.667);
+  EXPECT_DOUBLE_EQ(timing["per_sensor"]["k1"]["max_error_ms"].get<double>(), 3.5);
+  EXPECT_EQ(timing["per_sensor"]["k2"]["frames"].get<int>(), 1);
+  EXPECT_DOUBLE_EQ(timing["per_sensor"]["k2"]["within_1ms_pct"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(timing["per_sensor"]["k2"]["max_error_ms"].get<double>(), 0.5);
+}
+
+// Sync percentiles on known samples: |error| of 1..100 us for k1 and 200 us for k2. Exact
+// percentiles (NumPy's linear rule) of the 101 values: p50 = 51 us, p99 = 100 us (rank 99 of
+// 0..100), max = 200 us; the sketch's are within 0.1 %.
+TEST(ResultsTest, SyncPercentilesOnKnownSamples) {
+  RunOutput output;
+  output.sensor_names = {"k1", "k2"};
+  RunRecorder recorder(output.sensor_names, {}, "");
+  for (int i = 1; i <= 100; ++i) {
+    recorder.AddSyncSample(0, i * 0.06, (i % 2 == 0 ? 1.0 : -1.0) * i * 1e-3);
+  }
+  recorder.AddSyncSample(1, 1.0, 0.2);
+  recorder.Finish();
+  output.metrics = recorder.metrics();
+  const nlohmann::json sync = BuildResults(output)["timing"]["sync_error_ms"];
+  EXPECT_EQ(sync["samples"].get<int>(), 101);
+  EXPECT_NEAR(sync["p50"].get<double>(), 0.051, 0.051e-3);
+  EXPECT_NEAR(sync["p99"].get<double>(), 0.100, 0.100e-3);
+  EXPECT_DOUBLE_EQ(sync["max"].get<double>(), 0.2);
+  EXPECT_EQ(sync["per_sensor"]["k1"]["samples"].get<int>(), 100);
+  EXPECT_NEAR(sync["per_sensor"]["k1"]["p50"].get<double>(), 0.0505, 0.0505e-3);
+  EXPECT_DOUBLE_EQ(sync["per_sensor"]["k1"]["max"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(sync["per_sensor"]["k2"]["p50"].get<double>(), 0.2);
 }
 
 // Every number of a real run's results.json (paper_walk: noise, failures, every tracking state)

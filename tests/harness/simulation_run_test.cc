@@ -4,6 +4,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -12,6 +15,23 @@ namespace {
 
 Scenario LoadShipped(const std::string& name) {
   return LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name);
+}
+
+// The path of a test's own output folder, and the folder made fresh and empty.
+std::string FreshDirPath(const std::string& name) {
+  return (std::filesystem::path(::testing::TempDir()) / ("simulation_run_" + name)).string();
+}
+std::string FreshDir(const std::string& name) {
+  std::filesystem::remove_all(FreshDirPath(name));
+  std::filesystem::create_directories(FreshDirPath(name));
+  return FreshDirPath(name);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream file(path);
+  std::stringstream text;
+  text << file.rdbuf();
+  return text.str();
 }
 
 TEST(SimulationRunTest, OptionsOverrideSeedAndDuration) {
@@ -30,20 +50,25 @@ TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
   RunOptions options;
   options.duration_s = 2.0;
   const RunOutput output = RunSimulation(WithOptions(LoadShipped("ideal.yaml"), options));
-  ASSERT_EQ(output.estimates.size(), output.truths_W_m.size());
-  ASSERT_GT(output.estimates.size(), 500u);
-  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
-    const core::Vec3 error = output.estimates[i].p_W_m - output.truths_W_m[i];
-    ASSERT_LT(error.Norm(), 1e-5) << output.estimates[i].method << " at " << i;
+  ASSERT_TRUE(output.has_truth);
+  ASSERT_EQ(output.metrics.accuracy.size(), 4u);  // trilateration and three singles
+  std::int64_t estimates = 0;
+  for (const auto& [method, accuracy] : output.metrics.accuracy) {
+    EXPECT_LT(accuracy.all.max_error(), 1e-5) << method;
+    EXPECT_EQ(accuracy.all.rejected_count(), 0) << method;
+    estimates += accuracy.all.count();
   }
+  EXPECT_GT(estimates, 500);
+  EXPECT_EQ(static_cast<std::uint64_t>(estimates), output.server_stats.estimates);
   EXPECT_DOUBLE_EQ(output.designed_interval_ms, 60.0);
   ASSERT_EQ(output.sensor_names.size(), 3u);
   // 2 s of 60 ms cycles (less the start-up sync): one frame per client per cycle at most.
   EXPECT_LE(output.frames_rendered, 3u * 34u);
   EXPECT_GT(output.frames_rendered, 3u * 25u);
-  for (const auto& samples : output.sync_error_ms) {
-    ASSERT_FALSE(samples.empty());
-    for (const double error_ms : samples) EXPECT_LT(std::abs(error_ms), 1e-6);
+  ASSERT_EQ(output.metrics.sync_per_sensor.size(), 3u);
+  for (const SyncFigures& sync : output.metrics.sync_per_sensor) {
+    EXPECT_GT(sync.abs_error_ms.count(), 25);
+    EXPECT_LT(sync.abs_error_ms.max(), 1e-6);
   }
 }
 
@@ -58,14 +83,11 @@ TEST(SimulationRunTest, TiltedIdealRigIsStillExact) {
     sensor.placement.pitch_deg = -20.0;
   }
   const RunOutput output = RunSimulation(scenario);
-  ASSERT_GT(output.estimates.size(), 500u);
-  std::size_t trilaterations = 0;
-  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
-    const core::Vec3 error = output.estimates[i].p_W_m - output.truths_W_m[i];
-    ASSERT_LT(error.Norm(), 1e-5) << output.estimates[i].method << " at " << i;
-    if (output.estimates[i].method == "trilateration") ++trilaterations;
+  ASSERT_EQ(output.metrics.accuracy.size(), 4u);
+  for (const auto& [method, accuracy] : output.metrics.accuracy) {
+    EXPECT_LT(accuracy.all.max_error(), 1e-5) << method;
+    EXPECT_GT(accuracy.all.count(), 100) << method;
   }
-  EXPECT_GT(trilaterations, 100u);
 }
 
 // A mounting error the server does not know of: k2 is really 5 cm further along x than
@@ -76,35 +98,39 @@ TEST(SimulationRunTest, AnUncalibratedMountingErrorShowsInTheEstimates) {
   Scenario scenario = WithOptions(LoadShipped("ideal.yaml"), options);
   scenario.sensors[1].mounting_error.position_m = {0.05, 0.0, 0.0};
   const RunOutput output = RunSimulation(scenario);
-  double sum_squared_m2 = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < output.estimates.size(); ++i) {
-    if (output.estimates[i].method != "trilateration") continue;
-    sum_squared_m2 += std::pow((output.estimates[i].p_W_m - output.truths_W_m[i]).Norm(), 2);
-    ++n;
-  }
-  ASSERT_GT(n, 100u);
-  const double rmse_m = std::sqrt(sum_squared_m2 / static_cast<double>(n));
+  const fusion::ErrorStats& trilateration = output.metrics.accuracy.at("trilateration").all;
+  ASSERT_GT(trilateration.count(), 100);
+  const double rmse_m = trilateration.rmse();
   // A 5 cm error of one sphere centre moves the solution by a few cm (bounds: 1-20 cm).
   EXPECT_GT(rmse_m, 0.01);
   EXPECT_LT(rmse_m, 0.20);
 }
 
-TEST(SimulationRunTest, SameSeedSameTraceOtherSeedOtherTrace) {
+// The files a run streams: same seed, byte-identical files; another seed, other estimates.
+TEST(SimulationRunTest, SameSeedSameTraceAndFilesOtherSeedOther) {
   RunOptions options;
   options.duration_s = 1.0;
   const Scenario walk = LoadShipped("paper_walk.yaml");
-  const RunOutput a = RunSimulation(WithOptions(walk, options));
-  const RunOutput b = RunSimulation(WithOptions(walk, options));
+  const auto run_into = [&](const std::string& name, const RunOptions& run_options) {
+    RunControl control;
+    control.out_dir = FreshDir(name);
+    return RunSimulation(WithOptions(walk, run_options), control);
+  };
+  const RunOutput a = run_into("seed1_a", options);
+  const RunOutput b = run_into("seed1_b", options);
   options.seed = 2;
-  const RunOutput c = RunSimulation(WithOptions(walk, options));
+  const RunOutput c = run_into("seed2", options);
   EXPECT_EQ(a.trace_hash, b.trace_hash);
   EXPECT_EQ(a.events_run, b.events_run);
-  ASSERT_EQ(a.estimates.size(), b.estimates.size());
-  for (std::size_t i = 0; i < a.estimates.size(); ++i) {
-    ASSERT_EQ(a.estimates[i].p_W_m, b.estimates[i].p_W_m) << i;
+  for (const char* file : {"trajectories.csv", "timing.csv", "sync.csv"}) {
+    const std::string text_a = ReadText(FreshDirPath("seed1_a") + "/" + file);
+    EXPECT_GT(text_a.size(), 100u) << file;
+    EXPECT_EQ(text_a, ReadText(FreshDirPath("seed1_b") + "/" + file)) << file;
   }
+  EXPECT_NE(ReadText(FreshDirPath("seed1_a") + "/trajectories.csv"),
+            ReadText(FreshDirPath("seed2") + "/trajectories.csv"));
   EXPECT_NE(a.trace_hash, c.trace_hash);
+  EXPECT_EQ(a.metrics.lost_row_total(), 0);
 }
 
 // A stop request ends the run at the next simulated second with what it has; progress is
@@ -126,18 +152,18 @@ TEST(SimulationRunTest, AStopRequestEndsTheRunWithWhatItHas) {
   EXPECT_TRUE(stopped.interrupted);
   EXPECT_DOUBLE_EQ(stopped.simulated_s, 2.0);
   EXPECT_EQ(progress_s, (std::vector<double>{1.0, 2.0}));
-  EXPECT_FALSE(stopped.estimates.empty());
+  EXPECT_GT(stopped.server_stats.estimates, 0u);
   // The same two seconds as an uninterrupted 2 s run: chunks do not change the events.
   options.duration_s = 2.0;
   const RunOutput whole = RunSimulation(WithOptions(LoadShipped("ideal.yaml"), options));
   EXPECT_FALSE(whole.interrupted);
   EXPECT_EQ(whole.trace_hash, stopped.trace_hash);
-  EXPECT_EQ(whole.estimates.size(), stopped.estimates.size());
+  EXPECT_EQ(whole.server_stats.estimates, stopped.server_stats.estimates);
   // Stopped before it starts: nothing simulated, still a valid output.
   const RunOutput at_once = RunSimulation(scenario, control);
   EXPECT_TRUE(at_once.interrupted);
   EXPECT_DOUBLE_EQ(at_once.simulated_s, 0.0);
-  EXPECT_TRUE(at_once.estimates.empty());
+  EXPECT_EQ(at_once.server_stats.estimates, 0u);
 }
 
 TEST(SimulationRunTest, AnUnbuildableSceneIsAScenarioError) {

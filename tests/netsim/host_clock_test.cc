@@ -59,7 +59,12 @@ TEST(HostClockTest, ExtremeTimesAreClampedNotOverflowed) {
   EXPECT_EQ(clock.HostToTrue(std::numeric_limits<TimeNs>::min()), -HostClock::kTimeLimitNs);
   EXPECT_EQ(clock.FirstTrueTimeReading(std::numeric_limits<TimeNs>::max()),
             HostClock::kTimeLimitNs);
-  EXPECT_GT(clock.TrueToHost(std::numeric_limits<TimeNs>::max()), 0);
+  // True times beyond the limit are clamped to it before the model: offset 1 ms + 1e18 ns +
+  // 50 ppm of 1e18 ns (5e13 ns), exactly.
+  EXPECT_EQ(clock.TrueToHost(std::numeric_limits<TimeNs>::max()),
+            HostClock::kTimeLimitNs + 50'000'000'000'000 + kNsPerMs);
+  EXPECT_EQ(clock.TrueToHost(std::numeric_limits<TimeNs>::min()),
+            -HostClock::kTimeLimitNs - 50'000'000'000'000 + kNsPerMs);
 }
 
 TEST(HostClockTest, GranularityFloorsReads) {

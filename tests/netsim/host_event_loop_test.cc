@@ -269,6 +269,34 @@ TEST(HostEventLoopTest, CancelledTimersDoNotPileUp) {
   EXPECT_EQ(fired, 1);  // the last one, no longer fed
 }
 
+TEST(HostEventLoopTest, PendingTimerLimitRefusesTheNextAndChangesNothing) {
+  // kMaxPendingTimers (1e6) timers pending: one more throws std::runtime_error and leaves the
+  // loop as it was; a cancel frees one place; everything pending still fires.
+  Fixture f(ClockConfig{});
+  std::vector<core::TimerId> ids;
+  ids.reserve(HostEventLoop::kMaxPendingTimers);
+  std::size_t fired = 0;
+  for (std::size_t i = 0; i < HostEventLoop::kMaxPendingTimers; ++i) {
+    ids.push_back(f.loop.CallAt(kNsPerMs + static_cast<TimeNs>(i % 1000), [&] { ++fired; }));
+  }
+  EXPECT_EQ(f.loop.pending_timers(), HostEventLoop::kMaxPendingTimers);
+  bool refused_ran = false;
+  EXPECT_THROW(f.loop.CallAt(0, [&] { refused_ran = true; }), std::runtime_error);
+  EXPECT_EQ(f.loop.pending_timers(), HostEventLoop::kMaxPendingTimers);
+  EXPECT_EQ(f.loop.queued_entries(), HostEventLoop::kMaxPendingTimers);
+  // Cancelling one makes room for exactly one.
+  EXPECT_TRUE(f.loop.Cancel(ids[123'456]));
+  bool replacement_ran = false;
+  EXPECT_NE(f.loop.CallAt(2 * kNsPerMs, [&] { replacement_ran = true; }), 0u);
+  EXPECT_THROW(f.loop.CallAt(0, [&] { refused_ran = true; }), std::runtime_error);
+  f.simulator.RunUntil(kNsPerS);
+  EXPECT_EQ(fired, HostEventLoop::kMaxPendingTimers - 1);
+  EXPECT_TRUE(replacement_ran);
+  EXPECT_FALSE(refused_ran);
+  EXPECT_EQ(f.loop.pending_timers(), 0u);
+  EXPECT_EQ(f.loop.timers_fired(), HostEventLoop::kMaxPendingTimers);
+}
+
 TEST(HostEventLoopTest, EmptyCallbackThrows) {
   Fixture f(ClockConfig{});
   EXPECT_THROW(f.loop.CallAt(1, nullptr), std::invalid_argument);

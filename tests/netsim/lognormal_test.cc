@@ -11,22 +11,23 @@ namespace {
 struct Moments {
   double mean;
   double stddev;
-  double min;
+  double fraction_below;  // of the samples below `below`
 };
 
-Moments Measure(const LogNormal& distribution, std::uint64_t seed, int count) {
+Moments Measure(const LogNormal& distribution, std::uint64_t seed, int count, double below) {
   core::Rng rng(seed);
   double sum = 0.0;
   double sum_squares = 0.0;
-  double min = 1e300;
+  int count_below = 0;
   for (int i = 0; i < count; ++i) {
     const double x = distribution.Sample(rng);
     sum += x;
     sum_squares += x * x;
-    min = std::min(min, x);
+    if (x < below) ++count_below;
   }
   const double mean = sum / count;
-  return {mean, std::sqrt(sum_squares / count - mean * mean), min};
+  return {mean, std::sqrt(sum_squares / count - mean * mean),
+          static_cast<double>(count_below) / count};
 }
 
 TEST(LogNormalTest, ParametersFollowTheMomentFormulas) {
@@ -46,12 +47,16 @@ TEST(LogNormalTest, SampleMomentsMatchMeanAndStd) {
   struct Case {
     double mean, stddev, mean_bound, std_bound;
   };
+  // The shape too: half the samples lie below the log-normal median mean / sqrt(1 + CV^2)
+  // (binomial sd sqrt(0.25 / 2e5) = 0.0011, bound 5 sd); a normal of the same moments would put
+  // 45 % (CV 0.25) or 38 % (CV 1) below it.
   for (const Case& c : {Case{0.2, 0.05, 0.01, 0.03}, Case{1.0, 1.0, 0.02, 0.05}}) {
     const LogNormal d = LogNormal::FromMeanStd(c.mean, c.stddev);
-    const Moments m = Measure(d, 7, 200'000);
+    const double cv = c.stddev / c.mean;
+    const Moments m = Measure(d, 7, 200'000, c.mean / std::sqrt(1.0 + cv * cv));
     EXPECT_NEAR(m.mean, c.mean, c.mean * c.mean_bound) << c.mean << " " << c.stddev;
     EXPECT_NEAR(m.stddev, c.stddev, c.stddev * c.std_bound) << c.mean << " " << c.stddev;
-    EXPECT_GT(m.min, 0.0);
+    EXPECT_NEAR(m.fraction_below, 0.5, 5 * 0.0011) << c.mean << " " << c.stddev;
   }
 }
 

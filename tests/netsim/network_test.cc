@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -64,6 +65,79 @@ TEST(NetworkTest, HostsAndPortsAreUnique) {
   // Port 0 picks free ephemeral ports.
   EXPECT_EQ(a.OpenTransport(0).local_endpoint().port, Host::kFirstEphemeralPort);
   EXPECT_EQ(a.OpenTransport(0).local_endpoint().port, Host::kFirstEphemeralPort + 1);
+}
+
+TEST(NetworkTest, AccessorsAndHostOrder) {
+  Simulator simulator;
+  Network network(simulator, 77);
+  EXPECT_EQ(network.seed(), 77u);
+  EXPECT_EQ(&network.simulator(), &simulator);
+  Host& c = network.AddHost("c", ClockConfig{.offset_ms = 2.0});
+  Host& a = network.AddHost("a", ClockConfig{});
+  EXPECT_EQ(network.hosts(), (std::vector<Host*>{&c, &a}));  // in the order added
+  EXPECT_EQ(c.name(), "c");
+  EXPECT_EQ(&c.host_loop(), &c.loop());
+  EXPECT_EQ(&c.loop().clock(), &c.clock());
+  EXPECT_EQ(c.clock().NowNs(), 2 * kNsPerMs);
+  core::Transport& socket = c.OpenTransport(4000);
+  EXPECT_EQ(c.FindTransport(4000), &socket);
+  EXPECT_EQ(c.FindTransport(4001), nullptr);
+  EXPECT_EQ(a.FindTransport(4000), nullptr);  // ports are per host
+  // An unconfigured direction reports the default link.
+  EXPECT_EQ(network.link("c", "a").delay_ms_mean, LinkConfig{}.delay_ms_mean);
+  EXPECT_THROW(network.link("c", "nobody"), std::invalid_argument);
+}
+
+TEST(NetworkTest, EphemeralPortsRunOut) {
+  Simulator simulator;
+  Network network(simulator, 1);
+  Host& a = network.AddHost("a", ClockConfig{});
+  a.OpenTransport(Host::kFirstEphemeralPort + 1);  // taken: port 0 skips it
+  EXPECT_EQ(a.OpenTransport(0).local_endpoint().port, Host::kFirstEphemeralPort);
+  EXPECT_EQ(a.OpenTransport(0).local_endpoint().port, Host::kFirstEphemeralPort + 2);
+  // 49152..65535 are 16384 ports; three are taken, the rest go, then none is left.
+  for (int i = 3; i < 16384; ++i) a.OpenTransport(0);
+  EXPECT_NE(a.FindTransport(65535), nullptr);
+  EXPECT_THROW(a.OpenTransport(0), std::invalid_argument);
+  // Fixed ports below the ephemeral range still open.
+  EXPECT_EQ(a.OpenTransport(80).local_endpoint().port, 80);
+}
+
+TEST(NetworkTest, ClearedHandlerMakesArrivalsUndeliverable) {
+  Simulator simulator;
+  Network network(simulator, 1);
+  Host& a = network.AddHost("a", ClockConfig{});
+  core::Transport& socket = a.OpenTransport(1);
+  int received = 0;
+  socket.SetReceiveHandler([&](const core::Datagram&) { ++received; });
+  EXPECT_TRUE(socket.SendTo({"a", 1}, Bytes("x")));
+  simulator.RunUntil(kNsPerS);
+  socket.SetReceiveHandler(nullptr);
+  EXPECT_TRUE(socket.SendTo({"a", 1}, Bytes("y")));
+  simulator.RunUntil(2 * kNsPerS);
+  EXPECT_EQ(received, 1);
+  EXPECT_EQ(network.stats().delivered, 1u);
+  EXPECT_EQ(network.stats().undeliverable, 1u);
+}
+
+TEST(NetworkTest, HandlerMayReplaceItselfWhileRunning) {
+  // The first handler installs a second one from inside its own call (it must stay alive until
+  // it returns); later datagrams go to the second.
+  Simulator simulator;
+  Network network(simulator, 1);
+  network.SetDefaultLink(LinkConfig{.delay_ms_mean = 0.5, .delay_ms_jitter = 0.0});  // in order
+  Host& a = network.AddHost("a", ClockConfig{});
+  core::Transport& socket = a.OpenTransport(1);
+  std::vector<std::string> log;
+  socket.SetReceiveHandler([&, tag = std::string("first")](const core::Datagram& d) {
+    socket.SetReceiveHandler([&](const core::Datagram& later) {
+      log.push_back("second:" + std::string(later.payload.begin(), later.payload.end()));
+    });
+    log.push_back(tag + ":" + std::string(d.payload.begin(), d.payload.end()));  // captures alive
+  });
+  for (const char* text : {"1", "2", "3"}) EXPECT_TRUE(socket.SendTo({"a", 1}, Bytes(text)));
+  simulator.RunUntil(kNsPerS);
+  EXPECT_EQ(log, (std::vector<std::string>{"first:1", "second:2", "second:3"}));
 }
 
 TEST(NetworkTest, UnknownDestinationsAreCountedUndeliverable) {
@@ -155,18 +229,23 @@ TEST(NetworkTest, LinkDelayHasTheConfiguredMeanAndStd) {
       MeasureDelays(LinkConfig{.delay_ms_mean = 0.2, .delay_ms_jitter = 0.05}, 11, 20'000);
   double sum = 0.0;
   double sum_squares = 0.0;
-  double min = 1e9;
   for (const double d : delays) {
     ASSERT_GE(d, 0.0) << "a datagram was lost on a lossless link";
     sum += d;
     sum_squares += d * d;
-    min = std::min(min, d);
   }
   const double mean = sum / static_cast<double>(delays.size());
   const double stddev = std::sqrt(sum_squares / static_cast<double>(delays.size()) - mean * mean);
   EXPECT_NEAR(mean, 0.2, 0.2 * 0.02);
   EXPECT_NEAR(stddev, 0.05, 0.05 * 0.05);
-  EXPECT_GT(min, 0.0);
+  // The shape is log-normal, not just its two moments: the median is exp(mu) =
+  // mean / sqrt(1 + (std / mean)^2) = 0.19403 ms (a normal delay of these moments would have
+  // 0.2). The sample median's standard error is 1 / (2 f(median) sqrt(n)) = 0.00043 ms (f =
+  // 8.2 / ms there): bound 5 standard errors, 0.0022 ms; 0.2 is 14 standard errors off.
+  std::vector<double> sorted = delays;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+  EXPECT_NEAR(median, 0.2 / std::sqrt(1.0 + 0.0625), 0.0022);
 }
 
 TEST(NetworkTest, ConstantDelayWithoutJitter) {
@@ -313,9 +392,9 @@ TEST(NetworkTest, DeterministicBySeed) {
 
 TEST(NetworkTest, AddingAHostDoesNotShiftAnotherLinksNumbers) {
   // Random streams are named, so a third host with its own traffic leaves a -> b unchanged.
-  auto delays = [](bool extra_host) {
+  auto delays = [](bool extra_host, std::uint64_t seed = 8) {
     Simulator simulator;
-    Network network(simulator, 8);
+    Network network(simulator, seed);
     Host& a = network.AddHost("a", ClockConfig{});
     if (extra_host) network.AddHost("c", ClockConfig{}).OpenTransport(1).SendTo({"a", 1}, {});
     Host& b = network.AddHost("b", ClockConfig{});
@@ -327,7 +406,12 @@ TEST(NetworkTest, AddingAHostDoesNotShiftAnotherLinksNumbers) {
     simulator.RunUntil(kNsPerS);
     return times;
   };
-  EXPECT_EQ(delays(false), delays(true));
+  const std::vector<TimeNs> alone = delays(false);
+  // The comparison means something: all 50 arrived, at times that depend on the link's stream
+  // (the default link has jitter), so a shared stream would have shifted them.
+  ASSERT_EQ(alone.size(), 50u);
+  EXPECT_NE(alone, delays(false, 9));
+  EXPECT_EQ(alone, delays(true));
 }
 
 }  // namespace

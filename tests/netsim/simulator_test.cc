@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/random.h"
+
 namespace trigait::netsim {
 namespace {
 
@@ -87,6 +89,55 @@ TEST(SimulatorTest, RunUntilRunsEventsScheduledByEventsWithinTheWindow) {
   simulator.RunUntil(95);  // runs at 0, 10, ..., 90
   EXPECT_EQ(chain, 10);
   EXPECT_EQ(simulator.next_event_time_ns().value_or(-1), 100);
+}
+
+TEST(SimulatorTest, NegativeDelaysAndPastTimesRunAtNow) {
+  Simulator simulator;
+  simulator.RunUntil(1000);
+  std::vector<core::TimeNs> seen;
+  simulator.ScheduleAfter(-50, [&] { seen.push_back(simulator.now_ns()); });
+  simulator.ScheduleAt(10, [&] { seen.push_back(simulator.now_ns()); });
+  simulator.ScheduleAfter(0, [&] { seen.push_back(simulator.now_ns()); });
+  EXPECT_EQ(simulator.next_event_time_ns().value_or(-1), 1000);
+  EXPECT_EQ(simulator.pending_events(), 3u);
+  simulator.RunUntil(1000);
+  EXPECT_EQ(seen, (std::vector<core::TimeNs>{1000, 1000, 1000}));
+  EXPECT_EQ(simulator.events_run(), 3u);
+  EXPECT_EQ(simulator.pending_events(), 0u);
+  EXPECT_FALSE(simulator.next_event_time_ns().has_value());
+}
+
+TEST(SimulatorTest, RunForAdvancesFromNowAndRunsTheWindow) {
+  Simulator simulator;
+  int ran = 0;
+  simulator.ScheduleAt(150, [&] { ++ran; });
+  simulator.ScheduleAt(250, [&] { ++ran; });
+  simulator.RunFor(100);
+  EXPECT_EQ(ran, 0);
+  simulator.RunFor(100);  // 100..200: the event at 150
+  EXPECT_EQ(ran, 1);
+  EXPECT_EQ(simulator.now_ns(), 200);
+  simulator.RunFor(-50);  // an end in the past: nothing, now stays
+  EXPECT_EQ(simulator.now_ns(), 200);
+  EXPECT_EQ(ran, 1);
+}
+
+TEST(SimulatorTest, TraceHashIsFnv1aOverTimeAndSequenceBytes) {
+  // The documented fingerprint: FNV-1a 64 over each event's time, then its insertion sequence,
+  // 8 bytes each, least significant first. Events at 300 (sequence 0) and 5 (sequence 1).
+  Simulator simulator;
+  simulator.ScheduleAt(300, [] {});
+  simulator.ScheduleAt(5, [] {});  // sequence 1, runs first
+  simulator.RunUntil(1000);
+  std::string bytes;
+  for (const std::uint64_t word :
+       {std::uint64_t{5}, std::uint64_t{1}, std::uint64_t{300}, std::uint64_t{0}}) {
+    for (int byte = 0; byte < 8; ++byte)
+      bytes.push_back(static_cast<char>((word >> (8 * byte)) & 0xff));
+  }
+  EXPECT_EQ(simulator.trace_hash(), core::Fnv1a64(bytes));
+  // Before any event: the FNV offset basis.
+  EXPECT_EQ(Simulator().trace_hash(), core::Fnv1a64(""));
 }
 
 TEST(SimulatorTest, EmptyCallbackIsRejected) {

@@ -197,19 +197,57 @@ TEST(ClockSyncTest, ToHostInvertsToSyncedWithDrift) {
   }
 }
 
-TEST(ClockSyncTest, DeterministicForTheSameSamples) {
-  auto run = [](std::uint64_t seed) {
+// The estimate depends on the samples it was given, and only on them: two estimators fed the
+// same exchanges in the same order agree to the nanosecond, other delays move the estimate,
+// and every estimate stays within the exchanges' own error bound (half the delay asymmetry,
+// here at most (1 ms - 0.1 ms) / 2, plus 30 ppm over at most 0.3 s since the last sample).
+TEST(ClockSyncTest, EstimateDependsOnTheSamplesOnly) {
+  const Link link{1 * kNsPerS, 30.0};
+  auto feed = [&link](ClockSyncEstimator& e, std::uint64_t seed) {
     core::Rng rng(seed);
-    const Link link{1 * kNsPerS, 30.0};
-    ClockSyncEstimator e;
     for (int i = 0; i < 40; ++i) {
       link.Exchange(e, i * 300 * kNsPerMs, static_cast<TimeNs>(rng.Uniform(1e5, 1e6)),
                     static_cast<TimeNs>(rng.Uniform(1e5, 1e6)));
     }
-    return e.ToSynced(20 * kNsPerS);
   };
-  EXPECT_EQ(run(7), run(7));
-  EXPECT_NE(run(7), run(8));
+  ClockSyncEstimator a, b, c;
+  feed(a, 7);
+  feed(b, 7);
+  feed(c, 8);
+  const TimeNs at = 12 * kNsPerS;  // inside the samples' span (0 to 11.7 s)
+  EXPECT_EQ(a.ToSynced(link.ClientAt(at)), b.ToSynced(link.ClientAt(at)));
+  EXPECT_NE(a.ToSynced(link.ClientAt(at)), c.ToSynced(link.ClientAt(at)));
+  for (const ClockSyncEstimator* e : {&a, &c}) {
+    EXPECT_LE(std::abs(link.TrueError(*e, at)), 450 * kNsPerUs + 9 * kNsPerUs);
+  }
+}
+
+// The configuration's own problems, as the scenario loader reports them: the field, the value
+// and the rule, and the limits between the fields (a window or a burst shorter than
+// min_samples cannot synchronize).
+TEST(ClockSyncTest, ConfigProblemsNameTheFieldAndTheRule) {
+  ClockSyncConfig c;
+  EXPECT_TRUE(c.Problems().empty());
+  c.window_size = 3;  // below min_samples = 4
+  ASSERT_EQ(c.Problems().size(), 1u);
+  EXPECT_EQ(c.Problems()[0].field, "window_size");
+  EXPECT_EQ(c.Problems()[0].message, "must be at least min_samples (4), got 3");
+  c.window_size = 4;  // exactly min_samples: accepted
+  EXPECT_TRUE(c.Problems().empty());
+  EXPECT_NO_THROW(ClockSyncEstimator{c});
+  c = {};
+  c.burst_count = 3;
+  ASSERT_EQ(c.Problems().size(), 1u);
+  EXPECT_EQ(c.Problems()[0].field, "burst_count");
+  EXPECT_THROW(ClockSyncEstimator{c}, std::invalid_argument);
+  c.burst_count = 4;
+  EXPECT_TRUE(c.Problems().empty());
+  c = {};
+  c.poll_interval_s = 0.0;
+  c.burst_interval_ms = std::nan("");
+  ASSERT_EQ(c.Problems().size(), 2u);
+  EXPECT_EQ(c.Problems()[0].field, "burst_interval_ms");
+  EXPECT_EQ(c.Problems()[1].field, "poll_interval_s");
 }
 
 TEST(ClockSyncTest, RejectsBadConfiguration) {

@@ -150,6 +150,85 @@ TEST(RigClientTest, StopCancelsEverything) {
   EXPECT_EQ(f.world.pending(), 0u);
 }
 
+// frame_latency_ms: the reported capture time is the host receive time minus the known
+// exposure-to-host latency, on the synchronized clock. The same run with 0 and with 12.5 ms
+// reports capture times 12.5 ms apart (to the sync estimate's rate, < 1 us over 12.5 ms), and
+// with 0 the capture time is the frame's host receive time (the fake's 30 Hz frames) on the
+// server's clock.
+TEST(RigClientTest, FrameLatencyIsSubtractedFromTheCaptureTime) {
+  ClientFixture plain;
+  ClientConfig config;
+  config.frame_latency_ms = 12.5;
+  ClientFixture late(config);
+  plain.world.RunFor(2'000 * kNsPerMs);
+  late.world.RunFor(2'000 * kNsPerMs);
+  ASSERT_GE(plain.arrivals.size(), 25u);
+  ASSERT_EQ(plain.arrivals.size(), late.arrivals.size());
+  for (std::size_t i = 0; i < plain.arrivals.size(); ++i) {
+    const MeasurementMessage& a = plain.arrivals[i].first;
+    const MeasurementMessage& b = late.arrivals[i].first;
+    ASSERT_EQ(a.cycle, b.cycle);
+    ASSERT_EQ(a.frame_sequence, b.frame_sequence);
+    EXPECT_NEAR(static_cast<double>(a.capture_time_ns - b.capture_time_ns), 12.5e6, 1e3) << i;
+    // Without latency: the frame's receive time on the client clock, on the server's clock
+    // within the sync error (80 us, as in BurstSynchronizesThenSendsInItsSlot).
+    const TimeNs receive_host_ns =
+        plain.driver.phase_ns + static_cast<TimeNs>(a.frame_sequence) * plain.driver.period_ns;
+    const TimeNs receive_server_ns =
+        plain.server_clock.HostAt(plain.client_clock.TrueAt(receive_host_ns));
+    EXPECT_NEAR(static_cast<double>(a.capture_time_ns - receive_server_ns), 0.0, 80e3) << i;
+  }
+}
+
+// max_frame_age_ms: a frame received more than this before the capture instant is missing,
+// not sent. With 5 Hz frames (up to 200 ms old) and a 100 ms limit about half the cycles have
+// no fresh frame; every frame that is sent is at most 100 ms old.
+TEST(RigClientTest, FramesOlderThanTheLimitAreMissingNotSent) {
+  ClientConfig config;
+  config.max_frame_age_ms = 100.0;
+  ClientFixture f(config);
+  f.driver.period_ns = 200 * kNsPerMs;
+  f.world.RunFor(6'000 * kNsPerMs);
+  const RigClient::Stats stats = f.client->stats();
+  ASSERT_EQ(stats.sent, f.arrivals.size());
+  const Schedule& s = f.client->schedule();
+  for (const auto& [m, arrival] : f.arrivals) {
+    const TimeNs age_ns = s.CaptureInstant(m.cycle) - m.capture_time_ns;
+    EXPECT_GE(age_ns, -20 * kNsPerUs) << m.cycle;  // the sync error
+    EXPECT_LE(age_ns, 100 * kNsPerMs + 20 * kNsPerUs) << m.cycle;
+  }
+  // ~97 cycles handled in 6 s: 100 of every 200 ms of frame age are too old (bound 35-65 %).
+  const double handled = static_cast<double>(stats.sent + stats.frames_missing);
+  EXPECT_GE(handled, 95.0);
+  EXPECT_GT(static_cast<double>(stats.frames_missing), 0.35 * handled);
+  EXPECT_LT(static_cast<double>(stats.frames_missing), 0.65 * handled);
+  // With the default limit (100 ms too, but 30 Hz frames) nothing is missing.
+  ClientFixture fresh;
+  fresh.world.RunFor(2'000 * kNsPerMs);
+  EXPECT_EQ(fresh.client->stats().frames_missing, 0u);
+}
+
+// max_outstanding_sync: only the newest requests are remembered; a late answer to a forgotten
+// one is rejected, not fed to the estimator. Answers delayed 500 ms after a burst of 8
+// requests 20 ms apart with a limit of 2: the first 6 answers are unmatched.
+TEST(RigClientTest, AnswersToForgottenSyncRequestsAreRejected) {
+  ClientConfig config;
+  config.max_outstanding_sync = 2;
+  config.sync.min_samples = 2;
+  config.sync.burst_count = 8;
+  ClientFixture f(config);
+  f.network.delay_ns = [](const core::Endpoint&, const core::Endpoint& to) {
+    return to.host == "k2" ? 500 * kNsPerMs : 100 * kNsPerUs;
+  };
+  f.world.RunFor(700 * kNsPerMs);
+  const RigClient::Stats stats = f.client->stats();
+  EXPECT_EQ(stats.sync_requests, 8u);
+  EXPECT_EQ(stats.sync_responses, 2u);
+  EXPECT_EQ(stats.rejected, 6u);
+  EXPECT_TRUE(f.client->synchronized());  // from the two matched answers
+  EXPECT_EQ(f.client->sync().accepted() + f.client->sync().rejected(), 2u);
+}
+
 TEST(RigClientTest, RejectsBadConfiguration) {
   testing::FakeWorld world;
   testing::FakeClock clock(world);
@@ -169,6 +248,24 @@ TEST(RigClientTest, RejectsBadConfiguration) {
   config.schedule.slot_ms = 15.0;
   config.sync.burst_count = 0;
   EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+  config.sync.burst_count = 8;
+  config.max_outstanding_sync = 0;
+  EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+  config.max_outstanding_sync = 1;
+  config.frame_latency_ms = 1000.5;
+  EXPECT_THROW(RigClient(config, loop, transport, driver), std::invalid_argument);
+  config.frame_latency_ms = 1000.0;  // the bound itself
+  EXPECT_NO_THROW(RigClient(config, loop, transport, driver));
+  // The problems name the nested field as the scenario file does.
+  config.sync.window_size = 3;
+  ASSERT_EQ(config.Problems().size(), 1u);
+  EXPECT_EQ(config.Problems()[0].field, "sync.window_size");
+  try {
+    RigClient client(config, loop, transport, driver);
+    ADD_FAILURE() << "window_size 3 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "rig client : 'sync.window_size' must be at least min_samples (4), got 3");
+  }
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ struct RigRun {
 };
 
 RigRun RunRig(MeasurementConfig measurement, std::uint64_t seed, TimeNs duration_ns,
-              int fill_px = 30) {
+              int fill_px = 30, ScheduleConfig schedule = {}) {
   testing::FakeWorld world;
   testing::FakeNetwork network(world);
   // Symmetric base delay of 300 us plus seeded jitter of up to 50 us per datagram.
@@ -45,7 +45,11 @@ RigRun RunRig(MeasurementConfig measurement, std::uint64_t seed, TimeNs duration
   ServerConfig server_config;
   server_config.listen = {"server", 9000};
   server_config.geometry = geometry;
+  server_config.schedule = schedule;
   RigServer server(server_config, server_loop, server_transport);
+  RigRun run;
+  server.on_estimate = [&run](const FusedEstimate& e) { run.estimates.push_back(e); };
+  server.on_reception = [&run](const ReceptionRecord& r) { run.receptions.push_back(r); };
 
   // Clients: offsets of seconds to minutes against the server, drifts of tens of ppm.
   const TimeNs offsets_ns[3] = {-2 * kNsPerS, 37 * kNsPerS + 123'456, 600 * kNsPerS};
@@ -71,6 +75,7 @@ RigRun RunRig(MeasurementConfig measurement, std::uint64_t seed, TimeNs duration
     config.sensor_index = i;
     config.server = {"server", 9000};
     config.measurement = measurement;
+    config.schedule = schedule;
     clients.push_back(
         std::make_unique<RigClient>(config, *loops.back(), *transports.back(), *drivers.back()));
   }
@@ -82,9 +87,6 @@ RigRun RunRig(MeasurementConfig measurement, std::uint64_t seed, TimeNs duration
   }
   world.RunFor(duration_ns);
 
-  RigRun run;
-  run.estimates = server.estimates();
-  run.receptions = server.receptions();
   run.server_stats = server.stats();
   run.server_rejected = server.rejected_total();
   for (const auto& client : clients) {
@@ -126,7 +128,7 @@ TEST(RigEndToEndTest, ThreeClientsRecoverKnownPositionsWithTrackerDepth) {
   // Clean statistics: no rejection, no fusion failure, no missing frame.
   EXPECT_EQ(run.server_rejected, 0u);
   EXPECT_EQ(run.server_stats.fusion_failures, 0u);
-  EXPECT_EQ(run.server_stats.records_dropped, 0u);
+  EXPECT_EQ(run.server_stats.estimates, run.estimates.size());
   for (const RigClient::Stats& s : run.client_stats) {
     EXPECT_EQ(s.frames_missing, 0u);
     EXPECT_EQ(s.rejected, 0u);
@@ -175,6 +177,34 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   EXPECT_LT(worst_single_m, 0.6e-3);
   EXPECT_EQ(run.server_rejected, 0u);
   EXPECT_EQ(run.server_stats.fusion_failures, 0u);
+}
+
+// The paper's own schedule: three 15 ms slots and no separate fusion slot (45 ms cycles): the
+// server fuses a cycle when the next starts, and nothing a client sends in time is stale.
+TEST(RigEndToEndTest, NoFusionSlotFusesEveryCycleAtTheNextCycleStart) {
+  MeasurementConfig tracker;
+  tracker.depth_source = MeasurementConfig::DepthSource::kTrackerJoint;
+  ScheduleConfig paper;
+  paper.fusion_slots = 0;
+  const RigRun run = RunRig(tracker, 3, 3 * kNsPerS, 30, paper);
+  // 3 s / 45 ms = 66 cycles, minus at most 4 for start-up, each with all six joints.
+  std::map<std::int64_t, int> trilaterations_per_cycle;
+  for (const FusedEstimate& e : run.estimates) {
+    EXPECT_LT((e.p_W_m - Truth(e.joint)).Norm(), 1e-6) << e.method << " cycle " << e.cycle;
+    if (e.method == "trilateration") ++trilaterations_per_cycle[e.cycle];
+  }
+  EXPECT_GE(trilaterations_per_cycle.size(), 62u);
+  for (const auto& [cycle, count] : trilaterations_per_cycle) EXPECT_EQ(count, 6) << cycle;
+  EXPECT_EQ(run.server_rejected, 0u);
+  // Each sensor's datagrams arrive 45 ms apart (within the jitter, bound 0.2 ms).
+  std::size_t with_interval = 0;
+  for (const ReceptionRecord& r : run.receptions) {
+    if (!r.has_interval) continue;
+    ++with_interval;
+    EXPECT_NEAR(r.interval_ms, 45.0, 0.2) << r.sensor << " " << r.sequence;
+  }
+  EXPECT_GE(with_interval, 3u * 60u);
+  for (const RigClient::Stats& s : run.client_stats) EXPECT_EQ(s.late_skipped, 0u);
 }
 
 TEST(RigEndToEndTest, DeterministicBySeed) {

@@ -57,7 +57,9 @@ TEST(RigGeometryTest, ImpossibleGeometriesAreRejectedNamingTheSensors) {
 
   g = testing::PaperLikeGeometry();
   g.sensors[0].p_WC_m.x = std::nan("");
-  EXPECT_NE(ErrorOf(g).find("non-finite"), std::string::npos);
+  EXPECT_NE(ErrorOf(g).find("sensor 'k1': 'position_m' coordinates must be finite"),
+            std::string::npos)
+      << ErrorOf(g);
 }
 
 TEST(RigGeometryTest, PlaneFrameHasK1AtOriginK2OnXAndK3AtPositiveY) {
@@ -127,15 +129,47 @@ TEST(RigGeometryTest, PitchAndRollTiltTheCamera) {
   rolled.roll_deg = 10.0;
   CameraRotation(rolled, R);
   EXPECT_NEAR(R[6], -std::sin(10.0 * std::numbers::pi / 180.0), 1e-15);
-  // Zero tilt is exactly the level camera.
-  double R_level[9];
-  CameraRotation(level, R_level);
-  SensorPlacement zero = level;
-  zero.pitch_deg = 0.0;
-  zero.roll_deg = 0.0;
-  CameraRotation(zero, R);
-  for (int i = 0; i < 9; ++i) EXPECT_EQ(R[i], R_level[i]);
-  EXPECT_EQ(R_level[2 * 3 + 2], 0.0);  // level: the axis is horizontal
+  // Without tilt, the camera of heading yaw has the closed form: image right (sin, -cos, 0),
+  // image down (0, 0, -1), optical axis (cos, sin, 0) (columns of R_WC), with exact zeros.
+  for (const double yaw_deg : {0.0, 37.0, 90.0, 200.0}) {
+    SensorPlacement flat = level;
+    flat.yaw_deg = yaw_deg;
+    CameraRotation(flat, R);
+    const double yaw_rad = yaw_deg * std::numbers::pi / 180.0;
+    EXPECT_NEAR(R[0], std::sin(yaw_rad), 1e-15) << yaw_deg;
+    EXPECT_NEAR(R[3], -std::cos(yaw_rad), 1e-15) << yaw_deg;
+    EXPECT_NEAR(R[2], std::cos(yaw_rad), 1e-15) << yaw_deg;
+    EXPECT_NEAR(R[5], std::sin(yaw_rad), 1e-15) << yaw_deg;
+    EXPECT_EQ(R[6], 0.0) << yaw_deg;  // the image's right axis is horizontal
+    EXPECT_EQ(R[8], 0.0) << yaw_deg;  // the optical axis is horizontal
+    EXPECT_EQ(R[1], 0.0) << yaw_deg;
+    EXPECT_EQ(R[4], 0.0) << yaw_deg;
+    EXPECT_EQ(R[7], -1.0) << yaw_deg;  // the image's down axis is world down
+  }
+}
+
+// A placement's own problems: the loader and the server ask the same function.
+TEST(RigGeometryTest, PlacementProblemsNameTheFieldAndTheValue) {
+  SensorPlacement sensor = testing::PaperLikeGeometry().sensors[0];
+  EXPECT_TRUE(sensor.Problems().empty());
+  sensor.pitch_deg = 89.0;  // a bound is accepted
+  sensor.roll_deg = -180.0;
+  sensor.yaw_deg = 720.0;
+  EXPECT_TRUE(sensor.Problems().empty());
+  sensor.pitch_deg = 89.5;
+  ASSERT_EQ(sensor.Problems().size(), 1u);
+  EXPECT_EQ(sensor.Problems()[0].field, "pitch_deg");
+  EXPECT_EQ(sensor.Problems()[0].message, "must be between -89 and 89, got 89.5");
+  sensor.pitch_deg = 0.0;
+  sensor.intrinsics.cx_px = 600.0;  // off the 512 px wide image
+  ASSERT_EQ(sensor.Problems().size(), 1u);
+  EXPECT_EQ(sensor.Problems()[0].field, "intrinsics.cx_px");
+  sensor.intrinsics = {};
+  sensor.name.clear();
+  sensor.p_WC_m.z = 1001.0;
+  ASSERT_EQ(sensor.Problems().size(), 2u);
+  EXPECT_EQ(sensor.Problems()[0].field, "name");
+  EXPECT_EQ(sensor.Problems()[1].field, "position_m");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "rig/rig_server.h"
 
 #include <gtest/gtest.h>
+#include <malloc.h>
 
 #include <cmath>
 #include <stdexcept>
@@ -26,12 +27,18 @@ struct ServerFixture {
   std::vector<core::Datagram> peer_inbox;
   RigGeometry geometry = testing::PaperLikeGeometry();
   std::unique_ptr<RigServer> server;
+  // What the server handed to its callbacks (it keeps neither).
+  std::vector<FusedEstimate> estimates;
+  std::vector<ReceptionRecord> receptions;
 
-  ServerFixture() {
+  explicit ServerFixture(ScheduleConfig schedule = {}) {
     ServerConfig config;
     config.listen = {"server", 9000};
     config.geometry = geometry;
+    config.schedule = schedule;
     server = std::make_unique<RigServer>(config, loop, server_transport);
+    server->on_estimate = [this](const FusedEstimate& e) { estimates.push_back(e); };
+    server->on_reception = [this](const ReceptionRecord& r) { receptions.push_back(r); };
     peer.SetReceiveHandler([this](const core::Datagram& d) { peer_inbox.push_back(d); });
     server->Start();
   }
@@ -88,16 +95,14 @@ TEST(RigServerTest, FusesKnownPointsByTrilaterationAndSingleSensors) {
   ServerFixture f;
   const Schedule& s = f.server->schedule();
   const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
-  std::vector<FusedEstimate> observed;
-  f.server->on_estimate = [&](const FusedEstimate& e) { observed.push_back(e); };
   for (int i = 0; i < 3; ++i) {
     f.RunUntilServer(s.SlotStart(cycle, i));
     f.Send(ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle) - (i + 1) * kNsPerMs));
   }
   f.RunUntilServer(s.FusionTime(cycle) + 1);
-  const auto& estimates = f.server->estimates();
+  const auto& estimates = f.estimates;
   ASSERT_EQ(estimates.size(), 6u * 4u);  // per joint: trilateration + 3 singles
-  EXPECT_EQ(observed.size(), estimates.size());
+  EXPECT_EQ(f.server->stats().estimates, estimates.size());
   int trilaterations = 0;
   for (const FusedEstimate& e : estimates) {
     EXPECT_EQ(e.cycle, cycle);
@@ -133,8 +138,8 @@ TEST(RigServerTest, NoTrilaterationWithoutAllThreeSensors) {
   for (WireJoint& j : m2.joints) j.state = core::TrackingState::kNotTracked;
   f.Send(m2);
   f.RunUntilServer(s.FusionTime(cycle) + 1);
-  ASSERT_EQ(f.server->estimates().size(), 6u);  // single_k1 only
-  for (const FusedEstimate& e : f.server->estimates()) EXPECT_EQ(e.method, "single_k1");
+  ASSERT_EQ(f.estimates.size(), 6u);  // single_k1 only
+  for (const FusedEstimate& e : f.estimates) EXPECT_EQ(e.method, "single_k1");
 }
 
 TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
@@ -156,7 +161,7 @@ TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
   f.RunUntilServer(s.FusionTime(cycle) + 1);
   EXPECT_EQ(f.server->stats().fusion_failures, 1u);
   EXPECT_EQ(f.server->stats().trilaterations, 0u);
-  EXPECT_EQ(f.server->estimates().size(), 3u);  // the three singles still exist
+  EXPECT_EQ(f.estimates.size(), 3u);  // the three singles still exist
   // The reason is kept per method and joint.
   const auto& failures = f.server->failure_counts();
   ASSERT_EQ(failures.size(), 1u);
@@ -209,8 +214,8 @@ TEST(RigServerTest, EveryRejectionPathIsCounted) {
   EXPECT_EQ(stats.rejected_future, 1u);
   EXPECT_EQ(f.server->rejected_total(), 8u);
   EXPECT_EQ(stats.measurements_accepted, 1u);
-  EXPECT_EQ(f.server->receptions().size(), 1u);
-  EXPECT_EQ(f.server->estimates().size(), 6u);  // single_k1 of the one accepted message
+  EXPECT_EQ(f.receptions.size(), 1u);
+  EXPECT_EQ(f.estimates.size(), 6u);  // single_k1 of the one accepted message
 }
 
 TEST(RigServerTest, ReceptionRecordsMeasureIntervalAgainstTheDesign) {
@@ -225,7 +230,7 @@ TEST(RigServerTest, ReceptionRecordsMeasureIntervalAgainstTheDesign) {
     f.Send(ExactMessage(f.geometry, 1, cycle, s.CaptureInstant(cycle)));
   }
   f.world.RunFor(kNsPerMs);
-  const auto& r = f.server->receptions();
+  const auto& r = f.receptions;
   ASSERT_EQ(r.size(), 3u);
   EXPECT_EQ(r[0].sensor, "k2");
   EXPECT_FALSE(r[0].has_interval);
@@ -261,12 +266,101 @@ TEST(RigServerTest, FusionKeepsRunningWithoutInputAndStopCancels) {
   f.world.RunFor(600 * kNsPerMs);
   EXPECT_GE(f.server->stats().cycles_fused, 9u);
   EXPECT_LE(f.server->stats().cycles_fused, 11u);
-  EXPECT_TRUE(f.server->estimates().empty());
+  EXPECT_TRUE(f.estimates.empty());
   f.server->Stop();
   const auto fused = f.server->stats().cycles_fused;
   f.world.RunFor(600 * kNsPerMs);
   EXPECT_EQ(f.server->stats().cycles_fused, fused);
   EXPECT_EQ(f.world.pending(), 0u);
+}
+
+// Stop, then Start again: measurements pending for a cycle not yet fused are kept, that cycle is
+// fused once, and a cycle fused before the stop is never fused again.
+TEST(RigServerTest, StartAfterStopKeepsPendingCyclesAndNeverFusesTwice) {
+  ServerFixture f;
+  const Schedule& s = f.server->schedule();
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  // Two sensors send, the server stops before the third and is started again within the slot.
+  f.RunUntilServer(s.SlotStart(cycle, 0));
+  f.Send(ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle)));
+  f.Send(ExactMessage(f.geometry, 1, cycle, s.CaptureInstant(cycle)));
+  f.world.RunFor(kNsPerMs);
+  f.server->Stop();
+  f.Send(ExactMessage(f.geometry, 2, cycle, s.CaptureInstant(cycle)));  // ignored: stopped
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.server->stats().received, 2u);
+  f.server->Start();
+  f.Send(ExactMessage(f.geometry, 2, cycle, s.CaptureInstant(cycle)));
+  f.RunUntilServer(s.FusionTime(cycle) + 1);
+  ASSERT_EQ(f.estimates.size(), 24u);  // all three sensors' readings of the cycle
+  for (const FusedEstimate& e : f.estimates) EXPECT_EQ(e.cycle, cycle);
+
+  // Stopped and started again right after the fusion: the fused cycle is not fused again, the
+  // next one is fused at its own time.
+  const std::uint64_t fused_before = f.server->stats().cycles_fused;
+  f.server->Stop();
+  f.server->Start();
+  f.RunUntilServer(s.FusionTime(cycle + 1) + 1);
+  EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 1);
+  EXPECT_EQ(f.estimates.size(), 24u);  // nothing was sent for cycle + 1
+  f.server->Start();  // a second Start is a no-op: one fusion timer, one cycle per cycle time
+  f.RunUntilServer(s.FusionTime(cycle + 2) + 1);
+  EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 2);
+}
+
+// The server keeps no estimate or reception: a run far past a million estimates hands every
+// one to its callbacks, and the server's state does not grow with them.
+TEST(RigServerTest, KeepsNothingPerEstimateOverAMillionEstimates) {
+  ServerFixture f;
+  std::uint64_t estimates = 0;
+  std::uint64_t receptions = 0;
+  f.server->on_estimate = [&estimates](const FusedEstimate&) { ++estimates; };
+  f.server->on_reception = [&receptions](const ReceptionRecord&) { ++receptions; };
+  const Schedule& s = f.server->schedule();
+  const std::int64_t first = s.CycleAt(f.ServerNow()) + 1;
+  // 43,000 cycles (43 min at 60 ms) of three exact messages: 24 estimates each. The heap in
+  // use (glibc's mallinfo2, exact for the same program and inputs) after the first 1000
+  // cycles and at the end: storing the estimates would add ~100 bytes each, ~100 MB.
+  constexpr std::int64_t kCycles = 43'000;
+  std::size_t heap_after_warm_up = 0;
+  for (std::int64_t cycle = first; cycle < first + kCycles; ++cycle) {
+    if (cycle == first + 1000) heap_after_warm_up = mallinfo2().uordblks;
+    f.RunUntilServer(s.SlotStart(cycle, 0));
+    for (int i = 0; i < 3; ++i) {
+      f.Send(ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle)));
+    }
+  }
+  f.RunUntilServer(s.FusionTime(first + kCycles - 1) + 1);
+  const std::size_t heap_at_end = mallinfo2().uordblks;
+  EXPECT_LT(heap_at_end, heap_after_warm_up + 256 * 1024)
+      << "the heap grew by " << (heap_at_end - heap_after_warm_up) << " bytes";
+  EXPECT_EQ(estimates, 24u * kCycles);
+  EXPECT_GT(estimates, 1'000'000u);
+  EXPECT_EQ(receptions, 3u * kCycles);
+  EXPECT_EQ(f.server->stats().estimates, estimates);
+  EXPECT_EQ(f.server->stats().measurements_accepted, 3u * kCycles);
+  EXPECT_EQ(f.server->rejected_total(), 0u);
+}
+
+// The paper's 45 ms schedule (no fusion slot): the fusion of cycle n is the start of cycle
+// n + 1, and a measurement of cycle n that arrives in the last client's slot is fused with it.
+TEST(RigServerTest, WithoutAFusionSlotFusesAtTheNextCycleStart) {
+  ScheduleConfig paper;
+  paper.fusion_slots = 0;
+  ServerFixture f(paper);
+  const Schedule& s = f.server->schedule();
+  EXPECT_EQ(s.cycle_ns(), 45 * kNsPerMs);
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  EXPECT_EQ(s.FusionTime(cycle), s.CycleStart(cycle + 1));
+  for (int i = 0; i < 3; ++i) {
+    f.RunUntilServer(s.SlotStart(cycle, i));
+    f.Send(ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle)));
+  }
+  f.RunUntilServer(s.FusionTime(cycle) - 1);
+  EXPECT_TRUE(f.estimates.empty());  // not before the fusion time
+  f.RunUntilServer(s.FusionTime(cycle) + 1);
+  EXPECT_EQ(f.estimates.size(), 24u);
+  EXPECT_EQ(f.server->rejected_total(), 0u);
 }
 
 }  // namespace

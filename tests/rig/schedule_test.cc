@@ -72,8 +72,35 @@ TEST(ScheduleTest, RejectsImpossibleConfigurations) {
   EXPECT_THROW(Schedule(ScheduleConfig{0.0, 1}, 3), std::invalid_argument);
   EXPECT_THROW(Schedule(ScheduleConfig{-15.0, 1}, 3), std::invalid_argument);
   EXPECT_THROW(Schedule(ScheduleConfig{std::nan(""), 1}, 3), std::invalid_argument);
-  EXPECT_THROW(Schedule(ScheduleConfig{15.0, 0}, 3), std::invalid_argument);
+  EXPECT_THROW(Schedule(ScheduleConfig{15.0, -1}, 3), std::invalid_argument);
+  EXPECT_THROW(Schedule(ScheduleConfig{15.0, 1001}, 3), std::invalid_argument);
+  EXPECT_THROW(Schedule(ScheduleConfig{60001.0, 1}, 3), std::invalid_argument);
   EXPECT_THROW(Schedule(ScheduleConfig{15.0, 1}, 0), std::invalid_argument);
+  EXPECT_THROW(Schedule(ScheduleConfig{15.0, 1}, 1001), std::invalid_argument);
+  // The bounds themselves are accepted.
+  EXPECT_NO_THROW(Schedule(ScheduleConfig{1e-3, 1000}, 1000));
+  EXPECT_NO_THROW(Schedule(ScheduleConfig{60000.0, 0}, 1));
+  // The message names the field and the value.
+  try {
+    Schedule(ScheduleConfig{15.0, -1}, 3);
+    ADD_FAILURE() << "fusion_slots -1 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "schedule: 'fusion_slots' must be an integer between 0 and 1000, got -1");
+  }
+}
+
+// Without a fusion slot (the paper's own 45 ms design) the cycle is the clients' slots and the
+// server fuses a cycle at the start of the next.
+TEST(ScheduleTest, NoFusionSlotFusesAtTheNextCycleStart) {
+  const Schedule s(ScheduleConfig{15.0, 0}, 3);
+  EXPECT_EQ(s.cycle_ns(), 45 * kNsPerMs);
+  for (const std::int64_t n : {-2LL, 0LL, 7LL}) {
+    EXPECT_EQ(s.FusionTime(n), s.CycleStart(n + 1));
+    EXPECT_EQ(s.SlotStart(n, 2) + s.slot_ns(), s.FusionTime(n));
+    EXPECT_EQ(s.NextFusionCycle(s.FusionTime(n)), n);
+    EXPECT_EQ(s.NextFusionCycle(s.FusionTime(n) + 1), n + 1);
+  }
 }
 
 TEST(ScheduleTest, FloorAndCeilDivision) {

@@ -120,5 +120,156 @@ TEST(BodyTrackerTest, FarHipInSideViewIsInferred) {
   EXPECT_GT(far_inferred, samples * 9 / 10);
 }
 
+// Boundaries, on a camera where every projection is exact in binary: a sensor at the origin
+// looking along +x (yaw 0: p_C = (-y_W, -z_W, x_W) exactly), a 16 x 16 image with fx = fy = 64
+// and the principal point on pixel (7, 7). A point at depth z (a power of two) and pixel
+// (u, v) with few binary digits projects back onto exactly (u, v).
+rig::SensorPlacement ExactSensor() {
+  rig::SensorPlacement sensor;
+  sensor.name = "exact";
+  sensor.yaw_deg = 0.0;
+  sensor.intrinsics.width_px = 16;
+  sensor.intrinsics.height_px = 16;
+  sensor.intrinsics.fx_px = 64.0;
+  sensor.intrinsics.fy_px = 64.0;
+  sensor.intrinsics.cx_px = 7.0;
+  sensor.intrinsics.cy_px = 7.0;
+  return sensor;
+}
+
+// The world point ExactSensor() sees at pixel (u, v), depth z.
+core::Vec3 AtPixel(double u_px, double v_px, double z_m) {
+  const double x_C = (u_px - 7.0) * z_m / 64.0;
+  const double y_C = (v_px - 7.0) * z_m / 64.0;
+  return {z_m, -x_C, -y_C};
+}
+
+// The tracked joint of `p_W`, with an anchor joint in the image centre so that the result is
+// never the empty "no body" vector.
+core::TrackedJoint TrackOne(const core::Vec3& p_W, const TrackerConfig& config,
+                            const std::vector<float>& depth = {}) {
+  const auto joints =
+      TrackPoints({{JointId::kKneeLeft, p_W}, {JointId::kHipLeft, AtPixel(7.0, 7.0, 2.0)}},
+                  ExactSensor(), depth, config);
+  EXPECT_EQ(joints.size(), 2u);
+  return joints.empty() ? core::TrackedJoint{} : joints[0];
+}
+
+TEST(BodyTrackerTest, ExactCameraProjectsExactly) {
+  const core::TrackedJoint joint = TrackOne(AtPixel(3.25, 12.5, 2.0), Ideal());
+  EXPECT_EQ(joint.state, TrackingState::kTracked);
+  EXPECT_EQ(joint.u_px, 3.25);
+  EXPECT_EQ(joint.v_px, 12.5);
+  EXPECT_EQ(joint.p_CJ_m.z, 2.0);
+}
+
+TEST(BodyTrackerTest, RangeBoundariesAreInclusive) {
+  // min_range_m = 0.5, max_range_m = 4.5: both ends are in range, one ulp beyond is not.
+  const TrackerConfig config = Ideal();
+  const auto state_at = [&](double z) { return TrackOne(AtPixel(7.0, 7.0, z), config).state; };
+  EXPECT_EQ(state_at(0.5), TrackingState::kTracked);
+  EXPECT_EQ(state_at(std::nextafter(0.5, 1.0)), TrackingState::kTracked);
+  EXPECT_EQ(state_at(std::nextafter(0.5, 0.0)), TrackingState::kNotTracked);
+  EXPECT_EQ(state_at(4.5), TrackingState::kTracked);
+  EXPECT_EQ(state_at(std::nextafter(4.5, 0.0)), TrackingState::kTracked);
+  EXPECT_EQ(state_at(std::nextafter(4.5, 5.0)), TrackingState::kNotTracked);
+  // The same in occlusion mode (with nothing in front).
+  const std::vector<float> empty(16 * 16, 0.0f);
+  EXPECT_EQ(TrackOne(AtPixel(7.0, 7.0, 0.5), TrackerConfig{}, empty).state,
+            TrackingState::kTracked);
+  EXPECT_EQ(TrackOne(AtPixel(7.0, 7.0, std::nextafter(4.5, 5.0)), TrackerConfig{}, empty).state,
+            TrackingState::kNotTracked);
+  // A configured range moves the ends with it.
+  TrackerConfig narrow = Ideal();
+  narrow.min_range_m = 1.0;
+  narrow.max_range_m = 2.0;
+  EXPECT_EQ(TrackOne(AtPixel(7.0, 7.0, 1.0), narrow).state, TrackingState::kTracked);
+  EXPECT_EQ(TrackOne(AtPixel(7.0, 7.0, std::nextafter(1.0, 0.0)), narrow).state,
+            TrackingState::kNotTracked);
+  EXPECT_EQ(TrackOne(AtPixel(7.0, 7.0, 2.0), narrow).state, TrackingState::kTracked);
+  EXPECT_EQ(TrackOne(AtPixel(7.0, 7.0, std::nextafter(2.0, 3.0)), narrow).state,
+            TrackingState::kNotTracked);
+}
+
+TEST(BodyTrackerTest, ImageBoundariesFollowThePixelCells) {
+  // Pixel (u, v) covers [u - 0.5, u + 0.5) x [v - 0.5, v + 0.5): the image is
+  // [-0.5, 15.5) x [-0.5, 15.5).
+  const auto state_at = [](double u, double v) {
+    return TrackOne(AtPixel(u, v, 2.0), Ideal()).state;
+  };
+  const double below_half = 15.5 - 1.0 / 1024.0;  // 15.4990234375, exact
+  // The last column and row, their centres and just inside their outer edges.
+  EXPECT_EQ(state_at(15.0, 7.0), TrackingState::kTracked);
+  EXPECT_EQ(state_at(below_half, 7.0), TrackingState::kTracked);
+  EXPECT_EQ(state_at(7.0, 15.0), TrackingState::kTracked);
+  EXPECT_EQ(state_at(7.0, below_half), TrackingState::kTracked);
+  EXPECT_EQ(state_at(below_half, below_half), TrackingState::kTracked);
+  // On and beyond the outer edges.
+  EXPECT_EQ(state_at(15.5, 7.0), TrackingState::kNotTracked);
+  EXPECT_EQ(state_at(7.0, 15.5), TrackingState::kNotTracked);
+  EXPECT_EQ(state_at(16.0, 7.0), TrackingState::kNotTracked);
+  // The first column and row: -0.5 is inside (pixel 0's edge), just below it is not.
+  EXPECT_EQ(state_at(0.0, 0.0), TrackingState::kTracked);
+  EXPECT_EQ(state_at(-0.5, 7.0), TrackingState::kTracked);
+  EXPECT_EQ(state_at(7.0, -0.5), TrackingState::kTracked);
+  EXPECT_EQ(state_at(-0.5 - 1.0 / 1024.0, 7.0), TrackingState::kNotTracked);
+  EXPECT_EQ(state_at(7.0, -0.5 - 1.0 / 1024.0), TrackingState::kNotTracked);
+  // Nothing in view at all: no body.
+  EXPECT_TRUE(
+      TrackPoints({{JointId::kKneeLeft, AtPixel(15.5, 7.0, 2.0)}}, ExactSensor(), {}, Ideal())
+          .empty());
+}
+
+// The occlusion test reads the pixel the joint falls in: an occluder there (and only there)
+// makes it Inferred.
+TrackingState StateWithOccluderAt(double u, double v, int occluder_u, int occluder_v) {
+  std::vector<float> depth(16 * 16, 0.0f);
+  depth[static_cast<std::size_t>(occluder_v * 16 + occluder_u)] = 1.0f;  // 1 m before the joint
+  return TrackOne(AtPixel(u, v, 2.0), TrackerConfig{}, depth).state;
+}
+
+TEST(BodyTrackerTest, OcclusionReadsThePixelCellTheJointIsIn) {
+  // Interior cells: [u - 0.5, u + 0.5) belongs to pixel u.
+  EXPECT_EQ(StateWithOccluderAt(3.0, 4.0, 3, 4), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(3.4375, 4.0, 3, 4), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(3.5, 4.0, 4, 4), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(3.5, 4.0, 3, 4), TrackingState::kTracked);
+  EXPECT_EQ(StateWithOccluderAt(3.0, 4.5, 3, 5), TrackingState::kInferred);
+  // The last column and row, up to their outer edges.
+  const double below_half = 15.5 - 1.0 / 1024.0;
+  EXPECT_EQ(StateWithOccluderAt(below_half, 7.0, 15, 7), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(7.0, below_half, 7, 15), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(below_half, below_half, 15, 15), TrackingState::kInferred);
+  // The first column and row, inside their outer edges.
+  EXPECT_EQ(StateWithOccluderAt(-0.4375, 7.0, 0, 7), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(7.0, -0.4375, 7, 0), TrackingState::kInferred);
+}
+
+// A joint exactly on the image's left or top edge (u_px or v_px = -0.5) is in pixel 0's cell
+// [-0.5, 0.5) and its occlusion test reads pixel 0. (It used to take the pixel with
+// std::lround, which rounds -0.5 to -1: it read the previous row's last pixel, here (15, 6),
+// and for v_px = -0.5 an index outside the image.)
+TEST(BodyTrackerTest, JointOnTheLeftOrTopEdgeReadsPixelZero) {
+  EXPECT_EQ(StateWithOccluderAt(-0.5, 7.0, 0, 7), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(-0.5, 7.0, 15, 6), TrackingState::kTracked);
+  EXPECT_EQ(StateWithOccluderAt(7.0, -0.5, 7, 0), TrackingState::kInferred);
+  EXPECT_EQ(StateWithOccluderAt(-0.5, -0.5, 0, 0), TrackingState::kInferred);
+}
+
+TEST(BodyTrackerTest, InferredOnlyBeyondTheMargin) {
+  // Joint at 2 m, margin 0.25 m: a surface at exactly 1.75 m (exact in float) is within the
+  // margin (Tracked), one float nearer is not (Inferred).
+  TrackerConfig config;
+  config.occlusion_margin_m = 0.25;
+  std::vector<float> depth(16 * 16, 0.0f);
+  const auto state_with_surface = [&](float surface_m) {
+    depth[7 * 16 + 3] = surface_m;
+    return TrackOne(AtPixel(3.0, 7.0, 2.0), config, depth).state;
+  };
+  EXPECT_EQ(state_with_surface(1.75f), TrackingState::kTracked);
+  EXPECT_EQ(state_with_surface(std::nextafter(1.75f, 0.0f)), TrackingState::kInferred);
+  EXPECT_EQ(state_with_surface(2.5f), TrackingState::kTracked);  // behind the joint
+}
+
 }  // namespace
 }  // namespace trigait::sim

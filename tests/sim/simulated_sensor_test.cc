@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <stdexcept>
+#include <vector>
 
 namespace trigait::sim {
 namespace {
@@ -77,7 +78,9 @@ TEST(SimulatedSensorTest, DriftAndWrap) {
     const std::uint32_t delta = sensor.DeviceTimestampTicks(k) - sensor.DeviceTimestampTicks(k - 1);
     EXPECT_TRUE(delta == 266 || delta == 267) << k << ": " << delta;
   }
-  EXPECT_LT(sensor.DeviceTimestampTicks(10), 4000u);  // wrapped
+  // Wrapped: frame 10 is at true 333.300003 ms, 333.333333 ms on the device clock = 2666.67
+  // ticks after the offset's 2^32 - 1000, i.e. 1667 after the wrap.
+  EXPECT_EQ(sensor.DeviceTimestampTicks(10), 1667u);
 }
 
 TEST(SimulatedSensorTest, NewestFrameAndHostTimes) {
@@ -161,6 +164,44 @@ TEST(SimulatedSensorTest, Determinism) {
   ASSERT_TRUE(fa && fb && fc);
   EXPECT_EQ(fa->depth.depth_mm, fb->depth.depth_mm);
   EXPECT_NE(fa->depth.depth_mm, fc->depth.depth_mm);
+}
+
+TEST(SimulatedSensorTest, RecentFramesComeFromTheCacheAndEvictedOnesReRenderIdentically) {
+  Rig rig;
+  SimulatedSensor sensor = rig.Make(SensorTimingConfig{});
+  EXPECT_EQ(sensor.intrinsics().width_px, 512);
+  EXPECT_EQ(sensor.placement().name, "k1");
+  // Frames 0..4, each asked for 1 ms after its capture.
+  std::vector<core::SensorFrame> frames;
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    rig.true_clock.now_ns = rig.host_clock.now_ns = sensor.FrameTrueTime(k) + kNsPerMs;
+    const auto frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
+    ASSERT_TRUE(frame.has_value());
+    ASSERT_EQ(frame->sequence, k);
+    frames.push_back(*frame);
+  }
+  EXPECT_EQ(sensor.frames_rendered(), 5u);
+  // 100 ms back from frame 4's moment (134.3 ms): frame 1 (33.3 ms), from the cache.
+  const auto past = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns - 100 * kNsPerMs);
+  ASSERT_TRUE(past.has_value());
+  EXPECT_EQ(past->sequence, 1u);
+  EXPECT_EQ(past->depth.depth_mm, frames[1].depth.depth_mm);
+  EXPECT_EQ(sensor.frames_rendered(), 5u);
+  // Ten frames later frame 1 has left the cache (8 frames): asked for again (400 ms back, more
+  // than the 100 ms the driver promises, still answered) it is rendered once more, with the
+  // same pixels, since its noise stream is its own.
+  for (std::uint64_t k = 5; k < 15; ++k) {
+    rig.true_clock.now_ns = rig.host_clock.now_ns = sensor.FrameTrueTime(k) + kNsPerMs;
+    ASSERT_TRUE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns).has_value());
+  }
+  EXPECT_EQ(sensor.frames_rendered(), 15u);
+  const auto again = sensor.NewestFrameReceivedBy(sensor.FrameTrueTime(1) + kNsPerMs);
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->sequence, 1u);
+  EXPECT_EQ(sensor.frames_rendered(), 16u);
+  EXPECT_EQ(again->depth.depth_mm, frames[1].depth.depth_mm);
+  EXPECT_EQ(again->device_timestamp_ticks, frames[1].device_timestamp_ticks);
+  EXPECT_EQ(again->host_receive_time_ns, frames[1].host_receive_time_ns);
 }
 
 TEST(SimulatedSensorTest, RejectsBadConfig) {

@@ -33,8 +33,14 @@ TEST(WalkMotionTest, FindsOneGaitCycle) {
   EXPECT_LT(walk.cycle().match_error_deg, 3.0);
   // SOURCES.md: ~0.9 m/s for 07_04, here times the body scale (1.76 / 1.65).
   EXPECT_NEAR(walk.cycle().speed_m_per_s, 0.9 * 1.76 / 1.65, 0.1);
-  EXPECT_NEAR(walk.cycle().step_length_m,
-              0.5 * walk.cycle().speed_m_per_s * walk.cycle().duration_s, 1e-12);
+  // The step is half the root's travel in the clip over the cycle's frames (07_04's root
+  // channels start Xposition Yposition Zposition; y is up), body-scaled.
+  const auto& first = Clip().frames[static_cast<std::size_t>(walk.cycle().first_frame)];
+  const auto& last =
+      Clip().frames[static_cast<std::size_t>(walk.cycle().first_frame + walk.cycle().frame_count)];
+  const double stride_units = std::hypot(last[0] - first[0], last[2] - first[2]);
+  EXPECT_NEAR(walk.cycle().step_length_m, 0.5 * stride_units * Body().body_scale_m_per_unit(),
+              1e-12);
 }
 
 // Without repeat: the script exactly, turns between direction changes, then standing at the end.

@@ -1,0 +1,52 @@
+#include "core/config_check.h"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace trigait::core {
+
+std::string FormatNumber(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", value);
+  return text;
+}
+
+ConfigCheck& ConfigCheck::Range(const std::string& field, double value, double low,
+                                double high) {
+  if (!std::isfinite(value) || value < low || value > high) {
+    problems_.push_back({field, "must be between " + FormatNumber(low) + " and " +
+                                    FormatNumber(high) + ", got " + FormatNumber(value)});
+  }
+  return *this;
+}
+
+ConfigCheck& ConfigCheck::IntRange(const std::string& field, long long value, long long low,
+                                   long long high) {
+  if (value < low || value > high) {
+    problems_.push_back({field, "must be an integer between " + std::to_string(low) + " and " +
+                                    std::to_string(high) + ", got " + std::to_string(value)});
+  }
+  return *this;
+}
+
+ConfigCheck& ConfigCheck::Require(bool ok, const std::string& field,
+                                  const std::string& message) {
+  if (!ok) problems_.push_back({field, message});
+  return *this;
+}
+
+ConfigCheck& ConfigCheck::Nested(const std::string& prefix, const ConfigProblems& nested) {
+  for (const ConfigProblem& problem : nested) {
+    problems_.push_back({prefix + "." + problem.field, problem.message});
+  }
+  return *this;
+}
+
+void ThrowIfInvalid(const std::string& component, const ConfigProblems& problems) {
+  if (problems.empty()) return;
+  throw std::invalid_argument(component + ": '" + problems.front().field + "' " +
+                              problems.front().message);
+}
+
+}  // namespace trigait::core

@@ -1,0 +1,239 @@
+#include "harness/run_recorder.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+namespace trigait::harness {
+namespace {
+
+// Rows are gathered into a buffer of about this size per file, then written in one call, so
+// that a failed write says exactly which rows were lost (every row of that buffer).
+constexpr std::size_t kWriteBufferBytes = 1 << 16;
+
+const char* Header(RunFile file) {
+  switch (file) {
+    case RunFile::kTrajectories:
+      return "time_s,joint,method,x_mm,y_mm,z_mm,truth_x_mm,truth_y_mm,truth_z_mm\n";
+    case RunFile::kTiming:
+      // The columns first, in its order; the receive time (server clock) last.
+      return "sensor,sequence,interval_ms,error_ms,receive_time_s\n";
+    case RunFile::kSync:
+      return "true_time_s,sensor,sync_error_ms\n";
+  }
+  return "";
+}
+
+}  // namespace
+
+const char* RunFileName(RunFile file) {
+  switch (file) {
+    case RunFile::kTrajectories:
+      return "trajectories.csv";
+    case RunFile::kTiming:
+      return "timing.csv";
+    case RunFile::kSync:
+      return "sync.csv";
+  }
+  return "";
+}
+
+void TimingFigures::Add(double error_ms) {
+  if (!std::isfinite(error_ms)) return;
+  const double abs_error_ms = std::abs(error_ms);
+  ++frames;
+  if (abs_error_ms <= 1.0) ++within_1ms;
+  max_error_ms = std::max(max_error_ms, abs_error_ms);
+  sum_abs_error_ms += abs_error_ms;
+}
+
+double TimingFigures::within_1ms_pct() const {
+  return frames == 0 ? 0.0
+                     : 100.0 * static_cast<double>(within_1ms) / static_cast<double>(frames);
+}
+
+double TimingFigures::mean_abs_error_ms() const {
+  return frames == 0 ? 0.0 : sum_abs_error_ms / static_cast<double>(frames);
+}
+
+std::int64_t RunMetrics::lost_row_total() const {
+  std::int64_t total = 0;
+  for (const auto& [file, count] : lost_rows) total += count;
+  return total;
+}
+
+RunRecorder::RunRecorder(std::vector<std::string> sensor_names,
+                         const std::vector<core::JointId>& points, const std::string& out_dir)
+    : sensor_names_(std::move(sensor_names)) {
+  // The figures: every point and sensor listed from the start.
+  for (const core::JointId point : points) metrics_.fused[point] = 0;
+  metrics_.timing_per_sensor.resize(sensor_names_.size());
+  metrics_.sync_per_sensor.resize(sensor_names_.size());
+  for (const RunFile file : kAllRunFiles) {
+    metrics_.rows[file] = 0;
+    metrics_.lost_rows[file] = 0;
+  }
+  if (out_dir.empty()) return;
+
+  // The files, each written under a temporary name until Finish(); unbuffered by the C
+  // library, buffered here (WriteRow).
+  for (const RunFile file : kAllRunFiles) {
+    OpenFile& open = files_[file];
+    open.path = out_dir + "/" + RunFileName(file);
+    const std::string partial = open.path + ".partial";
+    open.stream = std::fopen(partial.c_str(), "wb");
+    if (open.stream == nullptr) {
+      open.failed = true;
+      metrics_.write_errors[file] = "cannot open " + partial + ": " + std::strerror(errno);
+      continue;
+    }
+    std::setvbuf(open.stream, nullptr, _IONBF, 0);
+    const char* header = Header(file);
+    if (std::fwrite(header, 1, std::strlen(header), open.stream) != std::strlen(header)) {
+      open.failed = true;
+      MarkLost(file, "cannot write " + partial + ": " + std::strerror(errno), 0);
+    }
+  }
+}
+
+RunRecorder::~RunRecorder() {
+  if (!finished_) Finish();
+}
+
+void RunRecorder::MarkLost(RunFile file, const std::string& reason, std::int64_t rows) {
+  metrics_.lost_rows[file] += rows;
+  if (!metrics_.write_errors.count(file)) metrics_.write_errors[file] = reason;
+}
+
+void RunRecorder::WriteRow(RunFile file, const char* row, std::size_t length) {
+  ++metrics_.rows[file];
+  const auto open = files_.find(file);
+  if (open == files_.end()) return;  // no files: figures only
+  if (open->second.failed) {
+    ++metrics_.lost_rows[file];
+    return;
+  }
+  OpenFile& target = open->second;
+  target.buffer.append(row, length);
+  ++target.buffered_rows;
+  if (target.buffer.size() >= kWriteBufferBytes) WriteBuffer(file, target);
+}
+
+void RunRecorder::WriteBuffer(RunFile file, OpenFile& open) {
+  // One write; if it fails every row in the buffer is lost.
+  if (!open.buffer.empty() &&
+      std::fwrite(open.buffer.data(), 1, open.buffer.size(), open.stream) != open.buffer.size()) {
+    open.failed = true;
+    MarkLost(file, "cannot write " + open.path + ".partial: " + std::strerror(errno),
+             open.buffered_rows);
+  }
+  open.buffer.clear();
+  open.buffered_rows = 0;
+}
+
+int RunRecorder::SensorIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < sensor_names_.size(); ++i) {
+    if (sensor_names_[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void RunRecorder::AddEstimate(const rig::FusedEstimate& estimate, const core::Vec3* truth_W_m) {
+  // The figures: fused counts and, with a truth, the error statistics.
+  // (A point some sensor reported is listed even when the trilateration never solved it.)
+  metrics_.fused[estimate.joint] += estimate.method == "trilateration" ? 1 : 0;
+  if (truth_W_m != nullptr) {
+    const Eigen::Vector3d p_est(estimate.p_W_m.x, estimate.p_W_m.y, estimate.p_W_m.z);
+    const Eigen::Vector3d p_true(truth_W_m->x, truth_W_m->y, truth_W_m->z);
+    MethodAccuracy& accuracy = metrics_.accuracy[estimate.method];
+    accuracy.all.Add(p_est, p_true);
+    accuracy.per_joint[estimate.joint].Add(p_est, p_true);
+  }
+  // The row: time on the server's clock, the estimate and its truth (empty when unknown).
+  char row[320];
+  int length = std::snprintf(row, sizeof row, "%.6f,%s,%s,%.3f,%.3f,%.3f",
+                             core::NsToSeconds(estimate.time_ns),
+                             std::string(core::JointName(estimate.joint)).c_str(),
+                             estimate.method.c_str(), estimate.p_W_m.x * 1000.0,
+                             estimate.p_W_m.y * 1000.0, estimate.p_W_m.z * 1000.0);
+  length = std::min(length, static_cast<int>(sizeof row) - 1);
+  if (truth_W_m != nullptr) {
+    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length),
+                            ",%.3f,%.3f,%.3f\n", truth_W_m->x * 1000.0, truth_W_m->y * 1000.0,
+                            truth_W_m->z * 1000.0);
+  } else {
+    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",,,\n");
+  }
+  WriteRow(RunFile::kTrajectories, row,
+           std::min(static_cast<std::size_t>(length), sizeof row - 1));
+}
+
+void RunRecorder::AddReception(const rig::ReceptionRecord& record) {
+  const int sensor = SensorIndex(record.sensor);
+  if (sensor < 0) {
+    ++metrics_.rows[RunFile::kTiming];
+    MarkLost(RunFile::kTiming, "a reception of the unknown sensor '" + record.sensor + "'", 1);
+    return;
+  }
+  // The timing figures of the receptions that have an interval.
+  if (record.has_interval) {
+    metrics_.timing.Add(record.error_ms);
+    metrics_.timing_per_sensor[static_cast<std::size_t>(sensor)].Add(record.error_ms);
+  }
+  // The row; a client's first datagram has no interval to measure.
+  char row[256];
+  int length = 0;
+  if (record.has_interval) {
+    length = std::snprintf(row, sizeof row, "%s,%llu,%.4f,%.4f,%.6f\n", record.sensor.c_str(),
+                           static_cast<unsigned long long>(record.sequence), record.interval_ms,
+                           record.error_ms, core::NsToSeconds(record.receive_time_ns));
+  } else {
+    length = std::snprintf(row, sizeof row, "%s,%llu,,,%.6f\n", record.sensor.c_str(),
+                           static_cast<unsigned long long>(record.sequence),
+                           core::NsToSeconds(record.receive_time_ns));
+  }
+  WriteRow(RunFile::kTiming, row, std::min(static_cast<std::size_t>(length), sizeof row - 1));
+}
+
+void RunRecorder::AddSyncSample(int sensor_index, double true_time_s, double error_ms) {
+  if (sensor_index < 0 || static_cast<std::size_t>(sensor_index) >= sensor_names_.size()) {
+    ++metrics_.rows[RunFile::kSync];
+    MarkLost(RunFile::kSync, "a sync sample of the unknown sensor " + std::to_string(sensor_index),
+             1);
+    return;
+  }
+  metrics_.sync.abs_error_ms.Add(std::abs(error_ms));
+  metrics_.sync_per_sensor[static_cast<std::size_t>(sensor_index)].abs_error_ms.Add(
+      std::abs(error_ms));
+  char row[160];
+  const int length =
+      std::snprintf(row, sizeof row, "%.6f,%s,%.6f\n", true_time_s,
+                    sensor_names_[static_cast<std::size_t>(sensor_index)].c_str(), error_ms);
+  WriteRow(RunFile::kSync, row, std::min(static_cast<std::size_t>(length), sizeof row - 1));
+}
+
+void RunRecorder::Finish() {
+  if (finished_) return;
+  finished_ = true;
+  for (auto& [file, open] : files_) {
+    if (open.stream == nullptr) continue;
+    const std::string partial = open.path + ".partial";
+    // What is still buffered, then close and give the file its name. If the file cannot be
+    // closed or renamed, none of its rows can be counted on.
+    if (!open.failed) WriteBuffer(file, open);
+    const bool closed = std::fclose(open.stream) == 0;
+    open.stream = nullptr;
+    const std::string close_error = closed ? "" : std::strerror(errno);
+    const bool renamed = std::rename(partial.c_str(), open.path.c_str()) == 0;
+    if (!closed || !renamed) {
+      open.failed = true;
+      const std::string reason = !closed ? "cannot close " + partial + ": " + close_error
+                                         : "cannot rename " + partial + " to " + open.path + ": " +
+                                               std::strerror(errno);
+      MarkLost(file, reason, metrics_.rows[file] - metrics_.lost_rows[file]);
+    }
+  }
+}
+
+}  // namespace trigait::harness

@@ -1,0 +1,396 @@
+// LoadScenario and ParseScenario: the strict reader of scenario files. The reader checks the
+// file's shape (keys, types, lists) and the values only the harness uses (the run's length,
+// mounting errors, checks); every value a component uses is validated by that component's own
+// Problems() (core/config_check.h), asked here with the file's line, so that `trigait check`
+// and `trigait run` accept exactly the same values.
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "harness/checks.h"
+#include "harness/results.h"
+#include "harness/scenario.h"
+#include "harness/scenario_override.h"
+#include "harness/yaml_map.h"
+#include "rig/geometry_check.h"
+
+namespace trigait::harness {
+namespace {
+
+// The simulated server's host name: no sensor may have it (simulation_run.cc).
+constexpr char kServerHostName[] = "server";
+
+// The longest run a scenario may ask for: a day (estimates are streamed to their files, so a
+// run's memory does not grow with its length).
+constexpr double kMaxDurationS = 86400.0;
+
+void ReadEndpoint(YamlMap& map, const std::string& key, core::Endpoint& out,
+                  bool allow_any_port = false) {
+  std::string text;
+  const YAML::Node value = map.node()[key];
+  map.Read(key, text);
+  if (!value) return;
+  const auto endpoint = core::Endpoint::Parse(text, allow_any_port);
+  if (!endpoint) map.Fail(map.KeyPath(key), value, "expected \"address:port\", got '" + text + "'");
+  out = *endpoint;
+}
+
+// A clock's keys (netsim::ClockConfig validates them).
+void ReadClock(YamlMap& map, netsim::ClockConfig& clock) {
+  map.Read("offset_ms", clock.offset_ms);
+  map.Read("drift_ppm", clock.drift_ppm);
+  map.Read("read_granularity_us", clock.read_granularity_us);
+  map.Read("wakeup_latency_us_mean", clock.wakeup_latency_us_mean);
+  map.Read("wakeup_latency_us_std", clock.wakeup_latency_us_std);
+  map.Read("timer_tick_us", clock.timer_tick_us);
+  map.Read("stall_pct", clock.stall_pct);
+  map.Read("stall_ms_mean", clock.stall_ms_mean);
+  map.Read("stall_ms_std", clock.stall_ms_std);
+  map.RejectUnknown();
+  map.Check(clock.Problems());
+}
+
+void ReadIntrinsics(YamlMap& map, core::CameraIntrinsics& k) {
+  map.Read("width_px", k.width_px);
+  map.Read("height_px", k.height_px);
+  map.Read("fx_px", k.fx_px);
+  map.Read("fy_px", k.fy_px);
+  map.Read("cx_px", k.cx_px);
+  map.Read("cy_px", k.cy_px);
+  map.RejectUnknown();
+}
+
+// How far a real sensor may be off its calibration: 1 m and 45 degrees per angle.
+void ReadMountingError(YamlMap& map, MountingError& error) {
+  map.ReadVec3("position_m", error.position_m);
+  const core::Vec3& p = error.position_m;
+  if (!(p.IsFinite() && std::abs(p.x) <= 1.0 && std::abs(p.y) <= 1.0 && std::abs(p.z) <= 1.0)) {
+    map.Fail(map.KeyPath("position_m"), map.node()["position_m"],
+             "each offset must be within 1 m");
+  }
+  map.ReadNumber("yaw_deg", error.yaw_deg, -45.0, 45.0);
+  map.ReadNumber("pitch_deg", error.pitch_deg, -45.0, 45.0);
+  map.ReadNumber("roll_deg", error.roll_deg, -45.0, 45.0);
+  map.RejectUnknown();
+}
+
+SensorSetup ReadSensor(YamlMap& map) {
+  SensorSetup sensor;
+  // The calibrated placement.
+  map.Read("name", sensor.placement.name);
+  if (sensor.placement.name.empty())
+    map.Fail(map.KeyPath("name"), map.node(), "every sensor needs a name");
+  if (sensor.placement.name == kServerHostName) {
+    map.Fail(map.KeyPath("name"), map.node()["name"],
+             "'server' is the name of the rig's server host; give the sensor another name");
+  }
+  if (!map.Has("position_m"))
+    map.Fail(map.KeyPath("position_m"), map.node(), "every sensor needs a position");
+  map.ReadVec3("position_m", sensor.placement.p_WC_m);
+  map.Read("yaw_deg", sensor.placement.yaw_deg);
+  map.Read("pitch_deg", sensor.placement.pitch_deg);
+  map.Read("roll_deg", sensor.placement.roll_deg);
+  if (auto k = map.Child("intrinsics")) ReadIntrinsics(*k, sensor.placement.intrinsics);
+  map.Check(sensor.placement.Problems());
+
+  // The real pose: the calibration plus the mounting error, itself a placement.
+  if (auto error = map.Child("mounting_error")) {
+    ReadMountingError(*error, sensor.mounting_error);
+    core::ConfigProblems problems = sensor.TruePlacement().Problems();
+    for (core::ConfigProblem& problem : problems) {
+      problem.message = "the real pose (calibration plus this error) is impossible: its " +
+                        problem.field + " " + problem.message;
+    }
+    error->Check(problems);
+  }
+
+  // The sensor PC's clock and the device's frame timing.
+  if (auto clock = map.Child("clock")) ReadClock(*clock, sensor.host_clock);
+  if (auto device = map.Child("device")) {
+    sim::SensorTimingConfig& timing = sensor.device;
+    device->Read("frame_period_ms", timing.frame_period_ms);
+    sensor.frame_phase_from_seed = !device->Has("frame_phase_ms");
+    device->Read("frame_phase_ms", timing.frame_phase_ms);
+    device->Read("drift_ppm", timing.device_drift_ppm);
+    device->Read("clock_offset_s", timing.device_clock_offset_s);
+    device->Read("transfer_latency_ms", timing.transfer_latency_ms);
+    device->RejectUnknown();
+    device->Check(timing.Problems(), {{"device_drift_ppm", "drift_ppm"},
+                                      {"device_clock_offset_s", "clock_offset_s"}});
+  }
+  ReadEndpoint(map, "address", sensor.address, /*allow_any_port=*/true);
+  map.RejectUnknown();
+  return sensor;
+}
+
+void ReadScene(YamlMap& map, sim::SceneConfig& scene) {
+  const int kind = map.ReadChoice("kind", {"walk", "static_board"});
+  if (kind == 1) scene.kind = sim::SceneConfig::Kind::kStaticBoard;
+  if (auto walk = map.Child("walk")) {
+    sim::WalkConfig& w = scene.walk;
+    walk->Read("clip", w.clip_path);
+    walk->Read("subject_height_m", w.subject_height_m);
+    walk->ReadVec3("line_start_m", w.line_start_m);
+    walk->ReadVec3("line_end_m", w.line_end_m);
+    const YAML::Node steps = walk->Take("script_steps");
+    if (steps) {
+      if (!steps.IsSequence() || steps.size() == 0) {
+        walk->Fail(walk->KeyPath("script_steps"), steps,
+                   "expected a list of step counts, e.g. [3, -4, 4]");
+      }
+      w.script_steps.clear();
+      for (const YAML::Node& step : steps) {
+        int count = 0;
+        try {
+          count = step.as<int>();
+        } catch (const YAML::Exception&) {
+          walk->Fail(walk->KeyPath("script_steps"), step,
+                     "expected an integer, got '" + step.Scalar() + "'");
+        }
+        w.script_steps.push_back(count);
+      }
+    }
+    walk->Read("repeat_script", w.repeat_script);
+    walk->Read("turn_duration_s", w.turn_duration_s);
+    walk->Read("start_offset_s", w.start_offset_s);
+    walk->Read("fit_script_to_line", w.fit_script_to_line);
+    walk->RejectUnknown();
+  }
+  if (auto board = map.Child("board")) {
+    sim::BoardConfig& b = scene.board;
+    board->ReadVec3("center_m", b.p_W_center_m);
+    board->Read("width_m", b.width_m);
+    board->Read("height_m", b.height_m);
+    board->Read("thickness_m", b.thickness_m);
+    board->Read("yaw_deg", b.yaw_deg);
+    board->RejectUnknown();
+  }
+  map.RejectUnknown();
+  map.Check(scene.Problems());
+}
+
+void ReadChecks(YamlMap& map, std::vector<Check>& checks) {
+  const YAML::Node list = map.Take("checks");
+  if (!list) return;
+  if (!list.IsSequence()) map.Fail("checks", list, "expected a list of checks");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    YamlMap item(list[i], "checks[" + std::to_string(i) + "]", map.file());
+    Check check;
+    check.line = item.Line(list[i]);
+    item.Read("name", check.name);
+    item.Read("metric", check.metric);
+    if (check.metric.empty())
+      item.Fail(item.KeyPath("metric"), list[i], "every check needs a metric");
+    if (check.name.empty()) check.name = check.metric;
+    if (!item.Has("min") && !item.Has("max")) {
+      item.Fail(item.KeyPath("min"), list[i], "a check needs a min, a max or both");
+    }
+    item.ReadNumber("min", check.min, -1e300, 1e300);
+    item.ReadNumber("max", check.max, -1e300, 1e300);
+    if (check.min > check.max) {
+      item.Fail(item.KeyPath("min"), list[i]["min"],
+                "min " + core::FormatNumber(check.min) + " is above max " +
+                    core::FormatNumber(check.max) + ": no value can pass");
+    }
+    item.RejectUnknown();
+    checks.push_back(check);
+  }
+}
+
+// The rig: its sensors and what they must share.
+void ReadRig(YamlMap& top, Scenario& scenario) {
+  const std::string& source_name = top.file();
+  auto rig_map = top.Child("rig");
+  if (!rig_map) throw ScenarioError(source_name, 0, "rig", "missing: a scenario needs a rig");
+  const int side = rig_map->ReadChoice("point_side", {"below", "above"});
+  if (side == 1) scenario.point_side = rig::PointSide::kAbovePlane;
+  const YAML::Node sensor_list = rig_map->Take("sensors");
+  if (!sensor_list || !sensor_list.IsSequence()) {
+    rig_map->Fail("rig.sensors", sensor_list ? sensor_list : rig_map->node(),
+                  "expected a list of sensors");
+  }
+  for (std::size_t i = 0; i < sensor_list.size(); ++i) {
+    YamlMap sensor(sensor_list[i], "rig.sensors[" + std::to_string(i) + "]", source_name);
+    scenario.sensors.push_back(ReadSensor(sensor));
+  }
+  rig_map->RejectUnknown();
+  // One renderer serves every simulated sensor: their images must be the same size.
+  for (std::size_t i = 1; i < scenario.sensors.size(); ++i) {
+    const core::CameraIntrinsics& a = scenario.sensors[0].placement.intrinsics;
+    const core::CameraIntrinsics& b = scenario.sensors[i].placement.intrinsics;
+    if (a.width_px != b.width_px || a.height_px != b.height_px) {
+      throw ScenarioError(source_name, rig_map->Line(sensor_list[i]),
+                          "rig.sensors[" + std::to_string(i) + "].intrinsics",
+                          "every sensor's image must have the size of the first one's (" +
+                              std::to_string(a.width_px) + "x" + std::to_string(a.height_px) + ")");
+    }
+  }
+  if (const std::string problem = rig::CheckGeometry(scenario.Geometry()); !problem.empty()) {
+    throw ScenarioError(source_name, rig_map->Line(sensor_list), "rig.sensors",
+                        "impossible rig geometry: " + problem);
+  }
+}
+
+// The production rig's parameters: schedule, sync, measurement (the rig's own validation).
+void ReadRigParameters(YamlMap& top, Scenario& scenario) {
+  if (auto schedule = top.Child("schedule")) {
+    schedule->Read("slot_ms", scenario.schedule.slot_ms);
+    schedule->Read("fusion_slots", scenario.schedule.fusion_slots);
+    schedule->RejectUnknown();
+    schedule->Check(scenario.schedule.Problems());
+  }
+  if (auto sync = top.Child("sync")) {
+    sync->Read("burst_count", scenario.sync.burst_count);
+    sync->Read("burst_interval_ms", scenario.sync.burst_interval_ms);
+    sync->Read("poll_interval_s", scenario.sync.poll_interval_s);
+    sync->Read("window_size", scenario.sync.window_size);
+    sync->RejectUnknown();
+    sync->Check(scenario.sync.Problems());
+  }
+  if (auto measurement = top.Child("measurement")) {
+    measurement->Read("patch_px", scenario.measurement.patch_px);
+    const int source = measurement->ReadChoice("depth_source", {"depth_patch", "tracker_joint"});
+    if (source == 1) {
+      scenario.measurement.depth_source = rig::MeasurementConfig::DepthSource::kTrackerJoint;
+    }
+    measurement->RejectUnknown();
+    measurement->Check(scenario.measurement.Problems());
+  }
+}
+
+// The sensor models of the simulated Kinects.
+void ReadSensorModel(YamlMap& top, Scenario& scenario) {
+  auto model = top.Child("sensor_model");
+  if (!model) return;
+  model->Read("depth_noise", scenario.depth_noise.enabled);
+  const int tracker = model->ReadChoice("tracker", {"occlusion", "ideal"});
+  if (tracker == 1) scenario.tracker.mode = sim::TrackerConfig::Mode::kIdeal;
+  model->Read("occlusion_margin_m", scenario.tracker.occlusion_margin_m);
+  model->RejectUnknown();
+  model->Check(scenario.depth_noise.Problems());
+  model->Check(scenario.tracker.Problems());
+}
+
+// Every metric a check or reference names must be one a run of this scenario can have.
+void CheckMetrics(const Scenario& scenario) {
+  const nlohmann::json schema = ResultsSchema(scenario);
+  for (std::size_t i = 0; i < scenario.checks.size(); ++i) {
+    const Check& check = scenario.checks[i];
+    const std::string problem = UnknownMetricProblem(schema, check.metric);
+    if (!problem.empty()) {
+      throw ScenarioError(scenario.source_path, check.line,
+                          "checks[" + std::to_string(i) + "].metric", problem);
+    }
+  }
+  for (const ReferenceFigure& reference : scenario.reference) {
+    const std::string problem = UnknownMetricProblem(schema, reference.metric);
+    if (!problem.empty()) {
+      throw ScenarioError(scenario.source_path, reference.line, "reference." + reference.metric,
+                          problem);
+    }
+  }
+}
+
+// Reads a parsed scenario tree (the file with its overrides applied) strictly.
+Scenario ReadScenarioTree(const YAML::Node& root, const std::string& source_name) {
+  Scenario scenario;
+  scenario.source_path = source_name;
+  YamlMap top(root, "", source_name);
+
+  // Identity and run length.
+  top.Read("name", scenario.name);
+  top.Read("description", scenario.description);
+  top.Read("seed", scenario.seed);
+  top.ReadNumber("duration_s", scenario.duration_s, 0.1, kMaxDurationS);
+
+  ReadRig(top, scenario);
+
+  // The server and the network.
+  if (auto server = top.Child("server")) {
+    ReadEndpoint(*server, "address", scenario.server_address);
+    if (auto clock = server->Child("clock")) ReadClock(*clock, scenario.server_clock);
+    server->RejectUnknown();
+  }
+  if (auto network = top.Child("network")) {
+    if (auto link = network->Child("link")) {
+      link->Read("delay_ms_mean", scenario.link.delay_ms_mean);
+      link->Read("delay_ms_jitter", scenario.link.delay_ms_jitter);
+      link->Read("loss_pct", scenario.link.loss_pct);
+      link->RejectUnknown();
+      link->Check(scenario.link.Problems());
+    }
+    network->RejectUnknown();
+  }
+
+  ReadRigParameters(top, scenario);
+
+  // The simulated world.
+  if (auto scene = top.Child("scene")) {
+    scenario.scene_line = scene->Line(scene->node());
+    ReadScene(*scene, scenario.scene);
+  }
+  ReadSensorModel(top, scenario);
+
+  // Checks and reference figures.
+  ReadChecks(top, scenario.checks);
+  if (auto reference = top.Child("reference")) {
+    for (const auto& entry : reference->node()) {
+      const std::string metric = entry.first.Scalar();
+      double value = 0.0;
+      reference->ReadNumber(metric, value, -1e12, 1e12);
+      scenario.reference.push_back({metric, value, reference->Line(entry.first)});
+    }
+    reference->RejectUnknown();
+  }
+  top.RejectUnknown();
+
+  // What the run builds from the sections, as its components validate it: each client's and
+  // the server's whole configuration (the sections' own checks above come first, with their
+  // lines; this catches what only the combination can get wrong).
+  for (std::size_t i = 0; i < scenario.sensors.size(); ++i) {
+    top.Check(scenario.ClientConfig(static_cast<int>(i), scenario.server_address).Problems());
+  }
+  CheckMetrics(scenario);
+  return scenario;
+}
+
+}  // namespace
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name,
+                       const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(source_name, e.mark.line + 1, "", "not valid YAML: " + e.msg);
+  }
+  if (!root || root.IsNull()) throw ScenarioError(source_name, 0, "", "the file is empty");
+  for (const std::string& assignment : overrides) ApplyOverride(root, assignment, source_name);
+  try {
+    return ReadScenarioTree(root, source_name);
+  } catch (const ScenarioError& e) {
+    // A value given with --set has no line in the file: say where it came from.
+    const auto from_override = [&](const std::string& assignment) {
+      const std::string path = assignment.substr(0, assignment.find('='));
+      return e.key() == path || e.key().rfind(path + ".", 0) == 0 ||
+             e.key().rfind(path + "[", 0) == 0;
+    };
+    if (e.line() == 0 && std::any_of(overrides.begin(), overrides.end(), from_override)) {
+      throw ScenarioError(e.file(), 0, e.key(), e.message() + " (given with --set)");
+    }
+    throw;
+  }
+}
+
+Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream file(path);
+  if (!file) throw ScenarioError(path, 0, "", "cannot open the scenario file");
+  std::stringstream text;
+  text << file.rdbuf();
+  return ParseScenario(text.str(), path, overrides);
+}
+
+}  // namespace trigait::harness

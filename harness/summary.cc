@@ -1,0 +1,182 @@
+#include "harness/summary.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace trigait::harness {
+namespace {
+
+using nlohmann::json;
+
+// Rounds for printing.
+double Round(double value, int decimals) {
+  if (!std::isfinite(value)) return 0.0;
+  const double scale = std::pow(10.0, decimals);
+  return std::round(value * scale) / scale;
+}
+
+std::string Format(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+}  // namespace
+
+std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& checks) {
+  std::ostringstream out;
+  char line[512];
+  out << "scenario " << results.value("scenario", "") << "  seed " << results.value("seed", 0)
+      << "  simulated " << results.value("simulated_s", 0.0) << " s  wall "
+      << results.value("wall_s", 0.0) << " s  real-time factor "
+      << results.value("realtime_factor", 0.0) << "x\n";
+  if (results.value("interrupted", false)) {
+    out << "INTERRUPTED: every figure below covers only the simulated part\n";
+  }
+  out << "\n";
+
+  // Accuracy: a row per method, a column per joint (RMSE in mm, and the count).
+  const std::vector<std::string> joints = {"hip_left",   "hip_right",   "knee_left", "knee_right",
+                                           "ankle_left", "ankle_right", "target"};
+  if (results.contains("accuracy")) {
+    std::vector<std::string> present;
+    for (const std::string& joint : joints) {
+      for (const auto& [method, entry] : results["accuracy"].items()) {
+        if (entry["per_joint"].contains(joint)) {
+          present.push_back(joint);
+          break;
+        }
+      }
+    }
+    out << "RMSE (mm) vs ground truth\n";
+    std::snprintf(line, sizeof line, "  %-15s", "method");
+    out << line;
+    for (const std::string& joint : present) {
+      std::snprintf(line, sizeof line, " %11s", joint.c_str());
+      out << line;
+    }
+    out << "         all       n\n";
+    for (const auto& [method, entry] : results["accuracy"].items()) {
+      std::snprintf(line, sizeof line, "  %-15s", method.c_str());
+      out << line;
+      for (const std::string& joint : present) {
+        if (entry["per_joint"].contains(joint)) {
+          std::snprintf(line, sizeof line, " %11.2f",
+                        entry["per_joint"][joint]["rmse_mm"].get<double>());
+        } else {
+          std::snprintf(line, sizeof line, " %11s", "-");
+        }
+        out << line;
+      }
+      std::snprintf(line, sizeof line, " %11.2f %7lld\n", entry["rmse_mm"].get<double>(),
+                    static_cast<long long>(entry["n"].get<std::int64_t>()));
+      out << line;
+    }
+    out << "\n";
+  }
+  out << "fused positions:";
+  for (const auto& [joint, count] : results["fused"].items()) out << " " << joint << " " << count;
+  out << "\n";
+
+  // Timing, next to the paper's figures.
+  const json& timing = results["timing"];
+  std::snprintf(
+      line, sizeof line,
+      "timing: %lld frames, %.2f %% within 1 ms of the %.0f ms design, max error %.3f ms\n",
+      static_cast<long long>(timing["frames"].get<std::int64_t>()),
+      timing["within_1ms_pct"].get<double>(), timing["designed_interval_ms"].get<double>(),
+      timing["max_error_ms"].get<double>());
+  out << line;
+  for (const auto& [sensor, figures] : timing["per_sensor"].items()) {
+    std::snprintf(line, sizeof line, "  %-6s %6lld frames  %7.2f %% within 1 ms  max %.3f ms\n",
+                  sensor.c_str(), static_cast<long long>(figures["frames"].get<std::int64_t>()),
+                  figures["within_1ms_pct"].get<double>(), figures["max_error_ms"].get<double>());
+    out << line;
+  }
+  // The sync error needs the clients' synchronized clocks next to the server's: a simulation
+  // has both, a live server only its own.
+  if (timing["sync_error_ms"].value("samples", 1) == 0) {
+    out << "sync error: not measured (no samples; a live server cannot read the clients' "
+           "clocks)\n";
+  } else {
+    std::snprintf(
+        line, sizeof line, "sync error |synced - server| ms: p50 %.4f  p99 %.4f  max %.4f\n",
+        timing["sync_error_ms"]["p50"].get<double>(), timing["sync_error_ms"]["p99"].get<double>(),
+        timing["sync_error_ms"]["max"].get<double>());
+    out << line;
+  }
+  // What the server refused, by reason (only the reasons that occurred).
+  out << "rejected datagrams: " << results.value("rejected_datagrams", 0);
+  if (results.contains("server")) {
+    for (const auto& [name, count] : results["server"].items()) {
+      if (name.rfind("rejected_", 0) == 0 && count.get<std::int64_t>() > 0) {
+        out << " " << name.substr(9) << " " << count.get<std::int64_t>();
+      }
+    }
+  }
+  out << "\n";
+  // Why the trilateration made no position (the paper's method has no answer near the plane).
+  if (results.contains("fusion_failures") && results["fusion_failures"].contains("trilateration")) {
+    out << "trilateration without an answer:";
+    for (const auto& [joint, reasons] : results["fusion_failures"]["trilateration"].items()) {
+      out << " " << joint << " (";
+      bool first = true;
+      for (const auto& [reason, count] : reasons.items()) {
+        out << (first ? "" : ", ") << reason << " " << count.get<std::int64_t>();
+        first = false;
+      }
+      out << ")";
+    }
+    out << "\n";
+  }
+
+  // Rows that could not be written (they are in no file): the run fails.
+  if (results.value("lost_rows", 0) > 0) {
+    out << "LOST ROWS: " << results.value("lost_rows", 0) << " rows are missing from the files:";
+    for (const auto& [file, figures] : results["files"].items()) {
+      if (figures.value("lost", 0) > 0) {
+        out << " " << file << " " << figures.value("lost", 0) << " ("
+            << figures.value("error", std::string()) << ")";
+      }
+    }
+    out << "\n";
+  }
+
+  // The reference figures (the paper's), next to what this run measured.
+  if (results.contains("reference")) {
+    out << "\ncompared with the reference (the paper):\n";
+    std::snprintf(line, sizeof line, "  %-54s %10s %10s\n", "metric", "measured", "reference");
+    out << line;
+    for (const auto& entry : results["reference"]) {
+      const std::string measured =
+          entry["measured"].is_null() ? "-" : Format(Round(entry["measured"].get<double>(), 3));
+      std::snprintf(line, sizeof line, "  %-54s %10s %10s\n",
+                    entry["metric"].get<std::string>().c_str(), measured.c_str(),
+                    Format(entry["reference"].get<double>()).c_str());
+      out << line;
+    }
+  }
+
+  // Checks.
+  if (!checks.empty()) out << "\nchecks:\n";
+  for (const CheckOutcome& outcome : checks) {
+    if (!outcome.found) {
+      std::snprintf(line, sizeof line,
+                    "  FAIL  %-32s     no value  (this run did not measure %s)\n",
+                    outcome.check.name.c_str(), outcome.check.metric.c_str());
+    } else {
+      std::string bounds;
+      if (outcome.check.min > -1e300) bounds += ">= " + Format(outcome.check.min);
+      if (outcome.check.max < 1e300)
+        bounds += std::string(bounds.empty() ? "" : ", ") + "<= " + Format(outcome.check.max);
+      std::snprintf(line, sizeof line, "  %-5s %-32s %12.4f  (%s)\n",
+                    outcome.pass ? "pass" : "FAIL", outcome.check.name.c_str(), outcome.value,
+                    bounds.c_str());
+    }
+    out << line;
+  }
+  return out.str();
+}
+
+}  // namespace trigait::harness
