@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <stdexcept>
 
 #include "core/random.h"
 #include "netsim/network.h"
@@ -55,18 +56,25 @@ std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario) {
 }
 
 RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
+  // The simulated world and one renderer shared by every sensor.
+  const std::unique_ptr<sim::World> world = BuildWorld(scenario);
+  sim::DepthRenderer renderer(*world, scenario.sensors[0].placement.intrinsics.width_px,
+                              scenario.sensors[0].placement.intrinsics.height_px);
+  return RunSimulationIn(scenario, *world, renderer, control);
+}
+
+RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world,
+                          sim::DepthRenderer& renderer, const RunControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
   RunOutput output = StartOutput(scenario);
   const int sensor_count = static_cast<int>(scenario.sensors.size());
-
-  // The simulated world and one renderer shared by every sensor.
-  std::unique_ptr<sim::World> world_storage = BuildWorld(scenario);
-  sim::World& world = *world_storage;
+  if (renderer.width_px() != scenario.sensors[0].placement.intrinsics.width_px ||
+      renderer.height_px() != scenario.sensors[0].placement.intrinsics.height_px) {
+    throw std::invalid_argument("the renderer's image size is not the sensors'");
+  }
   output.tracked_joints = world.tracked_points();
   // The geometry preview first: it poses the world at its own times (SetTime is absolute).
   output.geometry_preview = PreviewGeometry(scenario, world);
-  sim::DepthRenderer renderer(world, scenario.sensors[0].placement.intrinsics.width_px,
-                              scenario.sensors[0].placement.intrinsics.height_px);
 
   // The network: one host for the server, one per sensor PC.
   netsim::Simulator simulator;

@@ -17,6 +17,8 @@
 #include "harness/scenario.h"
 #include "rig/client.h"
 #include "rig/server.h"
+#include "sim/depth_renderer.h"
+#include "sim/world.h"
 
 namespace trigait::harness {
 
@@ -92,5 +94,13 @@ struct RunControl {
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a
 /// message naming the problem) when the world cannot be built, e.g. a missing motion clip.
 RunOutput RunSimulation(const Scenario& scenario, const RunControl& control = {});
+
+/// The same run in a world already built from the scenario's scene (BuildWorld), rendered by
+/// `renderer` (made for that world, of the sensors' image size: std::invalid_argument
+/// otherwise), so that many runs of one scene (a sweep, a test) build it once. The run poses
+/// the world at its own times (World::SetTime is absolute): the results do not depend on what
+/// the world or the renderer did before.
+RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world,
+                          sim::DepthRenderer& renderer, const RunControl& control = {});
 
 }  // namespace trigait::harness

@@ -101,7 +101,9 @@ reference:
 
 # The first check is the paper's session size. The accuracy bounds are regression guards: the
 # values measured when they were set (seed 1) plus about a seventh (single sensors 130-135 mm;
-# trilateration 306 mm: hips 430-436, knees 254-258, ankles 158-171).
+# trilateration 306 mm: hips 430-436, knees 254-258, ankles 158-171). The timing guards
+# likewise: 97.2 % within 1 ms (the paper: 98.37 %), the largest error per sensor 11.7 / 2.4 /
+# 2.9 ms (the paper: 8 / 1 / 4), the sync error p50 0.024, p99 0.148, max 0.232 ms.
 checks:
   - {name: fused positions per joint, metric: fused.min, min: 1000}
   - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 155}
@@ -111,5 +113,10 @@ checks:
   - {name: trilateration knees, metric: accuracy.trilateration.per_joint.knee_left.rmse_mm, max: 295}
   - {name: trilateration ankles, metric: accuracy.trilateration.per_joint.ankle_right.rmse_mm, max: 195}
   - {name: frames within 1 ms of the schedule, metric: timing.within_1ms_pct, min: 95.0}
+  - {name: k1 largest timing error, metric: timing.per_sensor.k1.max_error_ms, max: 15}
+  - {name: k2 largest timing error, metric: timing.per_sensor.k2.max_error_ms, max: 4}
+  - {name: k3 largest timing error, metric: timing.per_sensor.k3.max_error_ms, max: 4}
+  - {name: sync error p50, metric: timing.sync_error_ms.p50, max: 0.05}
   - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.5}
+  - {name: sync error max, metric: timing.sync_error_ms.max, max: 0.5}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}

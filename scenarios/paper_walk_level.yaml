@@ -97,10 +97,17 @@ reference:
   accuracy.trilateration.per_joint.ankle_left.std_mm.1: 22.7
   accuracy.trilateration.per_joint.ankle_left.std_mm.2: 42.4
 
-# Regression guards: the values measured when they were set (seed 1) plus about a quarter
-# (single sensors 118-123 mm; trilateration 246 mm, knees and ankles only). The hips: 0 fused.
+# What the README says of this rig, then regression guards: the values measured when they were
+# set (seed 1) plus about a quarter (single sensors 118-123 mm; trilateration 246 mm, knees and
+# ankles only; knees and ankles fused 872-944 times of 1031 cycles).
 checks:
-  - {name: knees and ankles fused, metric: fused.knee_left, min: 800}
+  - {name: hips never fused (left), metric: fused.hip_left, max: 0}
+  - {name: hips never fused (right), metric: fused.hip_right, max: 0}
+  - {name: the spheres never meet at the hip, metric: fusion_failures.trilateration.hip_left.negative_radicand, min: 1000}
+  - {name: knee_left fused, metric: fused.knee_left, min: 800}
+  - {name: knee_right fused, metric: fused.knee_right, min: 800}
+  - {name: ankle_left fused, metric: fused.ankle_left, min: 800}
+  - {name: ankle_right fused, metric: fused.ankle_right, min: 800}
   - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 155}
   - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 150}
   - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 150}

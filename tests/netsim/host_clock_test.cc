@@ -118,5 +118,19 @@ TEST(HostClockTest, StepRounding) {
   EXPECT_EQ(CeilToStep(10, 5), 10);
 }
 
+// The clock's configuration problems, named as the scenario file names them.
+TEST(HostClockTest, ConfigProblemsNameTheField) {
+  ClockConfig config;
+  EXPECT_TRUE(config.Problems().empty());
+  config.drift_ppm = 1e5;  // the bound
+  EXPECT_TRUE(config.Problems().empty());
+  config.wakeup_latency_us_std = 10.0;  // a spread without a mean
+  config.stall_pct = 101.0;
+  ASSERT_EQ(config.Problems().size(), 2u);
+  EXPECT_EQ(config.Problems()[0].field, "stall_pct");
+  EXPECT_EQ(config.Problems()[1].field, "wakeup_latency_us_std");
+  EXPECT_EQ(config.Problems()[1].message, "a spread (> 0) needs wakeup_latency_us_mean > 0");
+}
+
 }  // namespace
 }  // namespace trigait::netsim

@@ -414,5 +414,21 @@ TEST(NetworkTest, AddingAHostDoesNotShiftAnotherLinksNumbers) {
   EXPECT_EQ(alone, delays(true));
 }
 
+// The link's configuration problems, named as the scenario file names them.
+TEST(NetworkTest, LinkConfigProblemsNameTheField) {
+  LinkConfig link;
+  EXPECT_TRUE(link.Problems().empty());
+  link.delay_ms_mean = 0.0;  // with the default jitter of 0.05 ms
+  ASSERT_EQ(link.Problems().size(), 1u);
+  EXPECT_EQ(link.Problems()[0].field, "delay_ms_jitter");
+  link.delay_ms_jitter = 0.0;
+  link.loss_pct = 100.0;  // the bound
+  EXPECT_TRUE(link.Problems().empty());
+  link.queue_limit = 0;
+  ASSERT_EQ(link.Problems().size(), 1u);
+  EXPECT_EQ(link.Problems()[0].field, "queue_limit");
+  EXPECT_THROW(link.Validate(), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace trigait::netsim

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -22,44 +23,74 @@ nlohmann::json WithoutWallClock(nlohmann::json results) {
   return results;
 }
 
-TEST(ScenarioTest, IdealRecoversTheTrueJointCentres) {
-  const std::string out = OutDir("ideal");
-  const CommandResult run = RunTrigait("run " + Scenario("ideal.yaml") + " --out " + out);
-  ASSERT_EQ(run.exit_status, 0) << run.output;
-  const nlohmann::json results = ReadJson(out + "/results.json");
-  // The bound: trilateration RMSE < 0.01 mm with every error source off.
-  const double rmse_mm = results["accuracy"]["trilateration"]["rmse_mm"].get<double>();
-  EXPECT_LT(rmse_mm, 0.01) << run.output;
-  for (const char* joint :
-       {"hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"}) {
-    EXPECT_GE(results["fused"][joint].get<int>(), 150) << joint;
-  }
-  EXPECT_EQ(results["rejected_datagrams"].get<int>(), 0);
-  EXPECT_TRUE(std::filesystem::exists(out + "/trajectories.csv"));
-  EXPECT_TRUE(std::filesystem::exists(out + "/timing.csv"));
+// Every line of a file.
+std::int64_t LineCount(const std::string& path) {
+  std::ifstream file(path);
+  std::int64_t lines = 0;
+  std::string line;
+  while (std::getline(file, line)) ++lines;
+  return lines;
 }
 
-TEST(ScenarioTest, ShortPaperWalkRunsAndReports) {
-  const std::string out = OutDir("paper_walk_10s");
-  const CommandResult run =
-      RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 10 --out " + out);
-  // 10 s cannot reach the 1000 fused positions of the full scenario: that check fails (1) and
-  // is named; everything else is produced.
-  ASSERT_EQ(run.exit_status, 1) << run.output;
-  EXPECT_NE(run.output.find("fused positions per joint"), std::string::npos) << run.output;
+// The shipped scenarios are regression tests: each runs for its full duration and must pass
+// every check in its file. A failure names each failing check with its value and bounds.
+class ShippedScenarioTest : public testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
+  const std::string name = GetParam();
+  const std::string out = OutDir("shipped_" + name);
+  const CommandResult run = RunTrigait("run " + Scenario(name + ".yaml") + " --out " + out);
   const nlohmann::json results = ReadJson(out + "/results.json");
-  EXPECT_DOUBLE_EQ(results["simulated_s"].get<double>(), 10.0);
-  for (const char* method : {"trilateration", "single_k1", "single_k2", "single_k3"}) {
-    ASSERT_TRUE(results["accuracy"].contains(method)) << method;
-    EXPECT_GT(results["accuracy"][method]["n"].get<int>(), 100) << method;
+  ASSERT_TRUE(results.contains("checks")) << run.output;
+  // Every check of the file was evaluated (`trigait check` counts them) and passed.
+  const CommandResult check = RunTrigait("check " + Scenario(name + ".yaml"));
+  EXPECT_NE(check.output.find(std::to_string(results["checks"].size()) + " checks)"),
+            std::string::npos)
+      << check.output;
+  EXPECT_GE(results["checks"].size(), 3u);
+  for (const nlohmann::json& outcome : results["checks"]) {
+    if (outcome["pass"].get<bool>()) continue;
+    ADD_FAILURE() << name << ": check '" << outcome["name"].get<std::string>() << "' failed: "
+                  << outcome["metric"].get<std::string>() << " = " << outcome["value"].dump()
+                  << ", min " << outcome.value("min", -1e300) << ", max "
+                  << outcome.value("max", 1e300);
   }
-  EXPECT_GT(results["timing"]["frames"].get<int>(), 400);
-  // The tilted rig fuses every joint in nearly every cycle (measured: 163-164 of 164 in 10 s).
-  for (const char* joint :
-       {"hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"}) {
-    EXPECT_GE(results["fused"][joint].get<int>(), 155) << joint;
+  EXPECT_EQ(run.exit_status, 0) << run.output;
+  // The whole run, nothing lost: every row the results count is in its file.
+  EXPECT_FALSE(results["interrupted"].get<bool>());
+  EXPECT_EQ(results["lost_rows"].get<int>(), 0);
+  for (const char* file : {"trajectories", "timing", "sync"}) {
+    EXPECT_EQ(LineCount(out + "/" + file + ".csv"),
+              results["files"][file]["rows"].get<std::int64_t>() + 1)
+        << file;
   }
-  EXPECT_GT(results["realtime_factor"].get<double>(), 0.0);
+  EXPECT_EQ(results["files"]["trajectories"]["rows"].get<std::int64_t>(),
+            results["server"]["estimates"].get<std::int64_t>());
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest,
+                         testing::Values("paper_walk", "paper_walk_level", "paper_static",
+                                         "ideal"),
+                         [](const testing::TestParamInfo<const char*>& param_info) {
+                           return std::string(param_info.param);
+                         });
+
+// A run whose checks partly fail exits 1 and names exactly the failing ones. (Ideal for 5 s
+// cannot reach its 150 fused positions per joint; its accuracy and sync checks still pass.)
+TEST(ScenarioTest, AFailingRunNamesExactlyItsFailingChecks) {
+  const std::string out = OutDir("failing_checks");
+  const CommandResult run =
+      RunTrigait("run " + Scenario("ideal.yaml") + " --duration 5 --out " + out);
+  EXPECT_EQ(run.exit_status, 1) << run.output;
+  EXPECT_NE(run.output.find("check failed: fused positions per joint = "), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("  FAIL  fused positions per joint"), std::string::npos)
+      << run.output;
+  EXPECT_EQ(run.output.find("check failed: trilateration recovers"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("  pass  trilateration recovers the joint centres"),
+            std::string::npos)
+      << run.output;
 }
 
 TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
@@ -73,19 +104,10 @@ TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
   const nlohmann::json a = WithoutWallClock(ReadJson(out_a + "/results.json"));
   const nlohmann::json b = WithoutWallClock(ReadJson(out_b + "/results.json"));
   const nlohmann::json c = WithoutWallClock(ReadJson(out_c + "/results.json"));
-  ASSERT_FALSE(a.empty());
+  ASSERT_TRUE(a.contains("accuracy"));
   EXPECT_EQ(a.dump(), b.dump()) << "seed 7 twice gave different results";
-  EXPECT_NE(a.dump(), c.dump()) << "seeds 7 and 8 gave identical results";
+  EXPECT_NE(a["accuracy"].dump(), c["accuracy"].dump()) << "seeds 7 and 8 gave equal accuracy";
   EXPECT_NE(a["trace_hash"], c["trace_hash"]);
-}
-
-TEST(ScenarioTest, PaperStaticBoardIsFused) {
-  const std::string out = OutDir("paper_static");
-  const CommandResult run = RunTrigait("run " + Scenario("paper_static.yaml") + " --out " + out);
-  ASSERT_EQ(run.exit_status, 0) << run.output;
-  const nlohmann::json results = ReadJson(out + "/results.json");
-  EXPECT_GT(results["fused"]["target"].get<int>(), 150);
-  ASSERT_TRUE(results["accuracy"].contains("trilateration"));
 }
 
 struct BadScenario {
@@ -143,20 +165,78 @@ TEST(ScenarioTest, AnUnmeasuredMetricFailsItsCheck) {
 }
 
 // Ctrl-C (SIGINT) during a run: it stops, writes what it simulated (marked interrupted) and
-// exits 130. (`timeout` sends SIGINT twice at once, to the command and to its process group:
-// the same request, which must not kill the run.)
+// exits 130. The signal is sent once the run has started (its trajectories.csv.partial exists),
+// twice at once, as `timeout` does (to the command and to its process group): the same
+// request, which must not kill the run.
 TEST(ScenarioTest, AnInterruptedRunKeepsWhatItSimulated) {
   const std::string out = OutDir("interrupted");
-  const CommandResult run =
-      trigait_test::RunShell("timeout --preserve-status -s INT 3 " + std::string(TRIGAIT_BINARY) +
-                             " run " + Scenario("paper_walk.yaml") + " --out " + out);
+  std::filesystem::create_directories(out);
+  const CommandResult run = trigait_test::RunShell(
+      "(" + std::string(TRIGAIT_BINARY) + " run " + Scenario("paper_walk.yaml") + " --out " + out +
+      " & pid=$!; for i in $(seq 1200); do [ -e " + out +
+      "/trajectories.csv.partial ] && break; sleep 0.05; done; kill -INT $pid; kill -INT $pid; "
+      "wait $pid)");
   EXPECT_EQ(run.exit_status, 130) << run.output;
   EXPECT_NE(run.output.find("interrupted: the results cover"), std::string::npos) << run.output;
   const nlohmann::json results = ReadJson(out + "/results.json");
   ASSERT_TRUE(results.contains("interrupted")) << run.output;
   EXPECT_TRUE(results["interrupted"].get<bool>());
   EXPECT_LT(results["simulated_s"].get<double>(), 62.0);
+  // What it simulated is in the files, renamed to their names.
   EXPECT_TRUE(std::filesystem::exists(out + "/trajectories.csv"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/trajectories.csv.partial"));
+  EXPECT_EQ(LineCount(out + "/trajectories.csv"),
+            results["files"]["trajectories"]["rows"].get<std::int64_t>() + 1);
+}
+
+// A row that cannot be written (here the disk is "full": trajectories.csv.partial is
+// /dev/full) is counted in results.json and fails the run, naming the file and the reason.
+TEST(ScenarioTest, RowsThatCannotBeWrittenFailTheRun) {
+  const std::string out = OutDir("disk_full");
+  std::filesystem::create_directories(out);
+  std::filesystem::create_symlink("/dev/full", out + "/trajectories.csv.partial");
+  const CommandResult run =
+      RunTrigait("run " + Scenario("ideal.yaml") + " --duration 2 --out " + out);
+  EXPECT_EQ(run.exit_status, 1) << run.output;
+  EXPECT_NE(run.output.find("rows could not be written"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("LOST ROWS:"), std::string::npos) << run.output;
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  EXPECT_GT(results["lost_rows"].get<int>(), 0);
+  EXPECT_EQ(results["files"]["trajectories"]["lost"], results["files"]["trajectories"]["rows"]);
+  EXPECT_NE(results["files"]["trajectories"]["error"].get<std::string>().find(
+                "No space left on device"),
+            std::string::npos);
+  EXPECT_EQ(results["files"]["timing"]["lost"].get<int>(), 0);
+}
+
+// A run's memory does not grow with its estimates: a cheap rig (ideal, 64 x 53 images) run ten
+// times longer (12 s and 120 s) peaks at the same memory within the allocator's noise, and
+// keeps every estimate in trajectories.csv. Measured: 86.4 and 91.2 MB (runs of 6-90 s vary
+// between 86 and 91 MB); the code that held the estimates in memory, 87.4 and 107.0 MB (+19.5
+// MB for the 42,000 more estimates). Bound: 10 MB.
+TEST(ScenarioTest, ALongRunKeepsEveryEstimateInFlatMemory) {
+  std::string small_images;
+  for (int k = 0; k < 3; ++k) {
+    small_images += " --set 'rig.sensors[" + std::to_string(k) +
+                    "].intrinsics={width_px: 64, height_px: 53, fx_px: 45.68, fy_px: 45.68, "
+                    "cx_px: 31.86, cy_px: 25.67}'";
+  }
+  const auto peak_kb = [&](double duration_s, const std::string& out) {
+    return trigait_test::PeakMemoryKb("run " + Scenario("ideal.yaml") + small_images +
+                                      " --duration " + std::to_string(duration_s) + " --out " +
+                                      out);
+  };
+  const std::string short_out = OutDir("flat_memory_short");
+  const std::string long_out = OutDir("flat_memory_long");
+  const long short_kb = peak_kb(12.0, short_out);
+  const long long_kb = peak_kb(120.0, long_out);
+  ASSERT_GT(short_kb, 0);
+  const nlohmann::json results = ReadJson(long_out + "/results.json");
+  const auto estimates = results["server"]["estimates"].get<std::int64_t>();
+  EXPECT_GT(estimates, 40'000);
+  EXPECT_EQ(LineCount(long_out + "/trajectories.csv"), estimates + 1);
+  EXPECT_LT(long_kb, short_kb + 10 * 1024) << "peak " << short_kb << " KB for 12 s, " << long_kb
+                                           << " KB for 120 s";
 }
 
 // --set changes a scenario value for one invocation; a bad one is bad input (exit 2).

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -29,6 +31,22 @@ inline CommandResult RunShell(const std::string& command_line) {
   const int status = pclose(pipe);
   result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+// Runs `arguments` (a shell command line's words) with the trigait binary, its output
+// discarded, and returns the process's peak resident memory in KB (wait4's ru_maxrss), or -1.
+inline long PeakMemoryKb(const std::string& arguments) {
+  const std::string command =
+      "exec " + std::string(TRIGAIT_BINARY) + " " + arguments + " > /dev/null 2>&1";
+  const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
+  pid_t pid = 0;
+  if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ) != 0) {
+    return -1;
+  }
+  int status = 0;
+  rusage usage{};
+  if (wait4(pid, &status, 0, &usage) != pid) return -1;
+  return usage.ru_maxrss;
 }
 
 // Runs `arguments` with the trigait binary.

@@ -271,5 +271,20 @@ TEST(BodyTrackerTest, InferredOnlyBeyondTheMargin) {
   EXPECT_EQ(state_with_surface(2.5f), TrackingState::kTracked);  // behind the joint
 }
 
+// The tracker's configuration problems, as the scenario loader reports them.
+TEST(BodyTrackerTest, ConfigProblemsNameTheField) {
+  TrackerConfig config;
+  EXPECT_TRUE(config.Problems().empty());
+  config.occlusion_margin_m = 5.0;  // the bound
+  EXPECT_TRUE(config.Problems().empty());
+  config.occlusion_margin_m = -0.01;
+  config.max_range_m = 0.4;  // below min_range_m = 0.5
+  ASSERT_EQ(config.Problems().size(), 2u);
+  EXPECT_EQ(config.Problems()[0].field, "occlusion_margin_m");
+  EXPECT_EQ(config.Problems()[1].field, "max_range_m");
+  EXPECT_EQ(config.Problems()[1].message, "must be larger than min_range_m");
+  EXPECT_THROW(TrackPoints({}, Sensor(), {}, config), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace trigait::sim

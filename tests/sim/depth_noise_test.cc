@@ -408,5 +408,24 @@ TEST(DepthNoiseTest, RejectsBadInput) {
                std::invalid_argument);
 }
 
+// The depth noise's configuration problems: the cap within the model's own clamp (89.9 deg),
+// ranges that fit uint16 millimetres.
+TEST(DepthNoiseTest, ConfigProblemsNameTheField) {
+  DepthNoiseConfig config;
+  EXPECT_TRUE(config.Problems().empty());
+  config.max_incidence_deg = 89.9;
+  config.max_range_m = 65.0;
+  EXPECT_TRUE(config.Problems().empty());
+  config.max_incidence_deg = 90.0;
+  config.max_range_m = 65.6;
+  ASSERT_EQ(config.Problems().size(), 2u);
+  EXPECT_EQ(config.Problems()[0].field, "max_incidence_deg");
+  EXPECT_EQ(config.Problems()[1].field, "max_range_m");
+  config = {};
+  config.min_range_m = config.max_range_m;
+  ASSERT_EQ(config.Problems().size(), 1u);
+  EXPECT_EQ(config.Problems()[0].message, "must be larger than min_range_m");
+}
+
 }  // namespace
 }  // namespace trigait::sim

@@ -243,5 +243,23 @@ TEST(SimulatedSensorTest, WalkingMannequinJoints) {
   EXPECT_NEAR((p - frame->joints[2].p_CJ_m).Norm(), 0.0, 1e-12);
 }
 
+// The frame timing's configuration problems, named as the struct's fields (the scenario file
+// calls device_drift_ppm and device_clock_offset_s drift_ppm and clock_offset_s).
+TEST(SimulatedSensorTest, TimingConfigProblemsNameTheField) {
+  SensorTimingConfig timing;
+  EXPECT_TRUE(timing.Problems().empty());
+  timing.frame_period_ms = 1.0;  // the bounds
+  timing.transfer_latency_ms = 1000.0;
+  timing.device_drift_ppm = -1e5;
+  EXPECT_TRUE(timing.Problems().empty());
+  timing.frame_period_ms = 0.999;
+  timing.frame_phase_ms = -1.0;
+  timing.device_clock_offset_s = std::nan("");
+  ASSERT_EQ(timing.Problems().size(), 3u);
+  EXPECT_EQ(timing.Problems()[0].field, "frame_period_ms");
+  EXPECT_EQ(timing.Problems()[1].field, "frame_phase_ms");
+  EXPECT_EQ(timing.Problems()[2].field, "device_clock_offset_s");
+}
+
 }  // namespace
 }  // namespace trigait::sim

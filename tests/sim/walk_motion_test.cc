@@ -106,5 +106,28 @@ TEST(WalkMotionTest, RejectsBadConfig) {
   EXPECT_THROW(WalkMotion(Clip(), Body(), config), std::invalid_argument);
 }
 
+// The walk's configuration problems (those that need no clip: whether the script fits on the
+// line depends on the clip's step length, which WalkMotion checks).
+TEST(WalkMotionTest, ConfigProblemsNameTheField) {
+  WalkConfig walk;
+  EXPECT_TRUE(walk.Problems().empty());
+  walk.subject_height_m = 2.6;
+  walk.line_end_m = walk.line_start_m;
+  walk.script_steps = {3, 0};
+  walk.turn_duration_s = 61.0;
+  const core::ConfigProblems problems = walk.Problems();
+  ASSERT_EQ(problems.size(), 4u);
+  EXPECT_EQ(problems[0].field, "subject_height_m");
+  EXPECT_EQ(problems[1].field, "line_end_m");
+  EXPECT_EQ(problems[2].field, "script_steps");
+  EXPECT_EQ(problems[2].message, "a step count must be non-zero and within +/-1000, got 0");
+  EXPECT_EQ(problems[3].field, "turn_duration_s");
+  walk = {};
+  walk.clip_path.clear();
+  walk.script_steps.clear();
+  ASSERT_EQ(walk.Problems().size(), 2u);
+  EXPECT_EQ(walk.Problems()[0].field, "clip");
+}
+
 }  // namespace
 }  // namespace trigait::sim

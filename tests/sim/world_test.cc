@@ -231,5 +231,26 @@ TEST(WorldTest, BoardScene) {
   EXPECT_THROW(World{config}, std::invalid_argument);
 }
 
+// The scene's configuration problems: only those of its kind (a walk ignores the board), each
+// field prefixed with its kind, and the World refuses them by name.
+TEST(WorldTest, SceneProblemsAreThoseOfItsKind) {
+  SceneConfig scene;
+  scene.board.width_m = 0.0;  // the walk does not use the board
+  EXPECT_TRUE(scene.Problems().empty());
+  scene.kind = SceneConfig::Kind::kStaticBoard;
+  ASSERT_EQ(scene.Problems().size(), 1u);
+  EXPECT_EQ(scene.Problems()[0].field, "board.width_m");
+  try {
+    World world(scene);
+    ADD_FAILURE() << "a board 0 m wide was built";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "scene: 'board.width_m' must be between 0.001 and 20, got 0");
+  }
+  scene.board.width_m = 0.6;
+  scene.board.yaw_deg = 400.0;
+  ASSERT_EQ(scene.Problems().size(), 1u);
+  EXPECT_EQ(scene.Problems()[0].field, "board.yaw_deg");
+}
+
 }  // namespace
 }  // namespace trigait::sim
