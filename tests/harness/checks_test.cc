@@ -36,7 +36,11 @@ TEST(ChecksTest, ChecksPassFailAndMissing) {
   Check missing{"typo", "rejected_datagram", -1e300, 0.0, 6};
   const auto outcomes = EvaluateChecks({at_most_zero, at_least_two, missing}, results);
   ASSERT_EQ(outcomes.size(), 3u);
+  // The first fails on its value (found, 3 > 0), not for want of the metric.
+  EXPECT_TRUE(outcomes[0].found);
+  EXPECT_EQ(outcomes[0].value, 3.0);
   EXPECT_FALSE(outcomes[0].pass);
+  EXPECT_TRUE(outcomes[1].found);
   EXPECT_TRUE(outcomes[1].pass);
   EXPECT_FALSE(outcomes[2].found);
   EXPECT_FALSE(outcomes[2].pass);  // not measured: it cannot be shown to pass

@@ -34,6 +34,7 @@ TEST(GeometryPreviewTest, TiltedAndLevelRigs) {
   const Scenario level = Shipped("paper_walk_level.yaml", 20.0);
   const auto level_world = BuildWorld(level);
   const GeometryPreview b = PreviewGeometry(level, *level_world);
+  ASSERT_EQ(b.points.size(), 6u);
   const PointPreview& hip = b.points[0];
   ASSERT_EQ(hip.joint, core::JointId::kHipLeft);
   EXPECT_GT(hip.plane_distance_min_m, 0.35);
@@ -59,6 +60,7 @@ TEST(GeometryPreviewTest, ASensorTurnedAwaySeesNothing) {
   scenario.sensors[2].placement.yaw_deg += 180.0;
   const auto world = BuildWorld(scenario);
   const GeometryPreview preview = PreviewGeometry(scenario, *world);
+  ASSERT_EQ(preview.points.size(), 6u);  // every joint is checked below
   for (const PointPreview& point : preview.points) {
     EXPECT_EQ(point.in_view_pct[2], 0.0);
     EXPECT_GT(point.in_view_pct[0], 90.0);
@@ -75,6 +77,7 @@ TEST(GeometryPreviewTest, ASensorTurnedAwaySeesNothing) {
   scenario.sensors[2].mounting_error.yaw_deg = -45.0;
   scenario.sensors[2].placement.yaw_deg -= 135.0;
   const GeometryPreview turned_back = PreviewGeometry(scenario, *world);
+  ASSERT_EQ(turned_back.points.size(), 6u);
   EXPECT_GT(turned_back.points[0].in_view_pct[2], 90.0);
 }
 
@@ -84,6 +87,8 @@ TEST(GeometryPreviewTest, TheWrongSideOfThePlaneIsNamed) {
   scenario.point_side = rig::PointSide::kAbovePlane;
   const auto world = BuildWorld(scenario);
   const GeometryPreview preview = PreviewGeometry(scenario, *world);
+  ASSERT_EQ(preview.points.size(), 6u);
+  ASSERT_EQ(preview.points[0].joint, core::JointId::kHipLeft);
   EXPECT_LT(preview.points[0].plane_distance_max_m, -1.2);
   const std::string table = GeometryPreviewTable(preview);
   EXPECT_NE(table.find("warning: hip_left reaches 1.30 m onto the other side"), std::string::npos)

@@ -1,9 +1,12 @@
 #include "harness/run_recorder.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <malloc.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -36,6 +39,18 @@ std::int64_t LineCount(const std::string& path) {
   while (std::getline(file, line)) ++lines;
   return lines;
 }
+
+// While it lives, a write to a pipe without a reader fails with EPIPE instead of raising SIGPIPE.
+class IgnoreSigpipe {
+ public:
+  IgnoreSigpipe() : previous_(std::signal(SIGPIPE, SIG_IGN)) {}
+  ~IgnoreSigpipe() { std::signal(SIGPIPE, previous_); }
+  IgnoreSigpipe(const IgnoreSigpipe&) = delete;
+  IgnoreSigpipe& operator=(const IgnoreSigpipe&) = delete;
+
+ private:
+  void (*previous_)(int);
+};
 
 rig::FusedEstimate Estimate(core::JointId joint, const std::string& method, core::TimeNs time_ns,
                             const core::Vec3& p_W_m) {
@@ -154,6 +169,61 @@ TEST(RunRecorderTest, RowsThatCannotBeWrittenAreCountedWithTheReason) {
   EXPECT_EQ(LineCount(dir + "/sync.csv"), 2);
   // The figures are kept all the same.
   EXPECT_EQ(m.accuracy.at("single_k1").all.count(), 5000);
+}
+
+// A write that fails after the file was opened and its header written (a pipe whose reader
+// has gone, as a disk that fills up during the run): the rows of the buffer that failed and
+// every later row are lost, exactly 5000 of 5000, with the reason. (With /dev/full above, the
+// header fails already and no row ever reaches a buffer.)
+TEST(RunRecorderTest, ARowBufferThatCannotBeWrittenLosesExactlyItsRows) {
+  const std::string dir = FreshDir("broken_pipe");
+  const std::string partial = dir + "/trajectories.csv.partial";
+  ASSERT_EQ(mkfifo(partial.c_str(), 0600), 0);
+  // A reader, so that the recorder's open does not block and its header goes into the pipe.
+  const int reader = open(partial.c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(reader, 0);
+  const IgnoreSigpipe ignore_sigpipe;
+  RunRecorder recorder({"k1"}, {}, dir);
+  close(reader);
+  ASSERT_EQ(recorder.metrics().write_errors.count(RunFile::kTrajectories), 0u);
+  const core::Vec3 truth{1.0, 2.0, 0.5};
+  // About 80 bytes a row: the first 64 KiB buffer fills after ~800 rows and fails.
+  for (int i = 0; i < 5000; ++i) {
+    recorder.AddEstimate(Estimate(core::JointId::kHipLeft, "single_k1", i, truth), &truth);
+  }
+  recorder.Finish();
+  const RunMetrics& m = recorder.metrics();
+  EXPECT_EQ(m.rows.at(RunFile::kTrajectories), 5000);
+  EXPECT_EQ(m.lost_rows.at(RunFile::kTrajectories), 5000);
+  EXPECT_EQ(m.lost_row_total(), 5000);
+  ASSERT_EQ(m.write_errors.count(RunFile::kTrajectories), 1u);
+  EXPECT_NE(m.write_errors.at(RunFile::kTrajectories).find("Broken pipe"), std::string::npos)
+      << m.write_errors.at(RunFile::kTrajectories);
+}
+
+// A file that cannot be given its name at the end (its folder was removed during the run): none
+// of its rows can be counted on, so all are lost, with the reason; for each of the three files.
+TEST(RunRecorderTest, AFileThatCannotBeRenamedLosesAllItsRows) {
+  const std::string dir = FreshDir("removed");
+  RunRecorder recorder({"k1"}, {}, dir);
+  const core::Vec3 truth{1.0, 2.0, 0.5};
+  rig::ReceptionRecord reception;
+  reception.sensor = "k1";
+  for (int i = 0; i < 3; ++i) {
+    recorder.AddEstimate(Estimate(core::JointId::kHipLeft, "single_k1", i, truth), &truth);
+    recorder.AddReception(reception);
+  }
+  recorder.AddSyncSample(0, 0.0, 0.001);
+  fs::remove_all(dir);
+  recorder.Finish();
+  const RunMetrics& m = recorder.metrics();
+  EXPECT_EQ(m.lost_rows.at(RunFile::kTrajectories), 3);
+  EXPECT_EQ(m.lost_rows.at(RunFile::kTiming), 3);
+  EXPECT_EQ(m.lost_rows.at(RunFile::kSync), 1);
+  ASSERT_EQ(m.write_errors.count(RunFile::kSync), 1u);
+  EXPECT_NE(m.write_errors.at(RunFile::kSync).find("cannot rename " + dir + "/sync.csv.partial"),
+            std::string::npos)
+      << m.write_errors.at(RunFile::kSync);
 }
 
 // A folder that cannot be written: every row is lost and the reason names the file.

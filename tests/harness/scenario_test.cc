@@ -1,6 +1,7 @@
 #include "harness/scenario.h"
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <string>
 #include <vector>
@@ -155,6 +156,30 @@ TEST(ScenarioTest, WrongTypeAndRangeAreErrors) {
             std::string::npos);
 }
 
+// The scene's values are refused at load, with the line and key, before any world is built
+// (`trigait check` previews the geometry from the world; the file's own line is only known here).
+TEST(ScenarioTest, BadSceneValuesAreRefusedAtLoad) {
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "scene:\n  kind: walk\n  walk: {subject_height_m: 0.5}\n"),
+            "test.yaml:8: 'scene.walk.subject_height_m': must be between 1 and 2.5, got 0.5");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "scene:\n  kind: static_board\n  board: {width_m: 0}\n"),
+            "test.yaml:8: 'scene.board.width_m': must be between 0.001 and 20, got 0");
+}
+
+// Each section's values are checked as the section is read: its problem is the one reported
+// even when a part of the file read later (here an unknown top-level key) has another.
+TEST(ScenarioTest, ASectionsProblemIsReportedBeforeLaterOnes) {
+  const std::string later = "colour: red\n";
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "schedule: {slot_ms: 0}\n" + later),
+            "test.yaml:6: 'schedule.slot_ms': must be between 0.001 and 60000, got 0");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "sync: {window_size: 3}\n" + later),
+            "test.yaml:6: 'sync.window_size': must be at least min_samples (4), got 3");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "measurement: {patch_px: 0}\n" + later),
+            "test.yaml:6: 'measurement.patch_px': must be an integer between 1 and 512, got 0");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "network: {link: {loss_pct: 150}}\n" + later),
+            "test.yaml:6: 'network.link.loss_pct': must be between 0 and 100, got 150");
+  EXPECT_NE(ErrorOf(std::string(kRig) + later).find("'colour': unknown key"), std::string::npos);
+}
+
 TEST(ScenarioTest, ImpossibleGeometriesAreErrors) {
   EXPECT_NE(ErrorOf("rig:\n  sensors:\n    - {name: a, position_m: [0, 0, 1]}\n"
                     "    - {name: b, position_m: [1, 0, 1]}\n")
@@ -254,12 +279,23 @@ TEST(ScenarioTest, LoadScenarioReportsAMissingFile) {
   }
 }
 
+// Each shipped scenario loads with every check and reference figure of its file (read here
+// with yaml-cpp directly), in the file's order.
 TEST(ScenarioTest, ShippedScenariosLoad) {
   for (const char* name :
        {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml", "ideal.yaml"}) {
-    const Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name);
+    const std::string path = std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name;
+    const Scenario scenario = LoadScenario(path);
+    const YAML::Node file = YAML::LoadFile(path);
     EXPECT_EQ(scenario.sensors.size(), 3u) << name;
-    EXPECT_FALSE(scenario.checks.empty()) << name;
+    ASSERT_TRUE(file["checks"].IsSequence()) << name;
+    ASSERT_GE(file["checks"].size(), 3u) << name;
+    ASSERT_EQ(scenario.checks.size(), file["checks"].size()) << name;
+    for (std::size_t i = 0; i < scenario.checks.size(); ++i) {
+      EXPECT_EQ(scenario.checks[i].metric, file["checks"][i]["metric"].as<std::string>())
+          << name << " check " << i;
+    }
+    EXPECT_EQ(scenario.reference.size(), file["reference"] ? file["reference"].size() : 0u) << name;
   }
 }
 

@@ -45,7 +45,9 @@ TEST(SimulationRunTest, OptionsOverrideSeedAndDuration) {
 }
 
 // The ideal rig in-process: every estimate matches the ground truth taken at its time stamp,
-// the timeline is the schedule's, and each cycle renders each sensor's frame once.
+// the timeline is the schedule's, and each cycle renders each sensor's frame once. Measured:
+// errors of at most 5e-15 m; bound 1e-9 m (a single float32 on the way would give ~1e-7 m,
+// the truth taken 1 ms off ~1 mm).
 TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
   RunOptions options;
   options.duration_s = 2.0;
@@ -54,11 +56,12 @@ TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
   ASSERT_EQ(output.metrics.accuracy.size(), 4u);  // trilateration and three singles
   std::int64_t estimates = 0;
   for (const auto& [method, accuracy] : output.metrics.accuracy) {
-    EXPECT_LT(accuracy.all.max_error(), 1e-5) << method;
+    EXPECT_LT(accuracy.all.max_error(), 1e-9) << method;
     EXPECT_EQ(accuracy.all.rejected_count(), 0) << method;
     estimates += accuracy.all.count();
   }
-  EXPECT_GT(estimates, 500);
+  // 2 s / 60 ms = 33 cycles, less the start-up, of 24 estimates (measured: 32 cycles).
+  EXPECT_GE(estimates, 24 * 30);
   EXPECT_EQ(static_cast<std::uint64_t>(estimates), output.server_stats.estimates);
   EXPECT_DOUBLE_EQ(output.designed_interval_ms, 60.0);
   ASSERT_EQ(output.sensor_names.size(), 3u);
@@ -73,7 +76,9 @@ TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
 }
 
 // The ideal rig with every sensor 2.2 m high and looking 20 deg down: the production code
-// handles tilted cameras exactly (trilateration and single-sensor positions).
+// handles tilted cameras exactly (trilateration and single-sensor positions). Measured: errors
+// of at most 3e-15 m, 183-192 estimates per method (of 32 cycles x 6 joints; k1 misses a few);
+// bounds 1e-9 m and 150.
 TEST(SimulationRunTest, TiltedIdealRigIsStillExact) {
   RunOptions options;
   options.duration_s = 2.0;
@@ -85,8 +90,8 @@ TEST(SimulationRunTest, TiltedIdealRigIsStillExact) {
   const RunOutput output = RunSimulation(scenario);
   ASSERT_EQ(output.metrics.accuracy.size(), 4u);
   for (const auto& [method, accuracy] : output.metrics.accuracy) {
-    EXPECT_LT(accuracy.all.max_error(), 1e-5) << method;
-    EXPECT_GT(accuracy.all.count(), 100) << method;
+    EXPECT_LT(accuracy.all.max_error(), 1e-9) << method;
+    EXPECT_GE(accuracy.all.count(), 150) << method;
   }
 }
 
@@ -101,9 +106,10 @@ TEST(SimulationRunTest, AnUncalibratedMountingErrorShowsInTheEstimates) {
   const fusion::ErrorStats& trilateration = output.metrics.accuracy.at("trilateration").all;
   ASSERT_GT(trilateration.count(), 100);
   const double rmse_m = trilateration.rmse();
-  // A 5 cm error of one sphere centre moves the solution by a few cm (bounds: 1-20 cm).
-  EXPECT_GT(rmse_m, 0.01);
-  EXPECT_LT(rmse_m, 0.20);
+  // A 5 cm error of one sphere centre moves the solution by about as much. Measured: 5.2 cm;
+  // bounds 3-8 cm.
+  EXPECT_GT(rmse_m, 0.03);
+  EXPECT_LT(rmse_m, 0.08);
 }
 
 // The files a run streams: same seed, byte-identical files; another seed, other estimates.

@@ -52,11 +52,12 @@ TEST(ClockSyncTest, SingleExchangeFollowsEquations5To7) {
 
 TEST(ClockSyncTest, ConvergesToOffsetAndDriftWithSymmetricDelay) {
   // Client 2.5 s ahead and 80 ppm fast; delays symmetric, 300 us each way plus iid jitter of
-  // up to 40 us each way. Bounds: until the samples span min_drift_span_s = 1 s the drift is
-  // taken as 0, and the first drift fits rest on a short span, so in the first three poll
-  // intervals the error may reach 80 ppm x 2 s = 160 us plus jitter (bound 300 us); from then on
-  // the offset error at any point within a poll interval stays below 50 us and the drift within
-  // 5 ppm (jitter <= 40 us, weighted fit over 16 samples).
+  // up to 40 us each way. Until the samples span min_drift_span_s = 1 s the drift is taken as
+  // 0, and the first drift fits rest on a short span, so in the first three poll intervals the
+  // error may reach 80 ppm x 2 s = 160 us plus jitter; from then on the weighted fit over 16
+  // samples pins the offset and the drift. Measured over the 20 seeds: at most 93 us in the
+  // first three intervals, 19 us after, the drift within 1.4 ppm; bounds 150 us, 30 us and
+  // 2.5 ppm (an estimator that ignored the drift would be 80 us off within one interval).
   const Link link{2'500 * kNsPerMs, 80.0};
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     core::Rng rng(seed);
@@ -74,13 +75,13 @@ TEST(ClockSyncTest, ConvergesToOffsetAndDriftWithSymmetricDelay) {
       const TimeNs jitter_down = static_cast<TimeNs>(rng.Uniform(0, 40e3));
       link.Exchange(e, t, 300 * kNsPerUs + jitter_up, 300 * kNsPerUs + jitter_down);
       // Check the estimate throughout the next poll interval (extrapolated with the drift).
-      const TimeNs bound = i < 3 ? 300 * kNsPerUs : 50 * kNsPerUs;
+      const TimeNs bound = i < 3 ? 150 * kNsPerUs : 30 * kNsPerUs;
       for (TimeNs dt = 0; dt <= kNsPerS; dt += 250 * kNsPerMs) {
         EXPECT_LT(std::abs(link.TrueError(e, t + dt)), bound) << "seed " << seed << " i " << i;
       }
     }
     // The server clock runs slow against the client: drift = 1/(1 + 80e-6) - 1 ~ -80 ppm.
-    EXPECT_NEAR(e.drift_ppm(), -80.0, 5.0) << "seed " << seed;
+    EXPECT_NEAR(e.drift_ppm(), -80.0, 2.5) << "seed " << seed;
   }
 }
 
@@ -197,25 +198,32 @@ TEST(ClockSyncTest, ToHostInvertsToSyncedWithDrift) {
   }
 }
 
-// The estimate depends on the samples it was given, and only on them: two estimators fed the
-// same exchanges in the same order agree to the nanosecond, other delays move the estimate,
-// and every estimate stays within the exchanges' own error bound (half the delay asymmetry,
-// here at most (1 ms - 0.1 ms) / 2, plus 30 ppm over at most 0.3 s since the last sample).
-TEST(ClockSyncTest, EstimateDependsOnTheSamplesOnly) {
+// The estimate depends on the samples of its window, and only on them: an estimator fed all
+// 40 exchanges and one fed only the last window_size = 16 of them agree to the rounding of
+// their different bases (1 ns), other delays move the estimate, and every estimate stays
+// within the exchanges' own error bound (half the delay asymmetry, here at most
+// (1 ms - 0.1 ms) / 2, plus 30 ppm over at most 0.3 s since the last sample).
+TEST(ClockSyncTest, EstimateDependsOnTheWindowsSamplesOnly) {
   const Link link{1 * kNsPerS, 30.0};
-  auto feed = [&link](ClockSyncEstimator& e, std::uint64_t seed) {
+  constexpr int kExchanges = 40;
+  auto feed = [&link](ClockSyncEstimator& e, std::uint64_t seed, int first) {
     core::Rng rng(seed);
-    for (int i = 0; i < 40; ++i) {
-      link.Exchange(e, i * 300 * kNsPerMs, static_cast<TimeNs>(rng.Uniform(1e5, 1e6)),
-                    static_cast<TimeNs>(rng.Uniform(1e5, 1e6)));
+    for (int i = 0; i < kExchanges; ++i) {
+      const auto up = static_cast<TimeNs>(rng.Uniform(1e5, 1e6));
+      const auto down = static_cast<TimeNs>(rng.Uniform(1e5, 1e6));
+      if (i >= first) link.Exchange(e, i * 300 * kNsPerMs, up, down);
     }
   };
-  ClockSyncEstimator a, b, c;
-  feed(a, 7);
-  feed(b, 7);
-  feed(c, 8);
-  const TimeNs at = 12 * kNsPerS;  // inside the samples' span (0 to 11.7 s)
-  EXPECT_EQ(a.ToSynced(link.ClientAt(at)), b.ToSynced(link.ClientAt(at)));
+  ClockSyncEstimator a, window_only, c;
+  feed(a, 7, 0);
+  feed(window_only, 7, kExchanges - ClockSyncConfig{}.window_size);
+  feed(c, 8, 0);
+  ASSERT_EQ(a.window_samples(), window_only.window_samples());
+  ASSERT_TRUE(a.synchronized());
+  ASSERT_TRUE(window_only.synchronized());
+  const TimeNs at = 12 * kNsPerS;  // just past the samples' span (0 to 11.7 s)
+  EXPECT_LE(std::abs(a.ToSynced(link.ClientAt(at)) - window_only.ToSynced(link.ClientAt(at))), 1);
+  EXPECT_NEAR(a.drift_ppm(), window_only.drift_ppm(), 1e-6);
   EXPECT_NE(a.ToSynced(link.ClientAt(at)), c.ToSynced(link.ClientAt(at)));
   for (const ClockSyncEstimator* e : {&a, &c}) {
     EXPECT_LE(std::abs(link.TrueError(*e, at)), 450 * kNsPerUs + 9 * kNsPerUs);

@@ -45,16 +45,16 @@ TEST(MeasurementTest, PatchMeanExcludesZeros) {
   Set(f, 110, 100, 9999);  // just outside the patch
   Set(f, 89, 100, 9999);   // just outside the patch
   int valid = 0;
-  const double mean_mm = PatchMeanDepthMm(f.depth, 100, 100, 20, valid);
+  const double expected_mm = (200 * 3000.0 + 2 * 3100.0) / 202.0;
+  EXPECT_NEAR(PatchMeanDepthMm(f.depth, 100, 100, 20, valid), expected_mm, 1e-9);
   EXPECT_EQ(valid, 202);
-  EXPECT_NEAR(mean_mm, (200 * 3000.0 + 2 * 3100.0) / 202.0, 1e-9);
 
   f.joints = {Joint(100.3, 99.6)};
   const auto m = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
   EXPECT_EQ(m[0].patch_valid_px, 202);
-  EXPECT_NEAR(m[0].depth_m, mean_mm / 1000.0, 1e-12);
+  EXPECT_NEAR(m[0].depth_m, expected_mm / 1000.0, 1e-12);
 }
 
 TEST(MeasurementTest, PatchIsClippedAtTheImageBorders) {
@@ -97,7 +97,6 @@ TEST(MeasurementTest, AnglesFollowThePinholeModel) {
   ASSERT_EQ(m.size(), 1u);
   EXPECT_NEAR(m[0].theta1_rad, std::atan(100.0 / k.fx_px), 1e-15);
   EXPECT_NEAR(m[0].theta2_rad, std::atan(50.0 / k.fy_px), 1e-15);  // above centre: positive
-  EXPECT_GT(m[0].theta1_rad, 0.0);
 }
 
 TEST(MeasurementTest, TrackerJointModeUsesTheCameraSpaceZ) {
@@ -112,8 +111,9 @@ TEST(MeasurementTest, TrackerJointModeUsesTheCameraSpaceZ) {
   EXPECT_EQ(m[0].patch_valid_px, 0);
   // A joint behind the camera has no valid depth.
   f.joints = {Joint(200.0, 150.0, -1.0)};
-  EXPECT_EQ(MeasureJoints(f, core::CameraIntrinsics{}, config)[0].state,
-            core::TrackingState::kNotTracked);
+  const auto behind = MeasureJoints(f, core::CameraIntrinsics{}, config);
+  ASSERT_EQ(behind.size(), 1u);
+  EXPECT_EQ(behind[0].state, core::TrackingState::kNotTracked);
 }
 
 TEST(MeasurementTest, ProjectedKnownPointIsRecoveredInCameraFrame) {
@@ -146,17 +146,21 @@ TEST(MeasurementTest, BadInputNeverGivesNaN) {
   std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 1000);
   f.joints = {Joint(std::nan(""), 10.0), Joint(1e300, 10.0), Joint(-3.0, 10.0), Joint(10, 10)};
   f.joints[3].state = core::TrackingState::kNotTracked;
-  for (const auto& m : MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{})) {
+  const auto measured = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+  ASSERT_EQ(measured.size(), 4u);  // one per joint, so that the loop checks each
+  for (const auto& m : measured) {
     EXPECT_EQ(m.state, core::TrackingState::kNotTracked);
     EXPECT_EQ(m.depth_m, 0.0);
     EXPECT_EQ(m.theta1_rad, 0.0);
+    EXPECT_EQ(m.theta2_rad, 0.0);
   }
   // A depth image whose data does not match its size has no depth.
   core::SensorFrame broken = EmptyFrame();
   broken.depth.depth_mm.resize(10, 1000);
   broken.joints = {Joint(5.0, 5.0)};
-  EXPECT_EQ(MeasureJoints(broken, core::CameraIntrinsics{}, MeasurementConfig{})[0].state,
-            core::TrackingState::kNotTracked);
+  const auto broken_measured = MeasureJoints(broken, core::CameraIntrinsics{}, MeasurementConfig{});
+  ASSERT_EQ(broken_measured.size(), 1u);
+  EXPECT_EQ(broken_measured[0].state, core::TrackingState::kNotTracked);
 }
 
 TEST(MeasurementTest, RejectsBadConfiguration) {

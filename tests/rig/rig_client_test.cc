@@ -107,16 +107,20 @@ TEST(RigClientTest, NothingIsSentBeforeSynchronization) {
   EXPECT_EQ(f.driver.calls, 0u);
 }
 
+// The client synchronizes at the 4th answer (true 60.2 ms, server clock 50,060.2 ms), so its
+// first slot is cycle 835's at true 115 ms and then every 60 ms: 15 slots up to 1 s, each with
+// no frame; with frames again, the 4 slots of the next 200 ms (1015 ... 1195 ms) each send.
 TEST(RigClientTest, MissingFramesAreCountedNotSent) {
   ClientFixture f;
   f.driver.available = false;
   f.world.RunFor(1'000 * kNsPerMs);
-  EXPECT_GT(f.client->stats().frames_missing, 10u);
+  EXPECT_EQ(f.client->stats().frames_missing, 15u);
   EXPECT_EQ(f.client->stats().sent, 0u);
   EXPECT_TRUE(f.arrivals.empty());
   f.driver.available = true;
   f.world.RunFor(200 * kNsPerMs);
-  EXPECT_GE(f.client->stats().sent, 3u);
+  EXPECT_EQ(f.client->stats().sent, 4u);
+  EXPECT_EQ(f.client->stats().frames_missing, 15u);
 }
 
 TEST(RigClientTest, StrayDatagramsAreRejected) {
@@ -131,12 +135,19 @@ TEST(RigClientTest, StrayDatagramsAreRejected) {
   EXPECT_TRUE(f.client->synchronized());
 }
 
+// Slots at true 115 + 60 k ms (as in MissingFramesAreCountedNotSent). The timer of the slot at
+// 235 ms was armed on time before the lateness; every later one fires 40 ms late, past the
+// cycle's fusion (slot 1 at 15 ms + 40 ms > 45 ms): the 8 slots 295 ... 715 ms that fire by
+// 800 ms are skipped and nothing more is sent.
 TEST(RigClientTest, LateTimersSkipSlotsPastTheFusion) {
   ClientFixture f;
   f.world.RunFor(200 * kNsPerMs);
-  f.client_loop.lateness_ns = 40 * kNsPerMs;  // slot 1 at 15 ms + 40 ms: past fusion at 45 ms
+  ASSERT_EQ(f.client->stats().sent, 2u);
+  f.client_loop.lateness_ns = 40 * kNsPerMs;
   f.world.RunFor(600 * kNsPerMs);
-  EXPECT_GT(f.client->stats().late_skipped, 3u);
+  EXPECT_EQ(f.client->stats().late_skipped, 8u);
+  EXPECT_EQ(f.client->stats().sent, 3u);  // the slot at 235 ms only
+  EXPECT_EQ(f.server->rejected_total(), 0u);
 }
 
 TEST(RigClientTest, StopCancelsEverything) {
@@ -145,6 +156,7 @@ TEST(RigClientTest, StopCancelsEverything) {
   f.client->Stop();
   f.server->Stop();
   const auto sent = f.client->stats().sent;
+  ASSERT_GT(sent, 0u);  // it was sending: "no more sent" below means something
   f.world.RunFor(2'000 * kNsPerMs);
   EXPECT_EQ(f.client->stats().sent, sent);
   EXPECT_EQ(f.world.pending(), 0u);
@@ -197,11 +209,12 @@ TEST(RigClientTest, FramesOlderThanTheLimitAreMissingNotSent) {
     EXPECT_GE(age_ns, -20 * kNsPerUs) << m.cycle;  // the sync error
     EXPECT_LE(age_ns, 100 * kNsPerMs + 20 * kNsPerUs) << m.cycle;
   }
-  // ~97 cycles handled in 6 s: 100 of every 200 ms of frame age are too old (bound 35-65 %).
+  // ~99 cycles handled in 6 s: 100 of every 200 ms of frame age are too old, half the cycles
+  // (measured: 49 of 99; bound 45-55 %).
   const double handled = static_cast<double>(stats.sent + stats.frames_missing);
   EXPECT_GE(handled, 95.0);
-  EXPECT_GT(static_cast<double>(stats.frames_missing), 0.35 * handled);
-  EXPECT_LT(static_cast<double>(stats.frames_missing), 0.65 * handled);
+  EXPECT_GT(static_cast<double>(stats.frames_missing), 0.45 * handled);
+  EXPECT_LT(static_cast<double>(stats.frames_missing), 0.55 * handled);
   // With the default limit (100 ms too, but 30 Hz frames) nothing is missing.
   ClientFixture fresh;
   fresh.world.RunFor(2'000 * kNsPerMs);

@@ -137,14 +137,17 @@ TEST(RigEndToEndTest, ThreeClientsRecoverKnownPositionsWithTrackerDepth) {
     EXPECT_EQ(s.sync_requests, s.sync_responses);
   }
   // Sync: jitter <= 50 us per direction bounds the offset error by 25 us plus the drift-fit
-  // error; bound 50 us.
-  for (const TimeNs error : run.sync_errors_ns) EXPECT_LT(error, 50 * kNsPerUs);
-  // Timing: consecutive datagrams of one sensor 60 ms apart within the jitter (bound 0.2 ms).
+  // error. Measured: at most 7.6 us; bound 15 us.
+  ASSERT_EQ(run.sync_errors_ns.size(), 3u);
+  for (const TimeNs error : run.sync_errors_ns) EXPECT_LT(error, 15 * kNsPerUs);
+  // Timing: consecutive datagrams of one sensor 60 ms apart within the jitter (the 50 us of
+  // each datagram's delay plus the sync estimate's moves). Measured: at most 0.083 ms; bound
+  // 0.12 ms.
   std::size_t with_interval = 0;
   for (const ReceptionRecord& r : run.receptions) {
     if (!r.has_interval) continue;
     ++with_interval;
-    EXPECT_LT(std::abs(r.error_ms), 0.2) << r.sensor << " " << r.sequence;
+    EXPECT_LT(std::abs(r.error_ms), 0.12) << r.sensor << " " << r.sequence;
   }
   EXPECT_GE(with_interval, 3u * 160u);
 }
@@ -154,26 +157,34 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   // and the patch is 5 x 5 (the joints are >= 10 px apart in every view, so no patch sees a
   // neighbour; with the paper's 20 px patch the two knees overlap in k2's view). D is then off
   // by <= 0.5 mm: a single-sensor position by <= 0.5 mm / cos(theta) (bound 0.6 mm); a
-  // trilateration by about 1 mm in x, y, but in z by (r1 / dz) times the range error, dz the
-  // joint's distance below the sensor plane (the paper's ill-conditioning near the plane):
-  // bound 1 mm x (1 + r1 / dz).
+  // trilateration by up to about 1 mm in x, y, but in z by (r1 / dz) times the range error, dz
+  // the joint's distance below the sensor plane (the paper's ill-conditioning near the plane):
+  // up to 1 mm x (1 + r1 / dz). Measured: at most 0.17 mm x (1 + r1 / dz) (these joints'
+  // roundings partly cancel); bound 0.5 mm x (1 + r1 / dz).
   MeasurementConfig patch;
   patch.patch_px = 5;
   const RigRun run = RunRig(patch, 2, 3 * kNsPerS, 6);
-  ASSERT_FALSE(run.estimates.empty());
   const RigGeometry geometry = testing::PaperLikeGeometry();
   double worst_single_m = 0.0;
+  std::size_t trilaterations = 0;
+  std::size_t singles = 0;
   for (const FusedEstimate& e : run.estimates) {
     const core::Vec3 truth = Truth(e.joint);
     const double error_m = (e.p_W_m - truth).Norm();
     if (e.method != "trilateration") {
+      ++singles;
       worst_single_m = std::max(worst_single_m, error_m);
       continue;
     }
+    ++trilaterations;
     const double r1_m = (truth - geometry.sensors[0].p_WC_m).Norm();
     const double dz_m = geometry.sensors[0].p_WC_m.z - truth.z;
-    EXPECT_LT(error_m, 1e-3 * (1.0 + r1_m / dz_m)) << core::JointName(e.joint);
+    EXPECT_LT(error_m, 0.5e-3 * (1.0 + r1_m / dz_m)) << core::JointName(e.joint);
   }
+  // 3 s / 60 ms = 50 cycles, minus at most 4 for start-up, each with six joints fused and 18
+  // single-sensor positions: the bounds above were checked on every one.
+  EXPECT_GE(trilaterations, 6u * 46u);
+  EXPECT_EQ(singles, 3u * trilaterations);
   EXPECT_LT(worst_single_m, 0.6e-3);
   EXPECT_EQ(run.server_rejected, 0u);
   EXPECT_EQ(run.server_stats.fusion_failures, 0u);
@@ -196,12 +207,13 @@ TEST(RigEndToEndTest, NoFusionSlotFusesEveryCycleAtTheNextCycleStart) {
   EXPECT_GE(trilaterations_per_cycle.size(), 62u);
   for (const auto& [cycle, count] : trilaterations_per_cycle) EXPECT_EQ(count, 6) << cycle;
   EXPECT_EQ(run.server_rejected, 0u);
-  // Each sensor's datagrams arrive 45 ms apart (within the jitter, bound 0.2 ms).
+  // Each sensor's datagrams arrive 45 ms apart (within the jitter; measured: at most
+  // 0.063 ms, bound 0.12 ms).
   std::size_t with_interval = 0;
   for (const ReceptionRecord& r : run.receptions) {
     if (!r.has_interval) continue;
     ++with_interval;
-    EXPECT_NEAR(r.interval_ms, 45.0, 0.2) << r.sensor << " " << r.sequence;
+    EXPECT_NEAR(r.interval_ms, 45.0, 0.12) << r.sensor << " " << r.sequence;
   }
   EXPECT_GE(with_interval, 3u * 60u);
   for (const RigClient::Stats& s : run.client_stats) EXPECT_EQ(s.late_skipped, 0u);
@@ -221,6 +233,9 @@ TEST(RigEndToEndTest, DeterministicBySeed) {
     }
     return hash;
   };
+  // The trace covers the run: receptions (their times carry the seeded jitter) and estimates.
+  ASSERT_GE(a.receptions.size(), 3u * 25u);
+  ASSERT_GE(a.estimates.size(), 24u * 25u);
   EXPECT_EQ(trace(a), trace(b));
   EXPECT_NE(trace(a), trace(c));
 }

@@ -261,11 +261,12 @@ TEST(RigServerTest, ImpossibleGeometryThrowsNamingSensors) {
   EXPECT_THROW(RigServer(config, loop, transport), std::invalid_argument);
 }
 
+// The server clock starts at 1000 ms: the fusions of 600 ms are at 1005, 1065, ..., 1545 ms
+// (cycle n at 60 n + 45 ms), ten of them.
 TEST(RigServerTest, FusionKeepsRunningWithoutInputAndStopCancels) {
   ServerFixture f;
   f.world.RunFor(600 * kNsPerMs);
-  EXPECT_GE(f.server->stats().cycles_fused, 9u);
-  EXPECT_LE(f.server->stats().cycles_fused, 11u);
+  EXPECT_EQ(f.server->stats().cycles_fused, 10u);
   EXPECT_TRUE(f.estimates.empty());
   f.server->Stop();
   const auto fused = f.server->stats().cycles_fused;
@@ -308,6 +309,30 @@ TEST(RigServerTest, StartAfterStopKeepsPendingCyclesAndNeverFusesTwice) {
   EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 2);
 }
 
+// Stopped and started again at the very instant of a fusion, after it ran (the schedule's next
+// fusion cycle at that instant is the one just fused): that cycle is not fused a second time.
+TEST(RigServerTest, StartAtTheInstantOfAFusionDoesNotFuseThatCycleAgain) {
+  ServerFixture f;
+  const Schedule& s = f.server->schedule();
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  f.RunUntilServer(s.SlotStart(cycle, 0));
+  for (int i = 0; i < 3; ++i) f.Send(ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle)));
+  f.RunUntilServer(s.FusionTime(cycle));  // runs the fusion timer due at exactly this time
+  ASSERT_EQ(f.ServerNow(), s.FusionTime(cycle));
+  ASSERT_EQ(s.NextFusionCycle(f.ServerNow()), cycle);
+  ASSERT_EQ(f.estimates.size(), 24u);
+  const std::uint64_t fused_before = f.server->stats().cycles_fused;
+  f.server->Stop();
+  f.server->Start();
+  f.RunUntilServer(s.FusionTime(cycle + 1) + 1);
+  EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 1);  // cycle + 1 only
+  EXPECT_EQ(f.estimates.size(), 24u);
+  // A measurement of the fused cycle is still stale after the restart.
+  f.Send(ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle)));
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.server->stats().rejected_stale, 1u);
+}
+
 // The server keeps no estimate or reception: a run far past a million estimates hands every
 // one to its callbacks, and the server's state does not grow with them.
 TEST(RigServerTest, KeepsNothingPerEstimateOverAMillionEstimates) {
@@ -334,8 +359,8 @@ TEST(RigServerTest, KeepsNothingPerEstimateOverAMillionEstimates) {
   const std::size_t heap_at_end = mallinfo2().uordblks;
   EXPECT_LT(heap_at_end, heap_after_warm_up + 256 * 1024)
       << "the heap grew by " << (heap_at_end - heap_after_warm_up) << " bytes";
+  static_assert(24 * kCycles > 1'000'000, "past the old cap of a million estimates");
   EXPECT_EQ(estimates, 24u * kCycles);
-  EXPECT_GT(estimates, 1'000'000u);
   EXPECT_EQ(receptions, 3u * kCycles);
   EXPECT_EQ(f.server->stats().estimates, estimates);
   EXPECT_EQ(f.server->stats().measurements_accepted, 3u * kCycles);

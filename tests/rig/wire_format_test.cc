@@ -62,8 +62,9 @@ TEST(WireFormatTest, LayoutIsExplicitLittleEndian) {
   EXPECT_TRUE(std::equal(head.begin(), head.end(), bytes.begin()));
   // The trailer is the CRC-32 of everything before it, little-endian.
   const std::uint32_t crc = Crc32(std::span(bytes).first(bytes.size() - 4));
-  EXPECT_EQ(bytes[bytes.size() - 4], crc & 0xFF);
-  EXPECT_EQ(bytes[bytes.size() - 1], crc >> 24);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(bytes[bytes.size() - 4 + i], (crc >> (8 * i)) & 0xFF) << "trailer byte " << i;
+  }
   // A measurement is 40 + 28 n bytes of body.
   EXPECT_EQ(Encode(SampleMeasurement()).size(), kWireHeaderBytes + 40 + 28 * 6 + kWireTrailerBytes);
 }
@@ -187,7 +188,9 @@ TEST(WireFormatTest, RandomBytesAndRandomMutationsNeverCrash) {
       EXPECT_EQ(Encode(result.message()), bytes);
     }
   }
-  EXPECT_GT(decoded_ok, 0);  // some reframed mutations are valid messages
+  // Many reframed mutations are valid messages (an edit of a float or of an unchecked field),
+  // so the re-encoding check ran on each of them. Measured: 6737; bound 6000.
+  EXPECT_GT(decoded_ok, 6000);
 }
 
 TEST(WireFormatTest, EncodeRefusesTooManyJoints) {

@@ -3,8 +3,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "scenario_test_util.h"
 
@@ -201,12 +203,18 @@ TEST(ScenarioTest, RowsThatCannotBeWrittenFailTheRun) {
   EXPECT_NE(run.output.find("rows could not be written"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("LOST ROWS:"), std::string::npos) << run.output;
   const nlohmann::json results = ReadJson(out + "/results.json");
-  EXPECT_GT(results["lost_rows"].get<int>(), 0);
-  EXPECT_EQ(results["files"]["trajectories"]["lost"], results["files"]["trajectories"]["rows"]);
+  ASSERT_TRUE(results.contains("files")) << run.output;
+  // Every row of trajectories.csv is lost, and only those (2 s of the ideal rig make estimates).
+  const auto rows = results["files"]["trajectories"]["rows"].get<std::int64_t>();
+  ASSERT_GT(rows, 0);
+  EXPECT_EQ(rows, results["server"]["estimates"].get<std::int64_t>());
+  EXPECT_EQ(results["files"]["trajectories"]["lost"].get<std::int64_t>(), rows);
+  EXPECT_EQ(results["lost_rows"].get<std::int64_t>(), rows);
   EXPECT_NE(results["files"]["trajectories"]["error"].get<std::string>().find(
                 "No space left on device"),
             std::string::npos);
   EXPECT_EQ(results["files"]["timing"]["lost"].get<int>(), 0);
+  EXPECT_EQ(results["files"]["sync"]["lost"].get<int>(), 0);
 }
 
 // A run's memory does not grow with its estimates: a cheap rig (ideal, 64 x 53 images) run ten
@@ -246,7 +254,8 @@ TEST(ScenarioTest, SetOverridesAScenarioValue) {
                                        " --duration 1 --set seed=5 --set "
                                        "sensor_model.depth_noise=true --out " +
                                        out);
-  EXPECT_NE(run.exit_status, 2) << run.output;
+  // Not bad input: it runs, and 1 s of the ideal rig fails only its fused-positions check.
+  EXPECT_EQ(run.exit_status, 1) << run.output;
   const nlohmann::json results = ReadJson(out + "/results.json");
   EXPECT_EQ(results["seed"].get<int>(), 5) << run.output;
   // The run warns about a geometry the trilateration cannot use (here: the wrong side).
@@ -263,8 +272,14 @@ TEST(ScenarioTest, SetOverridesAScenarioValue) {
 }
 
 TEST(ScenarioTest, CheckValidatesWithoutRunning) {
-  for (const char* name :
-       {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml", "ideal.yaml"}) {
+  // The points each scene tracks: the walk's six joints, the static board's target.
+  const std::vector<std::string> joints = {"ankle_left", "ankle_right", "hip_left",
+                                           "hip_right",  "knee_left",   "knee_right"};
+  const std::map<std::string, std::vector<std::string>> points = {{"paper_walk.yaml", joints},
+                                                                  {"paper_walk_level.yaml", joints},
+                                                                  {"paper_static.yaml", {"target"}},
+                                                                  {"ideal.yaml", joints}};
+  for (const auto& [name, expected_points] : points) {
     const CommandResult ok = RunTrigait("check " + Scenario(name));
     EXPECT_EQ(ok.exit_status, 0) << ok.output;
     EXPECT_NE(ok.output.find(": ok ("), std::string::npos) << ok.output;
@@ -274,7 +289,11 @@ TEST(ScenarioTest, CheckValidatesWithoutRunning) {
     EXPECT_EQ(json.exit_status, 0) << json.output;
     const nlohmann::json parsed = nlohmann::json::parse(json.output, nullptr, false);
     ASSERT_FALSE(parsed.is_discarded()) << json.output;
-    EXPECT_FALSE(parsed["geometry_preview"]["points"].empty()) << json.output;
+    std::vector<std::string> previewed;
+    for (const auto& [point, figures] : parsed["geometry_preview"]["points"].items()) {
+      previewed.push_back(point);
+    }
+    EXPECT_EQ(previewed, expected_points) << json.output;
   }
   // The scene is checked too: a missing clip is found without a run.
   const CommandResult bad = RunTrigait("check " + std::string(TRIGAIT_SOURCE_DIR) +
