@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -16,12 +17,31 @@ namespace {
 
 const Endpoint kLoopbackAny{"127.0.0.1", 0};
 
-// Fails the test and stops the loop if it runs longer than `limit_ns` (no test should hang).
-void AddWatchdog(PollEventLoop& loop, TimeNs limit_ns) {
-  loop.CallAfter(limit_ns, [&loop] {
+// Every test waits for the event it expects, never for a fixed window of real time, and
+// bounds receive times by clock reads taken before and after them, never by a duration: a
+// loaded machine may delay this thread by any amount. Only the watchdog is in real time, and
+// generous: it fails a test whose event did not come at all, not one that came late.
+constexpr TimeNs kWatchdogNs = 10 * kNsPerS;
+
+// Fails the test and stops the loop if it runs longer than kWatchdogNs (no test should hang).
+void AddWatchdog(PollEventLoop& loop) {
+  loop.CallAfter(kWatchdogNs, [&loop] {
     ADD_FAILURE() << "watchdog: the loop ran too long";
     loop.Stop();
   });
+}
+
+// Runs the loop until `done()` holds (checked after every round of at most 1 ms); fails the
+// test if that takes longer than kWatchdogNs. For events no callback of the test sees.
+void RunUntilTrue(PollEventLoop& loop, const std::function<bool()>& done) {
+  const TimeNs give_up_ns = loop.clock().NowNs() + kWatchdogNs;
+  while (!done()) {
+    if (loop.clock().NowNs() >= give_up_ns) {
+      ADD_FAILURE() << "watchdog: the awaited event did not happen";
+      return;
+    }
+    loop.RunUntil(loop.clock().NowNs() + kNsPerMs);
+  }
 }
 
 std::vector<std::uint8_t> Bytes(const std::string& text) {
@@ -54,7 +74,7 @@ TEST(UdpTransportTest, LoopbackRoundTripWithPlausibleReceiveTimes) {
     clock_at_handler.push_back(loop.clock().NowNs());
     loop.Stop();
   });
-  AddWatchdog(loop, 2 * kNsPerS);
+  AddWatchdog(loop);
   const TimeNs sent_at = loop.clock().NowNs();
   ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("ping")));
   loop.Run();
@@ -65,15 +85,16 @@ TEST(UdpTransportTest, LoopbackRoundTripWithPlausibleReceiveTimes) {
   EXPECT_EQ(at_b[0].source, a.local_endpoint());
   EXPECT_EQ(at_a[0].payload, Bytes("pong"));
   EXPECT_EQ(at_a[0].source, b.local_endpoint());
-  // Receive times: after the send (1 ms allowance for the realtime-to-steady conversion), not
-  // after the handler ran, and within 1 s of the clock (the same clock domain; a loaded CI
-  // machine may delay the handler by tens of ms).
+  // Receive times on the loop's clock, between clock reads that bracket each arrival: after
+  // its send (the ping's before SendTo, the pong's in b's handler before it replied) and not
+  // after its handler ran; 1 ms allowance for the realtime-to-steady conversion. (A stamp in
+  // another clock domain is off by hours or decades; no bound on the delay, which load sets.)
+  const TimeNs sent_after_ns[] = {sent_at, clock_at_handler[0]};
   const Datagram* received[] = {&at_b[0], &at_a[0]};
   for (int i = 0; i < 2; ++i) {
     const TimeNs t = received[i]->receive_time_ns;
-    EXPECT_GE(t, sent_at - kNsPerMs);
-    EXPECT_LE(t, clock_at_handler[static_cast<std::size_t>(i)] + kNsPerMs);
-    EXPECT_LT(clock_at_handler[static_cast<std::size_t>(i)] - t, kNsPerS);
+    EXPECT_GE(t, sent_after_ns[i] - kNsPerMs) << i;
+    EXPECT_LE(t, clock_at_handler[static_cast<std::size_t>(i)] + kNsPerMs) << i;
   }
   EXPECT_EQ(a.counters().datagrams_sent, 1u);
   EXPECT_EQ(a.counters().datagrams_received, 1u);
@@ -93,11 +114,13 @@ TEST(UdpTransportTest, ReceiveTimesAreOnASkewedLoopClock) {
     handler_at = loop.clock().NowNs();
     loop.Stop();
   });
-  AddWatchdog(loop, 2 * kNsPerS);
+  AddWatchdog(loop);
+  const TimeNs sent_at = loop.clock().NowNs();
   ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("x")));
   loop.Run();
+  // Between the send and the handler on the skewed clock (the raw one is an hour behind).
+  EXPECT_GE(received_at, sent_at - kNsPerMs);
   EXPECT_LE(received_at, handler_at + kNsPerMs);
-  EXPECT_LT(handler_at - received_at, kNsPerS);
 }
 
 TEST(UdpTransportTest, DrainsManyDatagramsAndLargestPayloadArrivesWhole) {
@@ -112,7 +135,7 @@ TEST(UdpTransportTest, DrainsManyDatagramsAndLargestPayloadArrivesWhole) {
     sizes.push_back(d.payload.size());
     if (sizes.size() == count + 1) loop.Stop();
   });
-  AddWatchdog(loop, 2 * kNsPerS);
+  AddWatchdog(loop);
   for (int i = 0; i < count; ++i) {
     ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("datagram " + std::to_string(i))));
   }
@@ -132,14 +155,31 @@ TEST(UdpTransportTest, KernelBufferOverflowIsCounted) {
   UdpTransport a(loop, kLoopbackAny);
   // The smallest receive buffer the kernel allows (it rounds up to a few KB).
   UdpTransport b(loop, kLoopbackAny, 1);
-  int received = 0;
-  b.SetReceiveHandler([&](const Datagram&) { ++received; });
   const std::vector<std::uint8_t> payload(1000, 7);
+  // Then one more, told apart by its content, once the loop has drained the buffer: it carries
+  // the final drop count (SO_RXQ_OVFL is as of the datagram read). The first reception adds
+  // the timer that sends it: a handler runs inside the drain of the socket, and a timer added
+  // by it fires after the drain, whenever that is (a send fixed at +10 ms, and a window of
+  // 30 ms, failed when the thread was delayed).
+  const std::vector<std::uint8_t> last(1000, 8);
+  int received = 0;
+  bool last_sent = false;
+  bool last_received = false;
+  b.SetReceiveHandler([&](const Datagram& d) {
+    ++received;
+    if (d.payload == last) {
+      last_received = true;
+      loop.Stop();
+    } else if (!last_sent) {
+      last_sent = true;
+      loop.CallAfter(0, [&] { EXPECT_TRUE(a.SendTo(b.local_endpoint(), last)); });
+    }
+  });
   for (int i = 0; i < 200; ++i) ASSERT_TRUE(a.SendTo(b.local_endpoint(), payload));
-  // Then one more after the loop has drained the buffer, to carry the final drop count.
-  loop.CallAfter(10 * kNsPerMs, [&] { a.SendTo(b.local_endpoint(), payload); });
-  loop.RunUntil(loop.clock().NowNs() + 30 * kNsPerMs);
-  EXPECT_GT(received, 0);
+  AddWatchdog(loop);
+  loop.Run();
+  ASSERT_TRUE(last_received);
+  EXPECT_GT(received, 1);
   EXPECT_LT(received, 201);
   EXPECT_EQ(static_cast<std::uint64_t>(received) + b.counters().kernel_overflow_drops, 201u);
 }
@@ -179,7 +219,7 @@ TEST(UdpTransportTest, TruncatedDatagramsAreDroppedAndCounted) {
       static_cast<ssize_t>(big.size()));
   close(raw);
   ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("after")));
-  AddWatchdog(loop, 2 * kNsPerS);
+  AddWatchdog(loop);
   loop.Run();
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0], Bytes("after"));
@@ -192,8 +232,10 @@ TEST(UdpTransportTest, DatagramsWithoutHandlerAreCounted) {
   UdpTransport a(loop, kLoopbackAny);
   UdpTransport b(loop, kLoopbackAny);
   ASSERT_TRUE(a.SendTo(b.local_endpoint(), Bytes("nobody listens")));
-  // Give the loop a moment of real time to pick the datagram up.
-  loop.RunUntil(loop.clock().NowNs() + 20 * kNsPerMs);
+  // Until b has read it (a fixed 20 ms window ended before the loop polled when the thread
+  // was delayed); then it must have been counted as having no handler.
+  RunUntilTrue(loop, [&] { return b.counters().datagrams_received == 1; });
+  EXPECT_EQ(b.counters().datagrams_received, 1u);
   EXPECT_EQ(b.counters().received_without_handler, 1u);
 }
 
