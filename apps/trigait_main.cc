@@ -12,9 +12,9 @@
 #include <filesystem>
 #include <iostream>
 
+#include "harness/checks.h"
 #include "harness/geometry_preview.h"
 #include "harness/live_run.h"
-#include "harness/checks.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
 #include "harness/simulation_run.h"

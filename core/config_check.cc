@@ -12,8 +12,7 @@ std::string FormatNumber(double value) {
   return text;
 }
 
-ConfigCheck& ConfigCheck::Range(const std::string& field, double value, double low,
-                                double high) {
+ConfigCheck& ConfigCheck::Range(const std::string& field, double value, double low, double high) {
   if (!std::isfinite(value) || value < low || value > high) {
     problems_.push_back({field, "must be between " + FormatNumber(low) + " and " +
                                     FormatNumber(high) + ", got " + FormatNumber(value)});
@@ -30,8 +29,7 @@ ConfigCheck& ConfigCheck::IntRange(const std::string& field, long long value, lo
   return *this;
 }
 
-ConfigCheck& ConfigCheck::Require(bool ok, const std::string& field,
-                                  const std::string& message) {
+ConfigCheck& ConfigCheck::Require(bool ok, const std::string& field, const std::string& message) {
   if (!ok) problems_.push_back({field, message});
   return *this;
 }

@@ -25,8 +25,7 @@ class ConfigCheck {
   /// `value` must be finite and within [low, high]: "must be between L and H, got V".
   ConfigCheck& Range(const std::string& field, double value, double low, double high);
   /// `value` must be within [low, high]: "must be an integer between L and H, got V".
-  ConfigCheck& IntRange(const std::string& field, long long value, long long low,
-                        long long high);
+  ConfigCheck& IntRange(const std::string& field, long long value, long long low, long long high);
   /// Adds `message` for `field` unless `ok`.
   ConfigCheck& Require(bool ok, const std::string& field, const std::string& message);
   /// Adds the problems of a nested configuration, each field prefixed with "prefix.".

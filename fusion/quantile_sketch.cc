@@ -11,10 +11,10 @@ QuantileSketch::QuantileSketch(double relative_accuracy, double min_value)
     : relative_accuracy_(relative_accuracy), min_value_(min_value) {
   if (!(relative_accuracy > 0.0 && relative_accuracy < 0.5) ||
       !(min_value > 0.0 && std::isfinite(min_value))) {
-    throw std::invalid_argument("QuantileSketch: needs 0 < relative_accuracy < 0.5 and "
-                                "0 < min_value < inf, got " +
-                                std::to_string(relative_accuracy) + " and " +
-                                std::to_string(min_value));
+    throw std::invalid_argument(
+        "QuantileSketch: needs 0 < relative_accuracy < 0.5 and "
+        "0 < min_value < inf, got " +
+        std::to_string(relative_accuracy) + " and " + std::to_string(min_value));
   }
   log_gamma_ = std::log((1.0 + relative_accuracy) / (1.0 - relative_accuracy));
 }

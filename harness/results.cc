@@ -15,12 +15,7 @@ namespace {
 
 using nlohmann::json;
 
-// Rounds for output: keeps files readable and free of noise digits.
-double Round(double value, int decimals) {
-  if (!std::isfinite(value)) return 0.0;
-  const double scale = std::pow(10.0, decimals);
-  return std::round(value * scale) / scale;
-}
+double Round(double value, int decimals) { return RoundForOutput(value, decimals); }
 
 json VectorMm(const Eigen::Vector3d& v_m) {
   return json::array(
@@ -62,9 +57,8 @@ json TimingSectionJson(const RunOutput& output) {
   json sync_per_sensor = json::object();
   for (std::size_t i = 0; i < output.sensor_names.size(); ++i) {
     const std::string& name = output.sensor_names[i];
-    per_sensor[name] = TimingJson(i < metrics.timing_per_sensor.size()
-                                      ? metrics.timing_per_sensor[i]
-                                      : TimingFigures{});
+    per_sensor[name] = TimingJson(
+        i < metrics.timing_per_sensor.size() ? metrics.timing_per_sensor[i] : TimingFigures{});
     const fusion::QuantileSketch sketch = i < metrics.sync_per_sensor.size()
                                               ? metrics.sync_per_sensor[i].abs_error_ms
                                               : fusion::QuantileSketch(1e-3, 1e-6);
@@ -101,6 +95,12 @@ json FilesJson(const RunMetrics& metrics) {
 }
 
 }  // namespace
+
+double RoundForOutput(double value, int decimals) {
+  if (!std::isfinite(value)) return 0.0;
+  const double scale = std::pow(10.0, decimals);
+  return std::round(value * scale) / scale;
+}
 
 json BuildResults(const RunOutput& output) {
   json results;

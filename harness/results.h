@@ -18,6 +18,10 @@ nlohmann::json BuildResults(const RunOutput& output);
 /// synthetic output holding one of everything, so it cannot drift from real results.
 nlohmann::json ResultsSchema(const Scenario& scenario);
 
+/// `value` rounded to `decimals` decimals for output (files stay readable and free of noise
+/// digits); 0 for a value that is not finite (no NaN is ever written).
+double RoundForOutput(double value, int decimals);
+
 /// Writes `text` to `path` atomically (temporary file, then rename). Throws std::runtime_error
 /// naming the path on failure.
 void WriteFileAtomically(const std::string& path, const std::string& text);

@@ -49,8 +49,7 @@ void TimingFigures::Add(double error_ms) {
 }
 
 double TimingFigures::within_1ms_pct() const {
-  return frames == 0 ? 0.0
-                     : 100.0 * static_cast<double>(within_1ms) / static_cast<double>(frames);
+  return frames == 0 ? 0.0 : 100.0 * static_cast<double>(within_1ms) / static_cast<double>(frames);
 }
 
 double TimingFigures::mean_abs_error_ms() const {
@@ -152,11 +151,10 @@ void RunRecorder::AddEstimate(const rig::FusedEstimate& estimate, const core::Ve
   }
   // The row: time on the server's clock, the estimate and its truth (empty when unknown).
   char row[320];
-  int length = std::snprintf(row, sizeof row, "%.6f,%s,%s,%.3f,%.3f,%.3f",
-                             core::NsToSeconds(estimate.time_ns),
-                             std::string(core::JointName(estimate.joint)).c_str(),
-                             estimate.method.c_str(), estimate.p_W_m.x * 1000.0,
-                             estimate.p_W_m.y * 1000.0, estimate.p_W_m.z * 1000.0);
+  int length = std::snprintf(
+      row, sizeof row, "%.6f,%s,%s,%.3f,%.3f,%.3f", core::NsToSeconds(estimate.time_ns),
+      std::string(core::JointName(estimate.joint)).c_str(), estimate.method.c_str(),
+      estimate.p_W_m.x * 1000.0, estimate.p_W_m.y * 1000.0, estimate.p_W_m.z * 1000.0);
   length = std::min(length, static_cast<int>(sizeof row) - 1);
   if (truth_W_m != nullptr) {
     length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length),
@@ -165,8 +163,7 @@ void RunRecorder::AddEstimate(const rig::FusedEstimate& estimate, const core::Ve
   } else {
     length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",,,\n");
   }
-  WriteRow(RunFile::kTrajectories, row,
-           std::min(static_cast<std::size_t>(length), sizeof row - 1));
+  WriteRow(RunFile::kTrajectories, row, std::min(static_cast<std::size_t>(length), sizeof row - 1));
 }
 
 void RunRecorder::AddReception(const rig::ReceptionRecord& record) {
@@ -228,9 +225,9 @@ void RunRecorder::Finish() {
     const bool renamed = std::rename(partial.c_str(), open.path.c_str()) == 0;
     if (!closed || !renamed) {
       open.failed = true;
-      const std::string reason = !closed ? "cannot close " + partial + ": " + close_error
-                                         : "cannot rename " + partial + " to " + open.path + ": " +
-                                               std::strerror(errno);
+      const std::string reason =
+          !closed ? "cannot close " + partial + ": " + close_error
+                  : "cannot rename " + partial + " to " + open.path + ": " + std::strerror(errno);
       MarkLost(file, reason, metrics_.rows[file] - metrics_.lost_rows[file]);
     }
   }

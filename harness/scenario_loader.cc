@@ -68,8 +68,7 @@ void ReadMountingError(YamlMap& map, MountingError& error) {
   map.ReadVec3("position_m", error.position_m);
   const core::Vec3& p = error.position_m;
   if (!(p.IsFinite() && std::abs(p.x) <= 1.0 && std::abs(p.y) <= 1.0 && std::abs(p.z) <= 1.0)) {
-    map.Fail(map.KeyPath("position_m"), map.node()["position_m"],
-             "each offset must be within 1 m");
+    map.Fail(map.KeyPath("position_m"), map.node()["position_m"], "each offset must be within 1 m");
   }
   map.ReadNumber("yaw_deg", error.yaw_deg, -45.0, 45.0);
   map.ReadNumber("pitch_deg", error.pitch_deg, -45.0, 45.0);
@@ -118,8 +117,8 @@ SensorSetup ReadSensor(YamlMap& map) {
     device->Read("clock_offset_s", timing.device_clock_offset_s);
     device->Read("transfer_latency_ms", timing.transfer_latency_ms);
     device->RejectUnknown();
-    device->Check(timing.Problems(), {{"device_drift_ppm", "drift_ppm"},
-                                      {"device_clock_offset_s", "clock_offset_s"}});
+    device->Check(timing.Problems(),
+                  {{"device_drift_ppm", "drift_ppm"}, {"device_clock_offset_s", "clock_offset_s"}});
   }
   ReadEndpoint(map, "address", sensor.address, /*allow_any_port=*/true);
   map.RejectUnknown();

@@ -74,8 +74,13 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment, const std::s
   std::string walked;
   for (std::size_t i = 0; i + 1 < steps.size(); ++i) {
     const Step& step = steps[i];
-    walked += step.index >= 0 ? "[" + std::to_string(step.index) + "]"
-                              : (walked.empty() ? "" : ".") + step.key;
+    // (Appended piece by piece: GCC 12 warns falsely of -Wrestrict on a chain of +.)
+    if (step.index >= 0) {
+      walked.append("[").append(std::to_string(step.index)).append("]");
+    } else {
+      if (!walked.empty()) walked.append(".");
+      walked.append(step.key);
+    }
     if (step.index >= 0) {
       if (!node.IsSequence() || static_cast<std::size_t>(step.index) >= node.size()) {
         fail("'" + walked + "': no such list entry");

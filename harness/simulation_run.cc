@@ -63,8 +63,8 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
   return RunSimulationIn(scenario, *world, renderer, control);
 }
 
-RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world,
-                          sim::DepthRenderer& renderer, const RunControl& control) {
+RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::DepthRenderer& renderer,
+                          const RunControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
   RunOutput output = StartOutput(scenario);
   const int sensor_count = static_cast<int>(scenario.sensors.size());

@@ -100,7 +100,7 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control = {}
 /// otherwise), so that many runs of one scene (a sweep, a test) build it once. The run poses
 /// the world at its own times (World::SetTime is absolute): the results do not depend on what
 /// the world or the renderer did before.
-RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world,
-                          sim::DepthRenderer& renderer, const RunControl& control = {});
+RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::DepthRenderer& renderer,
+                          const RunControl& control = {});
 
 }  // namespace trigait::harness

@@ -4,23 +4,16 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/config_check.h"
+#include "harness/results.h"
+
 namespace trigait::harness {
 namespace {
 
 using nlohmann::json;
 
-// Rounds for printing.
-double Round(double value, int decimals) {
-  if (!std::isfinite(value)) return 0.0;
-  const double scale = std::pow(10.0, decimals);
-  return std::round(value * scale) / scale;
-}
-
-std::string Format(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
-}
+double Round(double value, int decimals) { return RoundForOutput(value, decimals); }
+std::string Format(double value) { return core::FormatNumber(value); }
 
 }  // namespace
 

@@ -3,9 +3,9 @@
 // server's clock) is cut into slots of slot_ms; a cycle is one send slot per client, in sensor
 // order, followed by fusion_slots slots in which the server trilaterates (paper: 3 clients + 1
 // fusion slot of 15 ms = 60 ms; with fusion_slots 0 the server fuses cycle n at the start of
-// cycle n + 1, the paper's own 45 ms design of 3 slots). Cycle n starts at n * cycle_ns; every client captures at the
-// cycle start, client i sends in [n*T + i*slot, n*T + (i+1)*slot), the server fuses at
-// n*T + client_count*slot.
+// cycle n + 1, the paper's own 45 ms design of 3 slots). Cycle n starts at n * cycle_ns; every
+// client captures at the cycle start, client i sends in [n*T + i*slot, n*T + (i+1)*slot), the
+// server fuses at n*T + client_count*slot.
 #include <cstdint>
 
 #include "core/config_check.h"

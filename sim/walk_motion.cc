@@ -76,8 +76,9 @@ core::ConfigProblems WalkConfig::Problems() const {
     return p.IsFinite() && std::abs(p.x) <= 1000.0 && std::abs(p.y) <= 1000.0 &&
            std::abs(p.z) <= 1000.0;
   };
-  check.Require(within_limit(line_start_m), "line_start_m",
-                "coordinates must be finite and within 1000 m")
+  check
+      .Require(within_limit(line_start_m), "line_start_m",
+               "coordinates must be finite and within 1000 m")
       .Require(within_limit(line_end_m), "line_end_m",
                "coordinates must be finite and within 1000 m");
   const core::Vec3 line = line_end_m - line_start_m;
@@ -89,8 +90,7 @@ core::ConfigProblems WalkConfig::Problems() const {
                 "needs 1 to 1000 step counts");
   for (const int steps : script_steps) {
     check.Require(steps != 0 && std::abs(steps) <= 1000, "script_steps",
-                  "a step count must be non-zero and within +/-1000, got " +
-                      std::to_string(steps));
+                  "a step count must be non-zero and within +/-1000, got " + std::to_string(steps));
   }
   check.Range("turn_duration_s", turn_duration_s, 0.0, 60.0)
       .Range("start_offset_s", start_offset_s, 0.0, 1e6);

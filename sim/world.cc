@@ -44,9 +44,10 @@ std::string BoardMjcf(const BoardConfig& board) {
 
 core::ConfigProblems BoardConfig::Problems() const {
   core::ConfigCheck check;
-  check.Require(p_W_center_m.IsFinite() && std::abs(p_W_center_m.x) <= 1000.0 &&
-                    std::abs(p_W_center_m.y) <= 1000.0 && std::abs(p_W_center_m.z) <= 1000.0,
-                "center_m", "coordinates must be finite and within 1000 m")
+  check
+      .Require(p_W_center_m.IsFinite() && std::abs(p_W_center_m.x) <= 1000.0 &&
+                   std::abs(p_W_center_m.y) <= 1000.0 && std::abs(p_W_center_m.z) <= 1000.0,
+               "center_m", "coordinates must be finite and within 1000 m")
       .Range("width_m", width_m, 0.001, 20.0)
       .Range("height_m", height_m, 0.001, 20.0)
       .Range("thickness_m", thickness_m, 0.001, 20.0)

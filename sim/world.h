@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "core/joint.h"
 #include "core/config_check.h"
+#include "core/joint.h"
 #include "core/time.h"
 #include "core/vec3.h"
 #include "sim/mannequin.h"

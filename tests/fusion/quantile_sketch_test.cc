@@ -45,7 +45,7 @@ TEST(QuantileSketchTest, SmallSamplesInterpolateBetweenRanks) {
   EXPECT_NEAR(sketch.Percentile(25.0), 1.75, 1.75e-4);
   EXPECT_EQ(sketch.Percentile(0.0), 1.0);
   EXPECT_EQ(sketch.Percentile(100.0), 4.0);
-  EXPECT_EQ(sketch.Percentile(150.0), 4.0);        // clamped
+  EXPECT_EQ(sketch.Percentile(150.0), 4.0);         // clamped
   EXPECT_EQ(sketch.Percentile(std::nan("")), 1.0);  // NaN counts as 0
   EXPECT_EQ(sketch.min(), 1.0);
   EXPECT_EQ(sketch.max(), 4.0);

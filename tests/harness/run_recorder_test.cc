@@ -69,8 +69,7 @@ TEST(RunRecorderTest, StreamsEachRowToItsFileAndRenamesAtTheEnd) {
   RunRecorder recorder({"k1", "k2"}, {core::JointId::kHipLeft}, dir);
   const core::Vec3 truth{1.0, 2.0, 0.5};
   recorder.AddEstimate(
-      Estimate(core::JointId::kHipLeft, "trilateration", 1'500'000'000, {1.003, 2.0, 0.5}),
-      &truth);
+      Estimate(core::JointId::kHipLeft, "trilateration", 1'500'000'000, {1.003, 2.0, 0.5}), &truth);
   recorder.AddEstimate(Estimate(core::JointId::kKneeLeft, "single_k2", 1'560'000'000, {0, 0, 0}),
                        nullptr);
   rig::ReceptionRecord first;
@@ -112,7 +111,7 @@ TEST(RunRecorderTest, StreamsEachRowToItsFileAndRenamesAtTheEnd) {
   EXPECT_EQ(m.fused.at(core::JointId::kHipLeft), 1);
   EXPECT_EQ(m.accuracy.at("trilateration").all.count(), 1);
   EXPECT_EQ(m.accuracy.count("single_k2"), 0u);  // no truth, no accuracy
-  recorder.Finish();                               // a second Finish changes nothing
+  recorder.Finish();                             // a second Finish changes nothing
   EXPECT_EQ(LineCount(dir + "/trajectories.csv"), 3);
 }
 
@@ -128,9 +127,8 @@ TEST(RunRecorderTest, AMillionAndMoreRowsInFlatMemory) {
   for (std::int64_t i = 0; i < kEstimates; ++i) {
     if (i == 100'000) heap_after_warm_up = mallinfo2().uordblks;
     const auto joint = static_cast<core::JointId>(i % 6);
-    recorder.AddEstimate(Estimate(joint, i % 4 == 0 ? "trilateration" : "single_k1",
-                                  i * 15'000'000, {1.0 + 1e-6 * static_cast<double>(i % 7), 2.0,
-                                                   0.5}),
+    recorder.AddEstimate(Estimate(joint, i % 4 == 0 ? "trilateration" : "single_k1", i * 15'000'000,
+                                  {1.0 + 1e-6 * static_cast<double>(i % 7), 2.0, 0.5}),
                          &truth);
   }
   const std::size_t heap_at_end = mallinfo2().uordblks;
@@ -232,8 +230,9 @@ TEST(RunRecorderTest, AFolderThatCannotBeWrittenLosesEveryRowWithTheReason) {
   recorder.AddSyncSample(0, 0.0, 0.001);
   recorder.Finish();
   EXPECT_EQ(recorder.metrics().lost_rows.at(RunFile::kSync), 1);
-  EXPECT_NE(recorder.metrics().write_errors.at(RunFile::kSync).find(
-                "cannot open /nonexistent/folder/sync.csv.partial"),
+  EXPECT_NE(recorder.metrics()
+                .write_errors.at(RunFile::kSync)
+                .find("cannot open /nonexistent/folder/sync.csv.partial"),
             std::string::npos);
 }
 

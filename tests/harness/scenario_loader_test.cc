@@ -85,8 +85,7 @@ checks:
 const double kProbeValues[] = {-1e6, -100, -1, 0, 0.001, 1, 3, 16, 45, 100, 1000, 1e6};
 
 // The dotted path of every number in `node` ("rig.sensors[0].position_m[1]").
-void NumberPaths(const YAML::Node& node, const std::string& path,
-                 std::vector<std::string>& paths) {
+void NumberPaths(const YAML::Node& node, const std::string& path, std::vector<std::string>& paths) {
   if (node.IsScalar()) {
     double value = 0.0;
     if (YAML::convert<double>::decode(node, value)) paths.push_back(path);
@@ -166,15 +165,14 @@ TEST(ScenarioLoaderTest, EveryValueCheckAcceptsTheRunAcceptsToo) {
         EXPECT_TRUE(AllFinite(BuildResults(output))) << assignment << ": a NaN in the results";
         fused += output.server_stats.trilaterations > 0 ? 1 : 0;
       } catch (const std::exception& e) {
-        ADD_FAILURE() << "check accepts --set " << assignment << " but the run fails: "
-                      << e.what();
+        ADD_FAILURE() << "check accepts --set " << assignment << " but the run fails: " << e.what();
       }
     }
   }
   // Every section of the scenario was probed, with values both accepted and refused.
-  EXPECT_EQ(probed_sections, (std::set<std::string>{"seed", "duration_s", "rig", "server",
-                                                     "network", "schedule", "sync",
-                                                     "measurement", "scene", "sensor_model"}));
+  EXPECT_EQ(probed_sections,
+            (std::set<std::string>{"seed", "duration_s", "rig", "server", "network", "schedule",
+                                   "sync", "measurement", "scene", "sensor_model"}));
   EXPECT_GT(accepted, 300);
   EXPECT_GT(fused, accepted / 2);  // most runs got as far as fusing
   EXPECT_GT(refused, 200);
@@ -207,10 +205,11 @@ TEST(ScenarioLoaderTest, ValuesTheRunCannotUseAreRefusedAtLoad) {
   EXPECT_EQ(problem({"rig.sensors[1].name=server"}),
             "full.yaml: 'rig.sensors[1].name': 'server' is the name of the rig's server host; "
             "give the sensor another name (given with --set)");
-  EXPECT_EQ(problem({"rig.sensors[0].pitch_deg=-60", "rig.sensors[0].mounting_error.pitch_deg=-40"}),
-            "full.yaml: 'rig.sensors[0].mounting_error.pitch_deg': the real pose (calibration plus "
-            "this error) is impossible: its pitch_deg must be between -89 and 89, got -100 "
-            "(given with --set)");
+  EXPECT_EQ(
+      problem({"rig.sensors[0].pitch_deg=-60", "rig.sensors[0].mounting_error.pitch_deg=-40"}),
+      "full.yaml: 'rig.sensors[0].mounting_error.pitch_deg': the real pose (calibration plus "
+      "this error) is impossible: its pitch_deg must be between -89 and 89, got -100 "
+      "(given with --set)");
   // A problem of a key the file does not give points at its section's line.
   EXPECT_EQ(problem({"sync={window_size: 3}"}),
             "full.yaml: 'sync.window_size': must be at least min_samples (4), got 3 (given with "

@@ -277,7 +277,8 @@ TEST(RigClientTest, RejectsBadConfiguration) {
     RigClient client(config, loop, transport, driver);
     ADD_FAILURE() << "window_size 3 was accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "rig client : 'sync.window_size' must be at least min_samples (4), got 3");
+    EXPECT_STREQ(e.what(),
+                 "rig client : 'sync.window_size' must be at least min_samples (4), got 3");
   }
 }
 

@@ -52,9 +52,9 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
   EXPECT_GE(results["checks"].size(), 3u);
   for (const nlohmann::json& outcome : results["checks"]) {
     if (outcome["pass"].get<bool>()) continue;
-    ADD_FAILURE() << name << ": check '" << outcome["name"].get<std::string>() << "' failed: "
-                  << outcome["metric"].get<std::string>() << " = " << outcome["value"].dump()
-                  << ", min " << outcome.value("min", -1e300) << ", max "
+    ADD_FAILURE() << name << ": check '" << outcome["name"].get<std::string>()
+                  << "' failed: " << outcome["metric"].get<std::string>() << " = "
+                  << outcome["value"].dump() << ", min " << outcome.value("min", -1e300) << ", max "
                   << outcome.value("max", 1e300);
   }
   EXPECT_EQ(run.exit_status, 0) << run.output;
@@ -71,8 +71,7 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest,
-                         testing::Values("paper_walk", "paper_walk_level", "paper_static",
-                                         "ideal"),
+                         testing::Values("paper_walk", "paper_walk_level", "paper_static", "ideal"),
                          [](const testing::TestParamInfo<const char*>& param_info) {
                            return std::string(param_info.param);
                          });
@@ -86,12 +85,10 @@ TEST(ScenarioTest, AFailingRunNamesExactlyItsFailingChecks) {
   EXPECT_EQ(run.exit_status, 1) << run.output;
   EXPECT_NE(run.output.find("check failed: fused positions per joint = "), std::string::npos)
       << run.output;
-  EXPECT_NE(run.output.find("  FAIL  fused positions per joint"), std::string::npos)
-      << run.output;
+  EXPECT_NE(run.output.find("  FAIL  fused positions per joint"), std::string::npos) << run.output;
   EXPECT_EQ(run.output.find("check failed: trilateration recovers"), std::string::npos)
       << run.output;
-  EXPECT_NE(run.output.find("  pass  trilateration recovers the joint centres"),
-            std::string::npos)
+  EXPECT_NE(run.output.find("  pass  trilateration recovers the joint centres"), std::string::npos)
       << run.output;
 }
 
@@ -210,9 +207,9 @@ TEST(ScenarioTest, RowsThatCannotBeWrittenFailTheRun) {
   EXPECT_EQ(rows, results["server"]["estimates"].get<std::int64_t>());
   EXPECT_EQ(results["files"]["trajectories"]["lost"].get<std::int64_t>(), rows);
   EXPECT_EQ(results["lost_rows"].get<std::int64_t>(), rows);
-  EXPECT_NE(results["files"]["trajectories"]["error"].get<std::string>().find(
-                "No space left on device"),
-            std::string::npos);
+  EXPECT_NE(
+      results["files"]["trajectories"]["error"].get<std::string>().find("No space left on device"),
+      std::string::npos);
   EXPECT_EQ(results["files"]["timing"]["lost"].get<int>(), 0);
   EXPECT_EQ(results["files"]["sync"]["lost"].get<int>(), 0);
 }
@@ -243,8 +240,8 @@ TEST(ScenarioTest, ALongRunKeepsEveryEstimateInFlatMemory) {
   const auto estimates = results["server"]["estimates"].get<std::int64_t>();
   EXPECT_GT(estimates, 40'000);
   EXPECT_EQ(LineCount(long_out + "/trajectories.csv"), estimates + 1);
-  EXPECT_LT(long_kb, short_kb + 10 * 1024) << "peak " << short_kb << " KB for 12 s, " << long_kb
-                                           << " KB for 120 s";
+  EXPECT_LT(long_kb, short_kb + 10 * 1024)
+      << "peak " << short_kb << " KB for 12 s, " << long_kb << " KB for 120 s";
 }
 
 // --set changes a scenario value for one invocation; a bad one is bad input (exit 2).
