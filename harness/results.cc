@@ -145,6 +145,17 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_future", s.rejected_future},
                        {"fusion_failures", s.fusion_failures},
                        {"estimates", s.estimates}};
+  // What the simulated network did with every datagram (nothing it drops is silent).
+  if (output.has_network) {
+    const netsim::Network::Stats& n = output.network_stats;
+    results["network"] = {{"sent", n.sent},
+                          {"delivered", n.delivered},
+                          {"lost", n.lost},
+                          {"overflow", n.overflow},
+                          {"undeliverable", n.undeliverable},
+                          {"rejected", n.rejected},
+                          {"in_flight", output.network_in_flight}};
+  }
   // What each sensor's tracker said of each joint.
   json tracking = json::object();
   for (const auto& [key, count] : output.state_counts) {
@@ -200,6 +211,7 @@ json ResultsSchema(const Scenario& scenario) {
   RunOutput output = StartOutput(scenario);
   output.tracked_joints = sim::World::TrackedPointsOf(scenario.scene);
   output.has_truth = true;
+  output.has_network = true;
   RunRecorder recorder(output.sensor_names, output.tracked_joints, "");
   std::vector<std::string> methods = {"trilateration"};
   for (const std::string& sensor : output.sensor_names) methods.push_back("single_" + sensor);

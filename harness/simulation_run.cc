@@ -157,6 +157,9 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
   output.has_truth = true;
   CollectServerOutput(server, output);
   for (const auto& sensor : sensors) output.frames_rendered += sensor->frames_rendered();
+  output.has_network = true;
+  output.network_stats = network.stats();
+  output.network_in_flight = network.in_flight();
   output.events_run = simulator.events_run();
   output.trace_hash = simulator.trace_hash();
   output.simulated_s = core::NsToSeconds(simulator.now_ns());

@@ -15,6 +15,7 @@
 #include "harness/geometry_preview.h"
 #include "harness/run_recorder.h"
 #include "harness/scenario.h"
+#include "netsim/network.h"
 #include "rig/client.h"
 #include "rig/server.h"
 #include "sim/depth_renderer.h"
@@ -55,6 +56,12 @@ struct RunOutput {
   rig::RigServer::Stats server_stats;
   /// Each client's counters, in sensor order (empty in live server runs).
   std::vector<rig::RigClient::Stats> client_stats;
+  /// What the simulated network did with the datagrams (simulated runs only): every datagram
+  /// sent is delivered, lost (loss_pct), dropped by a full link queue, undeliverable, or still
+  /// in flight when the run ended.
+  bool has_network = false;
+  netsim::Network::Stats network_stats;
+  std::uint64_t network_in_flight = 0;
   /// Why estimates were not made: (method, joint, reason) -> count.
   std::map<rig::RigServer::FailureKey, std::uint64_t> failure_counts;
   /// What the sensors reported: (sensor index, joint, tracking state) -> count.

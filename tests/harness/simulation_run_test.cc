@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "harness/results.h"
+
 namespace trigait::harness {
 namespace {
 
@@ -170,6 +172,27 @@ TEST(SimulationRunTest, AStopRequestEndsTheRunWithWhatItHas) {
   EXPECT_TRUE(at_once.interrupted);
   EXPECT_DOUBLE_EQ(at_once.simulated_s, 0.0);
   EXPECT_EQ(at_once.server_stats.estimates, 0u);
+}
+
+// Every datagram the simulated network was given is accounted for in the output (and so in
+// results.json's "network"): with 10 % loss, about a tenth of them are lost (bound: 5
+// binomial standard deviations), the rest delivered or still in flight at the end.
+TEST(SimulationRunTest, EveryDatagramOfTheNetworkIsAccountedFor) {
+  RunOptions options;
+  options.duration_s = 5.0;
+  Scenario scenario = WithOptions(LoadShipped("ideal.yaml"), options);
+  scenario.link.loss_pct = 10.0;
+  const RunOutput output = RunSimulation(scenario);
+  ASSERT_TRUE(output.has_network);
+  const netsim::Network::Stats& n = output.network_stats;
+  ASSERT_GT(n.sent, 300u);  // ~80 cycles of 3 measurements, and the sync exchanges
+  EXPECT_EQ(n.sent, n.delivered + n.lost + n.overflow + (n.undeliverable - n.unknown_host) +
+                        output.network_in_flight);
+  const double sent = static_cast<double>(n.sent);
+  EXPECT_NEAR(static_cast<double>(n.lost), 0.1 * sent, 5.0 * std::sqrt(sent * 0.1 * 0.9));
+  const nlohmann::json results = BuildResults(output);
+  EXPECT_EQ(results["network"]["lost"].get<std::uint64_t>(), n.lost);
+  EXPECT_EQ(results["network"]["sent"].get<std::uint64_t>(), n.sent);
 }
 
 TEST(SimulationRunTest, AnUnbuildableSceneIsAScenarioError) {
