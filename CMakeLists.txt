@@ -64,7 +64,7 @@ trigait_library(trigait_core FOLDERS core core/os DEPS Threads::Threads)
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
 trigait_library(trigait_rig FOLDERS rig DEPS trigait_core trigait_fusion)
-trigait_library(trigait_sim FOLDERS sim DEPS trigait_core trigait_rig mujoco::mujoco
+trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
                 PkgConfig::OSMESA Threads::Threads)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_netsim
                 trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json)

@@ -20,8 +20,8 @@ World& WalkWorld() {
   return world;
 }
 
-trigait::rig::SensorPlacement Frontal() {
-  trigait::rig::SensorPlacement sensor;
+trigait::core::SensorPlacement Frontal() {
+  trigait::core::SensorPlacement sensor;
   sensor.name = "k1";
   sensor.p_WC_m = {0.915, 0.0, 0.8};
   sensor.yaw_deg = 90.0;
@@ -59,8 +59,8 @@ void BM_RenderDepth(benchmark::State& state) {
 BENCHMARK(BM_RenderDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // paper_walk's k1: 2.2 m high, looking 28 deg down toward the walking line (much floor in view).
-trigait::rig::SensorPlacement PaperWalkK1() {
-  trigait::rig::SensorPlacement sensor;
+trigait::core::SensorPlacement PaperWalkK1() {
+  trigait::core::SensorPlacement sensor;
   sensor.name = "k1";
   sensor.p_WC_m = {0.0, 0.0, 2.2};
   sensor.yaw_deg = 48.01;

@@ -5,29 +5,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/config_check.h"
+#include "core/camera.h"
 #include "core/joint.h"
 #include "core/time.h"
 #include "core/vec3.h"
 
 namespace trigait::core {
-
-/// Pinhole intrinsics of the depth camera, in pixels. Pixel (u, v): u to the right, v down,
-/// pixel centres at integer coordinates. Defaults: a Kinect v2 factory calibration
-/// (OpenKinect-for-Processing CameraParams; see SENSOR_MODEL.md), FOV 70.0 x 60.2 deg.
-/// Lens distortion is not modelled yet: simulated images are rendered pinhole.
-struct CameraIntrinsics {
-  int width_px = 512;
-  int height_px = 424;
-  double fx_px = 365.456;
-  double fy_px = 365.456;
-  double cx_px = 254.878;
-  double cy_px = 205.395;
-
-  /// What the renderer and the measurement cannot use: an image of 16-4096 pixels a side,
-  /// focal lengths of 1-1e5 px, a principal point on the image.
-  ConfigProblems Problems() const;
-};
 
 /// One depth image, row-major, row 0 at the top, uint16 millimetres, 0 = no return.
 struct DepthImage {

@@ -20,7 +20,7 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
   GeometryPreview preview;
   preview.sample_interval_s = sample_interval_s;
   const std::size_t sensor_count = scenario.sensors.size();
-  std::vector<rig::SensorPlacement> true_placements;
+  std::vector<core::SensorPlacement> true_placements;
   for (const SensorSetup& sensor : scenario.sensors) {
     preview.sensor_names.push_back(sensor.placement.name);
     true_placements.push_back(sensor.TruePlacement());

@@ -26,8 +26,8 @@ ScenarioError::ScenarioError(const std::string& file, int line, const std::strin
       key_(key),
       message_(message) {}
 
-rig::SensorPlacement SensorSetup::TruePlacement() const {
-  rig::SensorPlacement true_placement = placement;
+core::SensorPlacement SensorSetup::TruePlacement() const {
+  core::SensorPlacement true_placement = placement;
   true_placement.p_WC_m = placement.p_WC_m + mounting_error.position_m;
   true_placement.yaw_deg += mounting_error.yaw_deg;
   true_placement.pitch_deg += mounting_error.pitch_deg;

@@ -29,10 +29,10 @@ struct MountingError {
 struct SensorSetup {
   /// The calibration: the pose the rig's server is given (and, without a mounting error, the
   /// pose of the simulated sensor).
-  rig::SensorPlacement placement;
+  core::SensorPlacement placement;
   MountingError mounting_error;
   /// Where the simulated sensor really is: the calibration plus the mounting error.
-  rig::SensorPlacement TruePlacement() const;
+  core::SensorPlacement TruePlacement() const;
   netsim::ClockConfig host_clock;          ///< the client PC's clock
   sim::SensorTimingConfig device;          ///< the Kinect's frame timing
   core::Endpoint address{"127.0.0.1", 0};  ///< real runs: the client's UDP address (0 = any)

@@ -24,7 +24,7 @@ std::string CheckGeometry(const RigGeometry& geometry) {
   }
   // Names and finite placements.
   std::set<std::string> names;
-  for (const SensorPlacement& sensor : sensors) {
+  for (const core::SensorPlacement& sensor : sensors) {
     if (sensor.name.empty()) return "a sensor has no name";
     if (!names.insert(sensor.name).second) return "two sensors are named '" + sensor.name + "'";
     const core::ConfigProblems problems = sensor.Problems();
@@ -35,7 +35,7 @@ std::string CheckGeometry(const RigGeometry& geometry) {
   }
   // One horizontal plane.
   const double plane_z_m = sensors[0].p_WC_m.z;
-  for (const SensorPlacement& sensor : sensors) {
+  for (const core::SensorPlacement& sensor : sensors) {
     if (std::abs(sensor.p_WC_m.z - plane_z_m) > kPlaneToleranceM) {
       error << "sensors '" << sensors[0].name << "' and '" << sensor.name
             << "' are not on one horizontal plane (heights " << plane_z_m << " m and "

@@ -7,31 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "core/sensor_frame.h"
+#include "core/camera.h"
 #include "core/vec3.h"
 
 namespace trigait::rig {
-
-/// One sensor's placement and camera.
-struct SensorPlacement {
-  /// The sensor's name in scenarios and results ("k1").
-  std::string name;
-  /// Position of the depth camera's optical centre in W, metres.
-  core::Vec3 p_WC_m;
-  /// Heading of the optical axis in W, degrees from +x toward +y.
-  double yaw_deg = 90.0;
-  /// Elevation of the optical axis, degrees (positive up, negative looking down).
-  double pitch_deg = 0.0;
-  /// Rotation about the optical axis, degrees (positive: the image's right side goes down,
-  /// i.e. clockwise as seen from behind the camera).
-  double roll_deg = 0.0;
-  core::CameraIntrinsics intrinsics;
-
-  /// A name, a finite position within 1000 m of the origin, yaw in [-360, 720], pitch in
-  /// [-89, 89] (a camera looking straight up or down has no heading), roll in [-180, 180], and
-  /// the intrinsics' Problems() (fields prefixed "intrinsics.").
-  core::ConfigProblems Problems() const;
-};
 
 /// Which side of the sensor plane the tracked points are on (the paper's choice of the sign
 /// of z = +/- sqrt(r1^2 - x^2 - y^2)).
@@ -39,17 +18,9 @@ enum class PointSide { kAbovePlane, kBelowPlane };
 
 /// The rig: its sensors in the paper's order (k1, k2, k3, ...) and the side of the plane.
 struct RigGeometry {
-  std::vector<SensorPlacement> sensors;
+  std::vector<core::SensorPlacement> sensors;
   PointSide point_side = PointSide::kBelowPlane;
 };
-
-/// The camera frame C of a sensor in W: x right in the image, y down, z along the optical
-/// axis. Returns p_W for a point p_C.
-core::Vec3 CameraToWorld(const SensorPlacement& sensor, const core::Vec3& p_C_m);
-/// Returns p_C for a point p_W (inverse of CameraToWorld).
-core::Vec3 WorldToCamera(const SensorPlacement& sensor, const core::Vec3& p_W_m);
-/// The columns of R_WC (camera axes in W), row-major 3x3: R[row * 3 + col].
-void CameraRotation(const SensorPlacement& sensor, double R_WC[9]);
 
 }  // namespace trigait::rig
 

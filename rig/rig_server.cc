@@ -231,9 +231,10 @@ void RigServer::Fuse(std::int64_t cycle) {
 
     // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose.
     for (const auto& [sensor, entry] : tracked) {
-      const SensorPlacement& placement = config_.geometry.sensors[static_cast<std::size_t>(sensor)];
+      const core::SensorPlacement& placement =
+          config_.geometry.sensors[static_cast<std::size_t>(sensor)];
       double R[9];
-      CameraRotation(placement, R);
+      core::CameraRotation(placement, R);
       Eigen::Matrix3d R_WC;
       R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
       const Eigen::Vector3d p_WC(placement.p_WC_m.x, placement.p_WC_m.y, placement.p_WC_m.z);

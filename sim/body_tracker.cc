@@ -15,7 +15,7 @@ core::ConfigProblems TrackerConfig::Problems() const {
 }
 
 std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points,
-                                            const rig::SensorPlacement& sensor,
+                                            const core::SensorPlacement& sensor,
                                             const std::vector<float>& depth_m,
                                             const TrackerConfig& config) {
   const core::CameraIntrinsics& k = sensor.intrinsics;
@@ -34,7 +34,7 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
   for (const TruePoint& point : points) {
     core::TrackedJoint joint;
     joint.joint = point.joint;
-    joint.p_CJ_m = rig::WorldToCamera(sensor, point.p_W_m);
+    joint.p_CJ_m = core::WorldToCamera(sensor, point.p_W_m);
     const core::Vec3& p = joint.p_CJ_m;
     joint.state = core::TrackingState::kNotTracked;
     if (p.IsFinite() && p.z > 0.0) {

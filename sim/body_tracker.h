@@ -1,6 +1,6 @@
 #pragma once
 // The Kinect SDK's body tracker, simulated from ground truth: for each tracked point, its
-// camera-space position p_CJ (camera frame C: x right, y down, z forward; rig::WorldToCamera),
+// camera-space position p_CJ (camera frame C: x right, y down, z forward; core::WorldToCamera),
 // its sub-pixel depth-image position (u = fx x / z + cx, v = fy y / z + cy) and a tracking
 // state (Microsoft's TrackingState):
 //   NotTracked: outside the image or outside the valid range 0.5-4.5 m;
@@ -13,10 +13,10 @@
 #include <utility>
 #include <vector>
 
+#include "core/camera.h"
 #include "core/joint.h"
 #include "core/sensor_frame.h"
 #include "core/vec3.h"
-#include "rig/rig_geometry.h"
 
 namespace trigait::sim {
 
@@ -45,7 +45,7 @@ struct TruePoint {
 /// is in view (no body). Throws std::invalid_argument for a bad config or a depth image of the
 /// wrong size in occlusion mode.
 std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points,
-                                            const rig::SensorPlacement& sensor,
+                                            const core::SensorPlacement& sensor,
                                             const std::vector<float>& depth_m,
                                             const TrackerConfig& config);
 

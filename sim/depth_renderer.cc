@@ -269,7 +269,7 @@ DepthRenderer::~DepthRenderer() {
   if (impl_ && impl_->context != nullptr) OSMesaDestroyContext(impl_->context);
 }
 
-void DepthRenderer::Render(World& world, const rig::SensorPlacement& sensor,
+void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
                            std::vector<float>& depth_m) {
   const core::CameraIntrinsics& k = sensor.intrinsics;
   if (k.width_px != width_px_ || k.height_px != height_px_) {
@@ -298,7 +298,7 @@ void DepthRenderer::Render(World& world, const rig::SensorPlacement& sensor,
 
   // View: GL eye axes are (x_C, -y_C, -z_C); p_eye = Rv (p_W - p_WC), Rv = diag(1,-1,-1) R_WC^T.
   double R_WC[9];
-  rig::CameraRotation(sensor, R_WC);
+  core::CameraRotation(sensor, R_WC);
   Mat4 view{};
   const double sign[3] = {1.0, -1.0, -1.0};
   const double c[3] = {sensor.p_WC_m.x, sensor.p_WC_m.y, sensor.p_WC_m.z};

@@ -16,7 +16,7 @@
 #include <memory>
 #include <vector>
 
-#include "rig/rig_geometry.h"
+#include "core/camera.h"
 #include "sim/world.h"
 
 namespace trigait::sim {
@@ -46,7 +46,7 @@ class DepthRenderer {
   /// depth along the optical axis (z_C) in metres per pixel, row-major, row 0 at the top, 0
   /// where nothing is hit or outside [near, far]. The sensor's intrinsics must have this
   /// renderer's size (else std::invalid_argument). `depth_m` is resized to width * height.
-  void Render(World& world, const rig::SensorPlacement& sensor, std::vector<float>& depth_m);
+  void Render(World& world, const core::SensorPlacement& sensor, std::vector<float>& depth_m);
 
   int width_px() const { return width_px_; }
   int height_px() const { return height_px_; }

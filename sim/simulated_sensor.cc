@@ -22,7 +22,7 @@ core::ConfigProblems SensorTimingConfig::Problems() const {
 }
 
 SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
-                                 rig::SensorPlacement placement, SensorTimingConfig timing,
+                                 core::SensorPlacement placement, SensorTimingConfig timing,
                                  DepthNoiseConfig noise, TrackerConfig tracker,
                                  const core::Clock& true_clock, const core::Clock& host_clock,
                                  std::uint64_t seed)

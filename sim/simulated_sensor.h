@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
+#include "core/camera.h"
 #include "core/clock.h"
 #include "core/random.h"
 #include "core/sensor_driver.h"
-#include "rig/rig_geometry.h"
 #include "sim/body_tracker.h"
 #include "sim/depth_noise.h"
 #include "sim/depth_renderer.h"
@@ -50,7 +50,7 @@ class SimulatedSensor : public core::SensorDriver {
   /// Throws std::invalid_argument for a bad timing config (period outside (1, 1000] ms,
   /// |drift| > 1e5 ppm, latency outside [0, 1000) ms, non-finite values) or intrinsics that
   /// do not match the renderer's image size.
-  SimulatedSensor(World& world, DepthRenderer& renderer, rig::SensorPlacement placement,
+  SimulatedSensor(World& world, DepthRenderer& renderer, core::SensorPlacement placement,
                   SensorTimingConfig timing, DepthNoiseConfig noise, TrackerConfig tracker,
                   const core::Clock& true_clock, const core::Clock& host_clock, std::uint64_t seed);
 
@@ -65,7 +65,7 @@ class SimulatedSensor : public core::SensorDriver {
   core::TimeNs FrameTrueTime(std::uint64_t sequence) const;
   /// The device timestamp of frame `sequence`, 0.125 ms ticks, wrapping at 2^32.
   std::uint32_t DeviceTimestampTicks(std::uint64_t sequence) const;
-  const rig::SensorPlacement& placement() const { return placement_; }
+  const core::SensorPlacement& placement() const { return placement_; }
 
  private:
   const core::SensorFrame& Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
@@ -73,7 +73,7 @@ class SimulatedSensor : public core::SensorDriver {
 
   World& world_;
   DepthRenderer& renderer_;
-  rig::SensorPlacement placement_;
+  core::SensorPlacement placement_;
   SensorTimingConfig timing_;
   DepthNoiseConfig noise_;
   TrackerConfig tracker_;

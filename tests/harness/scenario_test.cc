@@ -72,7 +72,7 @@ TEST(ScenarioTest, TiltAndMountingError) {
   const SensorSetup& k1 = scenario.sensors[0];
   EXPECT_DOUBLE_EQ(k1.placement.pitch_deg, -20.0);
   EXPECT_DOUBLE_EQ(k1.placement.roll_deg, 1.5);
-  const rig::SensorPlacement real = k1.TruePlacement();
+  const core::SensorPlacement real = k1.TruePlacement();
   EXPECT_DOUBLE_EQ(real.p_WC_m.x, 0.01);
   EXPECT_DOUBLE_EQ(real.p_WC_m.z, 2.23);
   EXPECT_DOUBLE_EQ(real.yaw_deg, 43.5);

@@ -124,7 +124,7 @@ TEST(MeasurementTest, ProjectedKnownPointIsRecoveredInCameraFrame) {
   const core::Vec3 p_W{1.4, 2.3, 0.6};
   testing::FakeSensorDriver driver(g.sensors[0], clock, {{core::JointId::kKneeLeft, p_W}});
   const core::SensorFrame frame = driver.MakeFrame(1, 0);
-  const core::Vec3 p_C = WorldToCamera(g.sensors[0], p_W);
+  const core::Vec3 p_C = core::WorldToCamera(g.sensors[0], p_W);
   for (const auto source : {MeasurementConfig::DepthSource::kDepthPatch,
                             MeasurementConfig::DepthSource::kTrackerJoint}) {
     MeasurementConfig config;

@@ -175,11 +175,11 @@ class FakeTransport : public core::Transport {
 };
 
 /// A sensor that sees known world points: 30 Hz frames on the host clock, each joint projected
-/// with WorldToCamera and the intrinsics, the depth image zero except a flat square of
+/// with core::WorldToCamera and the intrinsics, the depth image zero except a flat square of
 /// fill_px x fill_px at the joint's depth (rounded to mm) around each joint's pixel.
 class FakeSensorDriver : public core::SensorDriver {
  public:
-  FakeSensorDriver(SensorPlacement placement, const FakeClock& clock,
+  FakeSensorDriver(core::SensorPlacement placement, const FakeClock& clock,
                    std::vector<std::pair<core::JointId, core::Vec3>> points_W_m)
       : placement_(std::move(placement)), clock_(clock), points_W_m_(std::move(points_W_m)) {}
 
@@ -207,7 +207,7 @@ class FakeSensorDriver : public core::SensorDriver {
     for (const auto& [joint_id, p_W] : points_W_m_) {
       core::TrackedJoint joint;
       joint.joint = joint_id;
-      joint.p_CJ_m = WorldToCamera(placement_, p_W);
+      joint.p_CJ_m = core::WorldToCamera(placement_, p_W);
       if (joint.p_CJ_m.z <= 0.0) {
         frame.joints.push_back(joint);
         continue;
@@ -236,7 +236,7 @@ class FakeSensorDriver : public core::SensorDriver {
   std::uint64_t calls = 0;
 
  private:
-  SensorPlacement placement_;
+  core::SensorPlacement placement_;
   const FakeClock& clock_;
   std::vector<std::pair<core::JointId, core::Vec3>> points_W_m_;
 };
@@ -247,15 +247,15 @@ inline RigGeometry PaperLikeGeometry() {
   RigGeometry g;
   // (k1 and k2 turned a little toward the walking area's centre.)
   const auto placement = [](const char* name, core::Vec3 p_WC_m, double yaw_deg) {
-    SensorPlacement sensor;
+    core::SensorPlacement sensor;
     sensor.name = name;
     sensor.p_WC_m = p_WC_m;
     sensor.yaw_deg = yaw_deg;
     return sensor;
   };
-  const SensorPlacement k1 = placement("k1", {0.0, 0.0, 1.0}, 70.0);
-  const SensorPlacement k2 = placement("k2", {3.0, 0.0, 1.0}, 110.0);
-  const SensorPlacement k3 = placement("k3", {1.5, 4.6, 1.0}, -90.0);
+  const core::SensorPlacement k1 = placement("k1", {0.0, 0.0, 1.0}, 70.0);
+  const core::SensorPlacement k2 = placement("k2", {3.0, 0.0, 1.0}, 110.0);
+  const core::SensorPlacement k3 = placement("k3", {1.5, 4.6, 1.0}, -90.0);
   g.sensors = {k1, k2, k3};
   g.point_side = PointSide::kBelowPlane;
   return g;

@@ -50,8 +50,9 @@ struct ServerFixture {
 };
 
 // The exact reading a sensor has of a known world point (the ideal measurement).
-WireJoint ExactReading(const SensorPlacement& sensor, core::JointId joint, const core::Vec3& p_W) {
-  const core::Vec3 p_C = WorldToCamera(sensor, p_W);
+WireJoint ExactReading(const core::SensorPlacement& sensor, core::JointId joint,
+                       const core::Vec3& p_W) {
+  const core::Vec3 p_C = core::WorldToCamera(sensor, p_W);
   WireJoint w;
   w.joint = joint;
   w.state = core::TrackingState::kTracked;

@@ -17,8 +17,8 @@ using core::TrackingState;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 // A sensor at the origin looking along +y: camera x = world x, camera y = -world z, z = world y.
-rig::SensorPlacement Sensor() {
-  rig::SensorPlacement sensor;
+core::SensorPlacement Sensor() {
+  core::SensorPlacement sensor;
   sensor.name = "t";
   sensor.yaw_deg = 90.0;
   return sensor;
@@ -97,7 +97,7 @@ TEST(BodyTrackerTest, OccludedJointIsInferred) {
 TEST(BodyTrackerTest, FarHipInSideViewIsInferred) {
   World world(SceneConfig{});
   DepthRenderer renderer(world, 512, 424);
-  rig::SensorPlacement sensor;
+  core::SensorPlacement sensor;
   sensor.p_WC_m = {-2.0, 4.055, 0.9};
   sensor.yaw_deg = 0.0;  // looking along +x, at the line x = 0.915
   std::vector<float> depth;
@@ -124,8 +124,8 @@ TEST(BodyTrackerTest, FarHipInSideViewIsInferred) {
 // looking along +x (yaw 0: p_C = (-y_W, -z_W, x_W) exactly), a 16 x 16 image with fx = fy = 64
 // and the principal point on pixel (7, 7). A point at depth z (a power of two) and pixel
 // (u, v) with few binary digits projects back onto exactly (u, v).
-rig::SensorPlacement ExactSensor() {
-  rig::SensorPlacement sensor;
+core::SensorPlacement ExactSensor() {
+  core::SensorPlacement sensor;
   sensor.name = "exact";
   sensor.yaw_deg = 0.0;
   sensor.intrinsics.width_px = 16;

@@ -21,8 +21,8 @@ float At(const std::vector<float>& depth, int u, int v) {
   return depth[static_cast<std::size_t>(v) * 512 + static_cast<std::size_t>(u)];
 }
 
-rig::SensorPlacement FacingBoard(double height_m) {
-  rig::SensorPlacement sensor;
+core::SensorPlacement FacingBoard(double height_m) {
+  core::SensorPlacement sensor;
   sensor.name = "test";
   sensor.p_WC_m = {0.915, 0.0, height_m};
   sensor.yaw_deg = 90.0;  // optical axis +y
@@ -60,7 +60,7 @@ TEST(DepthRendererTest, FloorDepthIsExact) {
   World& world = *BoardWorld();
   DepthRenderer renderer(world, 512, 424);
   std::vector<float> depth;
-  rig::SensorPlacement sensor = FacingBoard(1.0);
+  core::SensorPlacement sensor = FacingBoard(1.0);
   sensor.yaw_deg = -90.0;  // away from the board
   renderer.Render(world, sensor, depth);
   for (int v : {300, 380, 423}) {
@@ -75,7 +75,7 @@ TEST(DepthRendererTest, BoardVisibleFromBehind) {
   World& world = *BoardWorld();
   DepthRenderer renderer(world, 512, 424);
   std::vector<float> depth;
-  rig::SensorPlacement sensor = FacingBoard(0.41);
+  core::SensorPlacement sensor = FacingBoard(0.41);
   sensor.p_WC_m.y = 8.0;
   sensor.yaw_deg = -90.0;
   renderer.Render(world, sensor, depth);
@@ -96,12 +96,12 @@ TEST(DepthRendererTest, MannequinSurfaceIsInFrontOfItsJoints) {
   World world(SceneConfig{});
   DepthRenderer renderer(world, 512, 424);
   std::vector<float> depth;
-  rig::SensorPlacement sensor;
+  core::SensorPlacement sensor;
   sensor.p_WC_m = {0.915, 0.0, 0.8};
   sensor.yaw_deg = 90.0;
   world.SetTime(core::kNsPerS);
   renderer.Render(world, sensor, depth);
-  const core::Vec3 knee = rig::WorldToCamera(sensor, world.TruePoint(core::JointId::kKneeLeft));
+  const core::Vec3 knee = core::WorldToCamera(sensor, world.TruePoint(core::JointId::kKneeLeft));
   const int u = static_cast<int>(std::lround(365.456 * knee.x / knee.z + 254.878));
   const int v = static_cast<int>(std::lround(365.456 * knee.y / knee.z + 205.395));
   const double surface = At(depth, u, v);

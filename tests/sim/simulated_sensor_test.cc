@@ -31,8 +31,8 @@ DepthRenderer& Renderer() {
   return renderer;
 }
 
-rig::SensorPlacement K1() {
-  rig::SensorPlacement sensor;
+core::SensorPlacement K1() {
+  core::SensorPlacement sensor;
   sensor.name = "k1";
   sensor.p_WC_m = {0.915, 0.5, 0.41};
   sensor.yaw_deg = 90.0;
@@ -212,7 +212,7 @@ TEST(SimulatedSensorTest, RejectsBadConfig) {
   timing = SensorTimingConfig{};
   timing.transfer_latency_ms = -1.0;
   EXPECT_THROW(rig.Make(timing), std::invalid_argument);
-  rig::SensorPlacement small = K1();
+  core::SensorPlacement small = K1();
   small.intrinsics.width_px = 100;
   EXPECT_THROW(
       SimulatedSensor(BoardWorld(), Renderer(), small, SensorTimingConfig{}, DepthNoiseConfig{},
@@ -225,7 +225,7 @@ TEST(SimulatedSensorTest, WalkingMannequinJoints) {
   World world(SceneConfig{});
   DepthRenderer renderer(world, 512, 424);
   FakeClock true_clock, host_clock;
-  rig::SensorPlacement placement = K1();
+  core::SensorPlacement placement = K1();
   placement.p_WC_m = {0.915, 1.0, 0.6};
   SimulatedSensor sensor(world, renderer, placement, SensorTimingConfig{}, DepthNoiseConfig{},
                          TrackerConfig{}, true_clock, host_clock, 3);
@@ -237,7 +237,7 @@ TEST(SimulatedSensorTest, WalkingMannequinJoints) {
   for (const auto& joint : frame->joints) tracked += joint.state == core::TrackingState::kTracked;
   EXPECT_GE(tracked, 3);
   // Ground truth at the frame's true time matches the reported camera-space joint.
-  const core::Vec3 p = rig::WorldToCamera(
+  const core::Vec3 p = core::WorldToCamera(
       placement,
       world.TruePointAt(core::JointId::kKneeLeft, sensor.FrameTrueTime(frame->sequence)));
   EXPECT_NEAR((p - frame->joints[2].p_CJ_m).Norm(), 0.0, 1e-12);

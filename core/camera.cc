@@ -1,0 +1,83 @@
+#include "core/camera.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace trigait::core {
+
+ConfigProblems CameraIntrinsics::Problems() const {
+  // Sizes one renderer can draw, focal lengths the pinhole model can divide by, and a principal
+  // point on the image.
+  ConfigCheck check;
+  check.IntRange("width_px", width_px, 16, 4096)
+      .IntRange("height_px", height_px, 16, 4096)
+      .Range("fx_px", fx_px, 1.0, 1e5)
+      .Range("fy_px", fy_px, 1.0, 1e5)
+      .Range("cx_px", cx_px, 0.0, static_cast<double>(width_px))
+      .Range("cy_px", cy_px, 0.0, static_cast<double>(height_px));
+  return check.problems();
+}
+
+ConfigProblems SensorPlacement::Problems() const {
+  ConfigCheck check;
+  check.Require(!name.empty(), "name", "every sensor needs a name");
+  const double limit_m = 1000.0;
+  check.Require(p_WC_m.IsFinite() && std::abs(p_WC_m.x) <= limit_m &&
+                    std::abs(p_WC_m.y) <= limit_m && std::abs(p_WC_m.z) <= limit_m,
+                "position_m", "coordinates must be finite and within 1000 m");
+  check.Range("yaw_deg", yaw_deg, -360.0, 720.0)
+      .Range("pitch_deg", pitch_deg, -89.0, 89.0)
+      .Range("roll_deg", roll_deg, -180.0, 180.0)
+      .Nested("intrinsics", intrinsics.Problems());
+  return check.problems();
+}
+
+void CameraRotation(const SensorPlacement& sensor, double R_WC[9]) {
+  // Camera axes in W: forward f = z_C, right r = x_C, down d = y_C (r x d = f).
+  // Level camera with heading psi: f = (cos psi, sin psi, 0), r = (sin psi, -cos psi, 0),
+  // d = (0, 0, -1).
+  const double psi = sensor.yaw_deg * std::numbers::pi / 180.0;
+  const Vec3 f0{std::cos(psi), std::sin(psi), 0.0};
+  const Vec3 r0{std::sin(psi), -std::cos(psi), 0.0};
+  const Vec3 d0{0.0, 0.0, -1.0};
+  // Pitch theta about r (positive up): f1 = cos theta f0 - sin theta d0,
+  // d1 = cos theta d0 + sin theta f0.
+  const double theta = sensor.pitch_deg * std::numbers::pi / 180.0;
+  const double ct = std::cos(theta);
+  const double st = std::sin(theta);
+  const Vec3 f1 = ct * f0 - st * d0;
+  const Vec3 d1 = ct * d0 + st * f0;
+  // Roll phi about f1 (positive: r turns toward d): r2 = cos phi r0 + sin phi d1,
+  // d2 = cos phi d1 - sin phi r0.
+  const double phi = sensor.roll_deg * std::numbers::pi / 180.0;
+  const double cp = std::cos(phi);
+  const double sp = std::sin(phi);
+  const Vec3 r2 = cp * r0 + sp * d1;
+  const Vec3 d2 = cp * d1 - sp * r0;
+  // R_WC's columns are the camera axes x_C = r2, y_C = d2, z_C = f1.
+  const Vec3 columns[3] = {r2, d2, f1};
+  for (int col = 0; col < 3; ++col) {
+    R_WC[0 * 3 + col] = columns[col].x;
+    R_WC[1 * 3 + col] = columns[col].y;
+    R_WC[2 * 3 + col] = columns[col].z;
+  }
+}
+
+Vec3 CameraToWorld(const SensorPlacement& sensor, const Vec3& p_C_m) {
+  double R[9];
+  CameraRotation(sensor, R);
+  return {sensor.p_WC_m.x + R[0] * p_C_m.x + R[1] * p_C_m.y + R[2] * p_C_m.z,
+          sensor.p_WC_m.y + R[3] * p_C_m.x + R[4] * p_C_m.y + R[5] * p_C_m.z,
+          sensor.p_WC_m.z + R[6] * p_C_m.x + R[7] * p_C_m.y + R[8] * p_C_m.z};
+}
+
+Vec3 WorldToCamera(const SensorPlacement& sensor, const Vec3& p_W_m) {
+  double R[9];
+  CameraRotation(sensor, R);
+  const Vec3 d = p_W_m - sensor.p_WC_m;
+  // p_C = R_WC^T (p_W - p_WC).
+  return {R[0] * d.x + R[3] * d.y + R[6] * d.z, R[1] * d.x + R[4] * d.y + R[7] * d.z,
+          R[2] * d.x + R[5] * d.y + R[8] * d.z};
+}
+
+}  // namespace trigait::core

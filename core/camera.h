@@ -1,0 +1,61 @@
+#pragma once
+// The camera model both sides share: a depth camera's intrinsics, where the camera is in the
+// world (its placement) and the transforms between the world frame W and the camera frame C.
+// The production client measures with it, the simulation renders and tracks with it, so the
+// two can never disagree about what a pixel means.
+//   W: z up, metres (the rig's world frame; rig/rig_geometry.h).
+//   C: x right in the image, y down, z along the optical axis, metres.
+#include <string>
+
+#include "core/config_check.h"
+#include "core/vec3.h"
+
+namespace trigait::core {
+
+/// Pinhole intrinsics of the depth camera, in pixels. Pixel (u, v): u to the right, v down,
+/// pixel centres at integer coordinates. Defaults: a Kinect v2 factory calibration
+/// (OpenKinect-for-Processing CameraParams; see SENSOR_MODEL.md), FOV 70.0 x 60.2 deg.
+/// Lens distortion is not modelled yet: simulated images are rendered pinhole.
+struct CameraIntrinsics {
+  int width_px = 512;
+  int height_px = 424;
+  double fx_px = 365.456;
+  double fy_px = 365.456;
+  double cx_px = 254.878;
+  double cy_px = 205.395;
+
+  /// What the renderer and the measurement cannot use: an image of 16-4096 pixels a side,
+  /// focal lengths of 1-1e5 px, a principal point on the image.
+  ConfigProblems Problems() const;
+};
+
+/// One sensor's placement and camera.
+struct SensorPlacement {
+  /// The sensor's name in scenarios and results ("k1").
+  std::string name;
+  /// Position of the depth camera's optical centre in W, metres.
+  Vec3 p_WC_m;
+  /// Heading of the optical axis in W, degrees from +x toward +y.
+  double yaw_deg = 90.0;
+  /// Elevation of the optical axis, degrees (positive up, negative looking down).
+  double pitch_deg = 0.0;
+  /// Rotation about the optical axis, degrees (positive: the image's right side goes down,
+  /// i.e. clockwise as seen from behind the camera).
+  double roll_deg = 0.0;
+  CameraIntrinsics intrinsics;
+
+  /// A name, a finite position within 1000 m of the origin, yaw in [-360, 720], pitch in
+  /// [-89, 89] (a camera looking straight up or down has no heading), roll in [-180, 180], and
+  /// the intrinsics' Problems() (fields prefixed "intrinsics.").
+  ConfigProblems Problems() const;
+};
+
+/// The camera frame C of a sensor in W: x right in the image, y down, z along the optical
+/// axis. Returns p_W for a point p_C.
+Vec3 CameraToWorld(const SensorPlacement& sensor, const Vec3& p_C_m);
+/// Returns p_C for a point p_W (inverse of CameraToWorld).
+Vec3 WorldToCamera(const SensorPlacement& sensor, const Vec3& p_W_m);
+/// The columns of R_WC (camera axes in W), row-major 3x3: R[row * 3 + col].
+void CameraRotation(const SensorPlacement& sensor, double R_WC[9]);
+
+}  // namespace trigait::core
