@@ -25,13 +25,14 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
                                  core::SensorPlacement placement, SensorTimingConfig timing,
                                  DepthNoiseConfig noise, TrackerConfig tracker,
                                  const core::Clock& true_clock, const core::Clock& host_clock,
-                                 std::uint64_t seed)
+                                 std::uint64_t seed, TrackerErrorModel tracker_errors)
     : world_(world),
       renderer_(renderer),
       placement_(std::move(placement)),
       timing_(timing),
       noise_(noise),
       tracker_(tracker),
+      tracker_errors_(std::move(tracker_errors)),
       true_clock_(true_clock),
       host_clock_(host_clock),
       seed_(seed) {
@@ -102,6 +103,7 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
     points.push_back({joint, world_.TruePoint(joint)});
   }
   frame.joints = TrackPoints(points, placement_, depth_m_, tracker_);
+  tracker_errors_.Apply(sequence, points, placement_, frame.joints);
   ++frames_rendered_;
 
   cache_.push_back(std::move(frame));

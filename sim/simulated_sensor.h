@@ -24,6 +24,7 @@
 #include "sim/body_tracker.h"
 #include "sim/depth_noise.h"
 #include "sim/depth_renderer.h"
+#include "sim/tracker_error.h"
 #include "sim/world.h"
 
 namespace trigait::sim {
@@ -49,10 +50,12 @@ class SimulatedSensor : public core::SensorDriver {
   /// simulation's true time, `host_clock` the time of the host the sensor is attached to.
   /// Throws std::invalid_argument for a bad timing config (period outside (1, 1000] ms,
   /// |drift| > 1e5 ppm, latency outside [0, 1000) ms, non-finite values) or intrinsics that
-  /// do not match the renderer's image size.
+  /// do not match the renderer's image size. `tracker_errors` adds the SDK tracker's errors to
+  /// the exact joints (TrackerErrorModel; the default adds none).
   SimulatedSensor(World& world, DepthRenderer& renderer, core::SensorPlacement placement,
                   SensorTimingConfig timing, DepthNoiseConfig noise, TrackerConfig tracker,
-                  const core::Clock& true_clock, const core::Clock& host_clock, std::uint64_t seed);
+                  const core::Clock& true_clock, const core::Clock& host_clock, std::uint64_t seed,
+                  TrackerErrorModel tracker_errors = TrackerErrorModel{});
 
   // core::SensorDriver:
   const core::CameraIntrinsics& intrinsics() const override { return placement_.intrinsics; }
@@ -77,6 +80,7 @@ class SimulatedSensor : public core::SensorDriver {
   SensorTimingConfig timing_;
   DepthNoiseConfig noise_;
   TrackerConfig tracker_;
+  TrackerErrorModel tracker_errors_;
   const core::Clock& true_clock_;
   const core::Clock& host_clock_;
   std::uint64_t seed_;

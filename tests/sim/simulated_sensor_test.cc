@@ -204,6 +204,48 @@ TEST(SimulatedSensorTest, RecentFramesComeFromTheCacheAndEvictedOnesReRenderIden
   EXPECT_EQ(again->host_receive_time_ns, frames[1].host_receive_time_ns);
 }
 
+// With the tracker's errors on, the board's centre is reported off its true position (the
+// camera frame), frame by frame differently, and a frame rendered again reports the same.
+TEST(SimulatedSensorTest, TrackerErrorsMoveTheReportedJointDeterministically) {
+  FakeClock true_clock, host_clock;
+  TrackerErrorConfig errors;
+  errors.enabled = true;
+  errors.outliers = errors.body_loss = false;
+  auto make = [&](std::uint64_t seed) {
+    return SimulatedSensor(BoardWorld(), Renderer(), K1(), SensorTimingConfig{}, DepthNoiseConfig{},
+                           TrackerConfig{}, true_clock, host_clock, seed,
+                           TrackerErrorModel(errors, 7, seed));
+  };
+  SimulatedSensor sensor = make(1);
+  SimulatedSensor exact(BoardWorld(), Renderer(), K1(), SensorTimingConfig{}, DepthNoiseConfig{},
+                        TrackerConfig{}, true_clock, host_clock, 1);
+  std::vector<core::Vec3> reported;
+  for (std::uint64_t k = 0; k < 12; ++k) {
+    true_clock.now_ns = host_clock.now_ns = sensor.FrameTrueTime(k) + kNsPerMs;
+    const auto frame = sensor.NewestFrameReceivedBy(host_clock.now_ns);
+    const auto truth = exact.NewestFrameReceivedBy(host_clock.now_ns);
+    ASSERT_TRUE(frame.has_value() && truth.has_value());
+    ASSERT_EQ(frame->joints.size(), 1u);
+    ASSERT_EQ(truth->joints.size(), 1u);
+    const double error_m = (frame->joints[0].p_CJ_m - truth->joints[0].p_CJ_m).Norm();
+    // Offsets and jitter of the target at 3.6 m: millimetres to a few centimetres.
+    EXPECT_GT(error_m, 1e-4) << k;
+    EXPECT_LT(error_m, 0.2) << k;
+    reported.push_back(frame->joints[0].p_CJ_m);
+  }
+  EXPECT_NE(reported[0], reported[1]);
+  // Frame 1 left the 8-frame cache: rendered again, it reports the same joint.
+  const auto again = sensor.NewestFrameReceivedBy(sensor.FrameTrueTime(1) + kNsPerMs);
+  ASSERT_TRUE(again.has_value());
+  ASSERT_EQ(again->sequence, 1u);
+  EXPECT_EQ(again->joints[0].p_CJ_m, reported[1]);
+  // Another sensor seed, another report.
+  SimulatedSensor other = make(2);
+  const auto other_frame = other.NewestFrameReceivedBy(sensor.FrameTrueTime(1) + kNsPerMs);
+  ASSERT_TRUE(other_frame.has_value());
+  EXPECT_NE(other_frame->joints[0].p_CJ_m, reported[1]);
+}
+
 TEST(SimulatedSensorTest, RejectsBadConfig) {
   Rig rig;
   SensorTimingConfig timing;
