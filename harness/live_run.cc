@@ -103,9 +103,11 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
   sim::World& world = *world_storage;
   sim::DepthRenderer renderer(world, setup.placement.intrinsics.width_px,
                               setup.placement.intrinsics.height_px);
-  sim::SimulatedSensor sensor(world, renderer, setup.TruePlacement(), setup.device,
-                              scenario.depth_noise, scenario.tracker, world_clock, clock,
-                              core::Fnv1a64(setup.placement.name, scenario.seed));
+  const std::uint64_t sensor_seed = core::Fnv1a64(setup.placement.name, scenario.seed);
+  sim::SimulatedSensor sensor(
+      world, renderer, setup.TruePlacement(), setup.device, scenario.depth_noise, scenario.tracker,
+      world_clock, clock, sensor_seed,
+      sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed));
 
   const rig::ClientConfig config =
       scenario.ClientConfig(index, options.server.value_or(scenario.server_address));

@@ -81,6 +81,9 @@ struct Scenario {
   int scene_line = 0;  ///< where `scene` is in the file (1-based; 0 if absent), for messages
   sim::DepthNoiseConfig depth_noise;
   sim::TrackerConfig tracker;
+  /// The SDK tracker's errors on top of the exact joints (sensor_model.tracker_errors; off
+  /// unless the section is given).
+  sim::TrackerErrorConfig tracker_errors;
 
   std::vector<Check> checks;
 

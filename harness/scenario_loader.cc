@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "harness/checks.h"
 #include "harness/results.h"
@@ -260,6 +261,45 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
   }
 }
 
+// sensor_model.tracker_errors: given, the errors are on (unless `enabled: false`); each effect
+// can be switched off and every size set (sim/tracker_error.h).
+void ReadTrackerErrors(YamlMap& map, sim::TrackerErrorConfig& errors) {
+  errors.enabled = true;
+  map.Read("enabled", errors.enabled);
+  map.Read("offsets", errors.offsets);
+  map.Read("jitter", errors.jitter);
+  map.Read("inferred", errors.inferred);
+  map.Read("outliers", errors.outliers);
+  map.Read("swaps", errors.swaps);
+  map.Read("body_loss", errors.body_loss);
+  const std::pair<const char*, sim::JointErrorSizes*> kinds[] = {{"hip", &errors.hip},
+                                                                 {"knee", &errors.knee},
+                                                                 {"ankle", &errors.ankle},
+                                                                 {"target", &errors.target}};
+  for (const auto& [name, sizes] : kinds) {
+    if (auto kind = map.Child(name)) {
+      kind->Read("common_offset_mm", sizes->common_offset_mm);
+      kind->Read("view_offset_mm", sizes->view_offset_mm);
+      kind->Read("jitter_mm_at_2m", sizes->jitter_mm_at_2m);
+      kind->RejectUnknown();
+    }
+  }
+  map.Read("jitter_rho_per_frame", errors.jitter_rho_per_frame);
+  map.Read("along_ray_factor", errors.along_ray_factor);
+  map.Read("side_view_gain", errors.side_view_gain);
+  map.Read("inferred_jitter_factor", errors.inferred_jitter_factor);
+  map.Read("inferred_neighbour_pull", errors.inferred_neighbour_pull);
+  map.Read("outlier_rate_tracked", errors.outlier_rate_tracked);
+  map.Read("outlier_rate_inferred", errors.outlier_rate_inferred);
+  map.Read("outlier_radius_mm", errors.outlier_radius_mm);
+  map.Read("window_frames", errors.window_frames);
+  map.Read("swap_rate_per_window", errors.swap_rate_per_window);
+  map.Read("side_view_deg", errors.side_view_deg);
+  map.Read("body_loss_rate_per_window", errors.body_loss_rate_per_window);
+  map.RejectUnknown();
+  map.Check(errors.Problems());
+}
+
 // The sensor models of the simulated Kinects.
 void ReadSensorModel(YamlMap& top, Scenario& scenario) {
   auto model = top.Child("sensor_model");
@@ -268,6 +308,8 @@ void ReadSensorModel(YamlMap& top, Scenario& scenario) {
   const int tracker = model->ReadChoice("tracker", {"occlusion", "ideal"});
   if (tracker == 1) scenario.tracker.mode = sim::TrackerConfig::Mode::kIdeal;
   model->Read("occlusion_margin_m", scenario.tracker.occlusion_margin_m);
+  if (auto errors = model->Child("tracker_errors"))
+    ReadTrackerErrors(*errors, scenario.tracker_errors);
   model->RejectUnknown();
   model->Check(scenario.depth_noise.Problems());
   model->Check(scenario.tracker.Problems());

@@ -109,9 +109,12 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
       core::Rng phase_rng = core::Rng::Derive(scenario.seed, "frame_phase/" + name);
       timing.frame_phase_ms = phase_rng.Uniform(0.0, timing.frame_period_ms);
     }
+    // The tracker's errors: the subject's (the scenario's seed) and this sensor's own.
+    const std::uint64_t sensor_seed = core::Fnv1a64(name, scenario.seed);
     sensors.push_back(std::make_unique<sim::SimulatedSensor>(
         world, renderer, setup.TruePlacement(), timing, scenario.depth_noise, scenario.tracker,
-        simulator.true_clock(), host.clock(), core::Fnv1a64(name, scenario.seed)));
+        simulator.true_clock(), host.clock(), sensor_seed,
+        sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed)));
 
     clients.push_back(std::make_unique<rig::RigClient>(
         scenario.ClientConfig(i, {kServerHostName, scenario.server_address.port}), host.loop(),

@@ -165,6 +165,37 @@ TEST(ScenarioTest, BadSceneValuesAreRefusedAtLoad) {
             "test.yaml:8: 'scene.board.width_m': must be between 0.001 and 20, got 0");
 }
 
+// sensor_model.tracker_errors: off unless given; given, on with every effect and size
+// readable, and a bad size refused at its line with its dotted key.
+TEST(ScenarioTest, TrackerErrorsAreReadAndCheckedAtTheirKey) {
+  EXPECT_FALSE(ParseScenario(kRig, "test.yaml").tracker_errors.enabled);
+  const Scenario scenario = ParseScenario(
+      std::string(kRig) +
+          "sensor_model:\n  tracker_errors:\n    swaps: false\n    jitter_rho_per_frame: 0.5\n"
+          "    knee: {common_offset_mm: 3, view_offset_mm: 4, jitter_mm_at_2m: 5}\n",
+      "test.yaml");
+  const sim::TrackerErrorConfig& errors = scenario.tracker_errors;
+  EXPECT_TRUE(errors.enabled);
+  EXPECT_FALSE(errors.swaps);
+  EXPECT_TRUE(errors.jitter);
+  EXPECT_DOUBLE_EQ(errors.jitter_rho_per_frame, 0.5);
+  EXPECT_DOUBLE_EQ(errors.knee.common_offset_mm, 3.0);
+  EXPECT_DOUBLE_EQ(errors.knee.view_offset_mm, 4.0);
+  EXPECT_DOUBLE_EQ(errors.knee.jitter_mm_at_2m, 5.0);
+  EXPECT_DOUBLE_EQ(errors.hip.jitter_mm_at_2m, sim::TrackerErrorConfig{}.hip.jitter_mm_at_2m);
+  EXPECT_FALSE(
+      ParseScenario(std::string(kRig) + "sensor_model:\n  tracker_errors: {enabled: false}\n",
+                    "test.yaml")
+          .tracker_errors.enabled);
+  EXPECT_EQ(ErrorOf(std::string(kRig) +
+                    "sensor_model:\n  tracker_errors:\n    ankle: {jitter_mm_at_2m: -2}\n"),
+            "test.yaml:8: 'sensor_model.tracker_errors.ankle.jitter_mm_at_2m': must be between 0 "
+            "and 1000, got -2");
+  EXPECT_NE(ErrorOf(std::string(kRig) + "sensor_model:\n  tracker_errors: {jitter_mm: 2}\n")
+                .find("'sensor_model.tracker_errors.jitter_mm'"),
+            std::string::npos);
+}
+
 // Each section's values are checked as the section is read: its problem is the one reported
 // even when a part of the file read later (here an unknown top-level key) has another.
 TEST(ScenarioTest, ASectionsProblemIsReportedBeforeLaterOnes) {
