@@ -131,6 +131,17 @@ json BuildResults(const RunOutput& output) {
     results["geometry_preview"] = GeometryPreviewJson(output.geometry_preview);
   }
 
+  // The simulated tracker's error that every sensor shares (no fusion can remove it).
+  if (!output.tracker_common_offset_m.empty()) {
+    json offsets = json::object();
+    for (const auto& [joint, offset_m] : output.tracker_common_offset_m) {
+      offsets[std::string(core::JointName(joint))] = {
+          Round(offset_m.x * 1e3, 2), Round(offset_m.y * 1e3, 2), Round(offset_m.z * 1e3, 2),
+          Round(offset_m.Norm() * 1e3, 2)};
+    }
+    results["sensor_model"]["tracker_common_offset_mm"] = offsets;
+  }
+
   // Timing: the paper's per-frame time error, and the sync error.
   results["timing"] = TimingSectionJson(output);
 

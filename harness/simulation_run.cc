@@ -36,6 +36,13 @@ RunOutput StartOutput(const Scenario& scenario) {
   }
   output.designed_interval_ms = core::NsToMs(
       rig::Schedule(scenario.schedule, static_cast<int>(scenario.sensors.size())).cycle_ns());
+  // The subject's offsets depend on the scenario's seed only (not on a sensor).
+  if (scenario.tracker_errors.enabled && scenario.tracker_errors.offsets) {
+    const sim::TrackerErrorModel model(scenario.tracker_errors, scenario.seed, 0);
+    for (const core::JointId joint : sim::World::TrackedPointsOf(scenario.scene)) {
+      output.tracker_common_offset_m[joint] = model.CommonOffset(joint);
+    }
+  }
   return output;
 }
 

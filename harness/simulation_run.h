@@ -73,9 +73,14 @@ struct RunOutput {
   std::uint64_t trace_hash = 0;
   /// What the rig can see of the scene, from ground truth (simulated runs only).
   GeometryPreview geometry_preview;
+  /// The simulated tracker's common offset per tracked joint, in the body frame (forward,
+  /// left, up), metres: the part of its error that is the same for every sensor, so that no
+  /// fusion can remove it (empty when sensor_model.tracker_errors is off).
+  std::map<core::JointId, core::Vec3> tracker_common_offset_m;
 };
 
-/// A RunOutput with the scenario's identity: name, seed, sensor names, designed interval.
+/// A RunOutput with the scenario's identity: name, seed, sensor names, designed interval, and
+/// the simulated tracker's common offsets.
 RunOutput StartOutput(const Scenario& scenario);
 
 /// Copies the server's counters (stats, failures, tracking states, rejections) into `output`.

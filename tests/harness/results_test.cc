@@ -131,6 +131,7 @@ TEST(ResultsTest, SyncPercentilesOnKnownSamples) {
 TEST(ResultsTest, SchemaHasEveryMetricOfARealRun) {
   Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/paper_walk.yaml");
   scenario.duration_s = 3.0;
+  scenario.tracker_errors.enabled = true;  // so that its figures are in the results too
   const RunOutput output = RunSimulation(scenario);
   nlohmann::json results = BuildResults(output);
   AddReference(scenario.reference, results);
@@ -162,6 +163,31 @@ TEST(ResultsTest, SchemaHasEveryMetricOfARealRun) {
   EXPECT_EQ(UnknownMetricProblem(schema, never), "");
   EXPECT_FALSE(LookUpMetric(results, never, value));
   EXPECT_NE(UnknownMetricProblem(schema, "accuracy.kalman.rmse_mm"), "");
+  EXPECT_EQ(UnknownMetricProblem(schema, "sensor_model.tracker_common_offset_mm.knee_left.3"), "");
+}
+
+// With the tracker's errors on, results.json gives each tracked joint's common offset (body
+// frame, mm, and its length): the subject's, from the scenario's seed; off, no such section.
+TEST(ResultsTest, TrackerCommonOffsetsAreReportedWhenTheErrorsAreOn) {
+  Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/paper_walk.yaml");
+  EXPECT_EQ(BuildResults(StartOutput(scenario)).count("sensor_model"), 0u);
+  scenario.tracker_errors.enabled = true;
+  const RunOutput output = StartOutput(scenario);
+  ASSERT_EQ(output.tracker_common_offset_m.size(), 6u);
+  const sim::TrackerErrorModel model(scenario.tracker_errors, scenario.seed, 99);
+  EXPECT_EQ(output.tracker_common_offset_m.at(core::JointId::kKneeRight),
+            model.CommonOffset(core::JointId::kKneeRight));
+  const nlohmann::json offsets =
+      BuildResults(output)["sensor_model"]["tracker_common_offset_mm"]["knee_right"];
+  ASSERT_EQ(offsets.size(), 4u);
+  const core::Vec3 o = model.CommonOffset(core::JointId::kKneeRight);
+  EXPECT_NEAR(offsets[0].get<double>(), o.x * 1e3, 0.005);
+  EXPECT_NEAR(offsets[2].get<double>(), o.z * 1e3, 0.005);
+  EXPECT_NEAR(offsets[3].get<double>(), o.Norm() * 1e3, 0.005);
+  EXPECT_GT(offsets[3].get<double>(), 0.0);
+  // Another seed, another subject.
+  scenario.seed = 2;
+  EXPECT_NE(StartOutput(scenario).tracker_common_offset_m.at(core::JointId::kKneeRight), o);
 }
 
 }  // namespace
