@@ -37,6 +37,8 @@ find_package(mujoco REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(Threads REQUIRED)
+# OpenCV: the camera model's distortion (calib3d: undistortPoints), images (imgproc, imgcodecs).
+find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 
 # trigait_library(NAME FOLDER DEPS...): a static library of every .cc file in FOLDER (and
 # FOLDER/os for core).
@@ -63,9 +65,9 @@ endfunction()
 trigait_library(trigait_core FOLDERS core core/os DEPS Threads::Threads)
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
-trigait_library(trigait_rig FOLDERS rig DEPS trigait_core trigait_fusion)
+trigait_library(trigait_rig FOLDERS rig DEPS trigait_core trigait_fusion opencv_core opencv_calib3d)
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
-                PkgConfig::OSMESA Threads::Threads)
+                PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_netsim
                 trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json)
 # The sim folder needs the project's data folder (mocap clip) at run time; its path is baked in

@@ -1,5 +1,6 @@
 #include "core/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -14,8 +15,44 @@ ConfigProblems CameraIntrinsics::Problems() const {
       .Range("fx_px", fx_px, 1.0, 1e5)
       .Range("fy_px", fy_px, 1.0, 1e5)
       .Range("cx_px", cx_px, 0.0, static_cast<double>(width_px))
-      .Range("cy_px", cy_px, 0.0, static_cast<double>(height_px));
+      .Range("cy_px", cy_px, 0.0, static_cast<double>(height_px))
+      .Range("k1", k1, -10.0, 10.0)
+      .Range("k2", k2, -10.0, 10.0)
+      .Range("k3", k3, -10.0, 10.0)
+      .Range("p1", p1, -1.0, 1.0)
+      .Range("p2", p2, -1.0, 1.0);
+  // The radial map rho(r) = r (1 + k1 r^2 + k2 r^4 + k3 r^6) must be invertible over the
+  // image: d rho / dr = 1 + 3 k1 r^2 + 5 k2 r^4 + 7 k3 r^6 > 0 out to 1.5 corner radii.
+  if (check.problems().empty() && HasDistortion()) {
+    const double corner_x = std::max(cx_px + 0.5, width_px - 0.5 - cx_px) / fx_px;
+    const double corner_y = std::max(cy_px + 0.5, height_px - 0.5 - cy_px) / fy_px;
+    const double r_max = 1.5 * std::hypot(corner_x, corner_y);
+    bool monotonic = true;
+    for (int i = 0; i <= 200; ++i) {
+      const double r2 = std::pow(r_max * i / 200.0, 2);
+      if (!(1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2 + 7.0 * k3 * r2 * r2 * r2 > 0.0)) {
+        monotonic = false;
+      }
+    }
+    check.Require(monotonic, "k1",
+                  "the radial distortion (k1, k2, k3) folds back within the image: it cannot be "
+                  "undone");
+  }
   return check.problems();
+}
+
+void DistortNormalized(const CameraIntrinsics& k, double x, double y, double& x_d, double& y_d) {
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + k.k1 * r2 + k.k2 * r2 * r2 + k.k3 * r2 * r2 * r2;
+  x_d = x * radial + 2.0 * k.p1 * x * y + k.p2 * (r2 + 2.0 * x * x);
+  y_d = y * radial + k.p1 * (r2 + 2.0 * y * y) + 2.0 * k.p2 * x * y;
+}
+
+void ProjectToPixel(const CameraIntrinsics& k, const Vec3& p_C_m, double& u_px, double& v_px) {
+  double x_d = 0.0, y_d = 0.0;
+  DistortNormalized(k, p_C_m.x / p_C_m.z, p_C_m.y / p_C_m.z, x_d, y_d);
+  u_px = k.fx_px * x_d + k.cx_px;
+  v_px = k.fy_px * y_d + k.cy_px;
 }
 
 ConfigProblems SensorPlacement::Problems() const {

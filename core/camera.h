@@ -12,10 +12,13 @@
 
 namespace trigait::core {
 
-/// Pinhole intrinsics of the depth camera, in pixels. Pixel (u, v): u to the right, v down,
-/// pixel centres at integer coordinates. Defaults: a Kinect v2 factory calibration
+/// Intrinsics of the depth camera, in pixels. Pixel (u, v): u to the right, v down, pixel
+/// centres at integer coordinates. Defaults: a Kinect v2 factory calibration
 /// (OpenKinect-for-Processing CameraParams; see SENSOR_MODEL.md), FOV 70.0 x 60.2 deg.
-/// Lens distortion is not modelled yet: simulated images are rendered pinhole.
+/// Lens distortion: the Brown-Conrady model in OpenCV's convention (radial k1, k2, k3,
+/// tangential p1, p2; DistortNormalized). Its coefficients are 0 (pinhole) until the simulated
+/// images are rendered distorted too (issue 6); the factory example is k1 0.0905474,
+/// k2 -0.26819, k3 0.0950862, p1 = p2 = 0.
 struct CameraIntrinsics {
   int width_px = 512;
   int height_px = 424;
@@ -23,11 +26,32 @@ struct CameraIntrinsics {
   double fy_px = 365.456;
   double cx_px = 254.878;
   double cy_px = 205.395;
+  double k1 = 0.0;
+  double k2 = 0.0;
+  double k3 = 0.0;
+  double p1 = 0.0;
+  double p2 = 0.0;
+
+  /// True if any distortion coefficient is not 0.
+  bool HasDistortion() const {
+    return k1 != 0.0 || k2 != 0.0 || k3 != 0.0 || p1 != 0.0 || p2 != 0.0;
+  }
 
   /// What the renderer and the measurement cannot use: an image of 16-4096 pixels a side,
-  /// focal lengths of 1-1e5 px, a principal point on the image.
+  /// focal lengths of 1-1e5 px, a principal point on the image, radial coefficients within
+  /// +/-10 and tangential ones within +/-1, and a radial distortion that can be undone over the
+  /// image (r (1 + k1 r^2 + k2 r^4 + k3 r^6) strictly increasing out to 1.5 times the image
+  /// corner's radius).
   ConfigProblems Problems() const;
 };
+
+/// Brown-Conrady distortion (OpenCV's convention) of normalized image coordinates
+/// (x, y) = (X / Z, Y / Z): with r^2 = x^2 + y^2 and a = 1 + k1 r^2 + k2 r^4 + k3 r^6,
+///   x_d = x a + 2 p1 x y + p2 (r^2 + 2 x^2),  y_d = y a + p1 (r^2 + 2 y^2) + 2 p2 x y.
+void DistortNormalized(const CameraIntrinsics& k, double x, double y, double& x_d, double& y_d);
+/// The pixel at which the camera sees the point p_C (z > 0): pinhole, then the lens's
+/// distortion: u = fx x_d + cx, v = fy y_d + cy.
+void ProjectToPixel(const CameraIntrinsics& k, const Vec3& p_C_m, double& u_px, double& v_px);
 
 /// One sensor's placement and camera.
 struct SensorPlacement {

@@ -61,6 +61,11 @@ void ReadIntrinsics(YamlMap& map, core::CameraIntrinsics& k) {
   map.Read("fy_px", k.fy_px);
   map.Read("cx_px", k.cx_px);
   map.Read("cy_px", k.cy_px);
+  map.Read("k1", k.k1);
+  map.Read("k2", k.k2);
+  map.Read("k3", k.k3);
+  map.Read("p1", k.p1);
+  map.Read("p2", k.p2);
   map.RejectUnknown();
 }
 

@@ -38,8 +38,7 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
     const core::Vec3& p = joint.p_CJ_m;
     joint.state = core::TrackingState::kNotTracked;
     if (p.IsFinite() && p.z > 0.0) {
-      joint.u_px = k.fx_px * p.x / p.z + k.cx_px;
-      joint.v_px = k.fy_px * p.y / p.z + k.cy_px;
+      core::ProjectToPixel(k, p, joint.u_px, joint.v_px);
       // Pixel (u, v) covers [u - 0.5, u + 0.5): floor(x + 0.5), not lround, which rounds
       // -0.5 (the image's left or top edge) to -1, outside the image.
       const long u = static_cast<long>(std::floor(joint.u_px + 0.5));

@@ -1,7 +1,7 @@
 #pragma once
 // The Kinect SDK's body tracker, simulated from ground truth: for each tracked point, its
 // camera-space position p_CJ (camera frame C: x right, y down, z forward; core::WorldToCamera),
-// its sub-pixel depth-image position (u = fx x / z + cx, v = fy y / z + cy) and a tracking
+// its sub-pixel depth-image position (core::ProjectToPixel: pinhole and the lens's distortion) and a tracking
 // state (Microsoft's TrackingState):
 //   NotTracked: outside the image or outside the valid range 0.5-4.5 m;
 //   Inferred:   (occlusion mode) the depth image at the point's pixel is nearer than the point's

@@ -44,6 +44,11 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
       placement_.intrinsics.height_px != renderer.height_px()) {
     throw std::invalid_argument(who + "image size does not match the renderer's");
   }
+  render_placement_ = placement_;
+  if (placement_.intrinsics.HasDistortion()) {
+    lens_.emplace(placement_.intrinsics);
+    render_placement_.intrinsics = lens_->render_intrinsics();
+  }
   period_true_ns_ = timing.frame_period_ms * 1e6 / (1.0 + timing.device_drift_ppm * 1e-6);
   phase_ns_ = core::MsToNs(timing.frame_phase_ms);
   latency_ns_ = core::MsToNs(timing.transfer_latency_ms);
@@ -95,7 +100,12 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
 
   // Pose the shared world, render, add the Kinect's depth format and noise, track.
   world_.SetTime(t_k);
-  renderer_.Render(world_, placement_, depth_m_);
+  if (lens_) {
+    renderer_.Render(world_, render_placement_, pinhole_m_);
+    lens_->Apply(pinhole_m_, depth_m_);
+  } else {
+    renderer_.Render(world_, placement_, depth_m_);
+  }
   core::Rng rng = core::Rng::Derive(seed_, "depth frame " + std::to_string(sequence));
   MakeKinectDepth(depth_m_, placement_.intrinsics, noise_, rng, frame.depth);
   std::vector<TruePoint> points;

@@ -24,6 +24,7 @@
 #include "sim/body_tracker.h"
 #include "sim/depth_noise.h"
 #include "sim/depth_renderer.h"
+#include "sim/lens_distortion.h"
 #include "sim/tracker_error.h"
 #include "sim/world.h"
 
@@ -89,6 +90,10 @@ class SimulatedSensor : public core::SensorDriver {
   core::TimeNs latency_ns_ = 0;
   std::deque<core::SensorFrame> cache_;  // the last few rendered frames
   std::vector<float> depth_m_;           // scratch: the rendered metric depth
+  // The lens (intrinsics with distortion): render pinhole, then distort (sim/lens_distortion.h).
+  std::optional<LensDistortion> lens_;
+  core::SensorPlacement render_placement_;  // the placement with the pinhole render intrinsics
+  std::vector<float> pinhole_m_;            // scratch: the pinhole rendering
   std::uint64_t frames_rendered_ = 0;
 };
 

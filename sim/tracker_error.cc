@@ -296,8 +296,7 @@ void TrackerErrorModel::Apply(std::uint64_t frame_index, const std::vector<TrueP
       joint.state = core::TrackingState::kNotTracked;
       continue;
     }
-    joint.u_px = k.fx_px * p.x / p.z + k.cx_px;
-    joint.v_px = k.fy_px * p.y / p.z + k.cy_px;
+    core::ProjectToPixel(k, p, joint.u_px, joint.v_px);
     if (!(joint.u_px >= -0.5 && joint.u_px < k.width_px - 0.5 && joint.v_px >= -0.5 &&
           joint.v_px < k.height_px - 0.5)) {
       joint.state = core::TrackingState::kNotTracked;

@@ -85,5 +85,44 @@ TEST(CameraTest, PlacementProblemsNameTheFieldAndTheValue) {
   EXPECT_EQ(sensor.Problems()[1].field, "position_m");
 }
 
+// Brown-Conrady by hand: without coefficients the pinhole; k1 alone scales by 1 + k1 r^2; the
+// tangential terms as OpenCV writes them.
+TEST(CameraTest, DistortionFollowsBrownConrady) {
+  CameraIntrinsics k;
+  EXPECT_FALSE(k.HasDistortion());
+  double u = 0.0, v = 0.0;
+  ProjectToPixel(k, {0.3, -0.2, 2.0}, u, v);
+  EXPECT_NEAR(u, k.fx_px * 0.15 + k.cx_px, 1e-12);
+  EXPECT_NEAR(v, k.fy_px * -0.1 + k.cy_px, 1e-12);
+  k.k1 = 0.1;
+  EXPECT_TRUE(k.HasDistortion());
+  double x_d = 0.0, y_d = 0.0;
+  DistortNormalized(k, 0.3, 0.4, x_d, y_d);  // r^2 = 0.25
+  EXPECT_NEAR(x_d, 0.3 * 1.025, 1e-15);
+  EXPECT_NEAR(y_d, 0.4 * 1.025, 1e-15);
+  k = {};
+  k.p1 = 0.01;
+  k.p2 = 0.02;
+  DistortNormalized(k, 0.3, 0.4, x_d, y_d);
+  EXPECT_NEAR(x_d, 0.3 + 2 * 0.01 * 0.12 + 0.02 * (0.25 + 0.18), 1e-15);
+  EXPECT_NEAR(y_d, 0.4 + 0.01 * (0.25 + 0.32) + 2 * 0.02 * 0.12, 1e-15);
+}
+
+// The factory example's lens can be undone over the image; one that folds back cannot.
+TEST(CameraTest, DistortionThatCannotBeUndoneIsAProblem) {
+  CameraIntrinsics k;
+  k.k1 = 0.0905474;
+  k.k2 = -0.26819;
+  k.k3 = 0.0950862;
+  EXPECT_TRUE(k.Problems().empty());
+  k.k3 = 0.0;  // d rho / dr = 1 + 3 k1 r^2 + 5 k2 r^4 turns negative at r = 0.99
+  ASSERT_EQ(k.Problems().size(), 1u);
+  EXPECT_EQ(k.Problems()[0].field, "k1");
+  k.k3 = 0.0950862;
+  k.p1 = 1.5;
+  ASSERT_EQ(k.Problems().size(), 1u);
+  EXPECT_EQ(k.Problems()[0].field, "p1");
+}
+
 }  // namespace
 }  // namespace trigait::core

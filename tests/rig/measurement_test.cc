@@ -2,8 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <opencv2/calib3d.hpp>
 #include <stdexcept>
+#include <vector>
 
 #include "rig/rig_geometry.h"
 #include "tests/rig/rig_fakes.h"
@@ -97,6 +101,74 @@ TEST(MeasurementTest, AnglesFollowThePinholeModel) {
   ASSERT_EQ(m.size(), 1u);
   EXPECT_NEAR(m[0].theta1_rad, std::atan(100.0 / k.fx_px), 1e-15);
   EXPECT_NEAR(m[0].theta2_rad, std::atan(50.0 / k.fy_px), 1e-15);  // above centre: positive
+}
+
+// The Kinect v2 factory example's lens (SENSOR_MODEL.md).
+core::CameraIntrinsics FactoryLens() {
+  core::CameraIntrinsics k;
+  k.k1 = 0.0905474;
+  k.k2 = -0.26819;
+  k.k3 = 0.0950862;
+  return k;
+}
+
+// core::ProjectToPixel is OpenCV's projection (cv::projectPoints, same coefficients) to
+// 1e-9 px, tangential terms included, over points spread across the image.
+TEST(MeasurementTest, TheCameraModelProjectsAsOpenCvDoes) {
+  core::CameraIntrinsics k = FactoryLens();
+  k.p1 = 0.002;
+  k.p2 = -0.001;
+  std::vector<cv::Point3d> points;
+  for (double x = -1.2; x <= 1.2; x += 0.3) {
+    for (double y = -1.0; y <= 1.0; y += 0.25) points.push_back({x, y, 2.0});
+  }
+  std::vector<cv::Point2d> expected;
+  cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
+                    cv::Matx33d(k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1),
+                    cv::Matx<double, 1, 5>(k.k1, k.k2, k.p1, k.p2, k.k3), expected);
+  ASSERT_EQ(expected.size(), points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    double u = 0.0, v = 0.0;
+    core::ProjectToPixel(k, {points[i].x, points[i].y, points[i].z}, u, v);
+    EXPECT_NEAR(u, expected[i].x, 1e-9) << i;
+    EXPECT_NEAR(v, expected[i].y, 1e-9) << i;
+  }
+}
+
+// Through a distorting lens the client undoes the distortion before its angles: a joint the
+// tracker reports at its distorted pixel gives theta1 = atan(x / z), theta2 = atan(-y / z) of
+// the true direction to 1e-9 rad. A client that ignored the lens (the pinhole formula on the
+// same pixel) is wrong at the image's edges: measured 0.48 deg (25 mm across the ray at 3 m)
+// for these points, bound > 0.3 deg; near the centre both agree to 0.01 deg.
+TEST(MeasurementTest, TheClientUndistortsTheJointsPixel) {
+  const core::CameraIntrinsics lens = FactoryLens();
+  core::SensorFrame f = EmptyFrame();
+  for (std::uint16_t& d : f.depth.depth_mm) d = 3000;
+  double worst_ignoring_rad = 0.0;
+  for (const core::Vec3 p_C : {core::Vec3{0.01, -0.02, 3.0}, core::Vec3{1.9, 0.3, 3.0},
+                               core::Vec3{-1.8, -1.4, 3.0}, core::Vec3{0.7, 1.5, 3.0}}) {
+    core::TrackedJoint joint = Joint(0.0, 0.0);
+    joint.p_CJ_m = p_C;
+    core::ProjectToPixel(lens, p_C, joint.u_px, joint.v_px);
+    ASSERT_GT(joint.u_px, 0.0);
+    ASSERT_LT(joint.u_px, 511.0);
+    ASSERT_GT(joint.v_px, 0.0);
+    ASSERT_LT(joint.v_px, 423.0);
+    f.joints = {joint};
+    const auto m = MeasureJoints(f, lens, MeasurementConfig{});
+    ASSERT_EQ(m.size(), 1u);
+    ASSERT_EQ(m[0].state, core::TrackingState::kTracked);
+    EXPECT_NEAR(m[0].theta1_rad, std::atan(p_C.x / p_C.z), 1e-9);
+    EXPECT_NEAR(m[0].theta2_rad, std::atan(-p_C.y / p_C.z), 1e-9);
+    const auto ignoring = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+    worst_ignoring_rad =
+        std::max({worst_ignoring_rad, std::abs(ignoring[0].theta1_rad - std::atan(p_C.x / p_C.z)),
+                  std::abs(ignoring[0].theta2_rad - std::atan(-p_C.y / p_C.z))});
+    if (std::abs(p_C.x) < 0.1) {
+      EXPECT_NEAR(ignoring[0].theta1_rad, m[0].theta1_rad, 0.01 * std::numbers::pi / 180.0);
+    }
+  }
+  EXPECT_GT(worst_ignoring_rad, 0.3 * std::numbers::pi / 180.0);
 }
 
 TEST(MeasurementTest, TrackerJointModeUsesTheCameraSpaceZ) {

@@ -1,0 +1,36 @@
+#pragma once
+// The depth camera's lens in the simulated image. OSMesa renders a pinhole image; a real Kinect's
+// image is distorted (Brown-Conrady, core/camera.h). Each pixel of the distorted image looks
+// along the ray of its undistorted normalized coordinates (x, y) (OpenCV's undistortPoints,
+// once per sensor); the pinhole image is rendered with a focal length just short enough that
+// every such ray falls inside it, and each distorted pixel takes the depth of the nearest
+// pinhole pixel on its ray (cv::remap, nearest neighbour: depths are never blended across an
+// edge). The depth (z along the optical axis) of a point does not depend on the lens.
+#include <vector>
+
+#include "core/camera.h"
+
+namespace trigait::sim {
+
+class LensDistortion {
+ public:
+  /// The map for `lens` (which has distortion and passes Problems()).
+  explicit LensDistortion(const core::CameraIntrinsics& lens);
+
+  /// The pinhole intrinsics to render with: the lens's image size and principal point, a focal
+  /// length scaled by render_scale() <= 1, no distortion.
+  const core::CameraIntrinsics& render_intrinsics() const { return render_; }
+  double render_scale() const { return scale_; }
+
+  /// The distorted image from the pinhole one (both row-major, the lens's size; 0 = nothing).
+  void Apply(const std::vector<float>& pinhole_m, std::vector<float>& distorted_m) const;
+
+ private:
+  core::CameraIntrinsics lens_;
+  core::CameraIntrinsics render_;
+  double scale_ = 1.0;
+  std::vector<float> map_u_px_;  // per distorted pixel: its ray's column in the pinhole image
+  std::vector<float> map_v_px_;
+};
+
+}  // namespace trigait::sim
