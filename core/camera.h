@@ -16,9 +16,8 @@ namespace trigait::core {
 /// centres at integer coordinates. Defaults: a Kinect v2 factory calibration
 /// (OpenKinect-for-Processing CameraParams; see SENSOR_MODEL.md), FOV 70.0 x 60.2 deg.
 /// Lens distortion: the Brown-Conrady model in OpenCV's convention (radial k1, k2, k3,
-/// tangential p1, p2; DistortNormalized). Its coefficients are 0 (pinhole) until the simulated
-/// images are rendered distorted too (issue 6); the factory example is k1 0.0905474,
-/// k2 -0.26819, k3 0.0950862, p1 = p2 = 0.
+/// tangential p1, p2; DistortNormalized); defaults: the same factory example, k1 0.0905474,
+/// k2 -0.26819, k3 0.0950862, p1 = p2 = 0 (Pinhole() for none).
 struct CameraIntrinsics {
   int width_px = 512;
   int height_px = 424;
@@ -26,12 +25,18 @@ struct CameraIntrinsics {
   double fy_px = 365.456;
   double cx_px = 254.878;
   double cy_px = 205.395;
-  double k1 = 0.0;
-  double k2 = 0.0;
-  double k3 = 0.0;
+  double k1 = 0.0905474;
+  double k2 = -0.26819;
+  double k3 = 0.0950862;
   double p1 = 0.0;
   double p2 = 0.0;
 
+  /// The default camera without lens distortion.
+  static CameraIntrinsics Pinhole() {
+    CameraIntrinsics k;
+    k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0.0;
+    return k;
+  }
   /// True if any distortion coefficient is not 0.
   bool HasDistortion() const {
     return k1 != 0.0 || k2 != 0.0 || k3 != 0.0 || p1 != 0.0 || p2 != 0.0;

@@ -88,8 +88,9 @@ TEST(CameraTest, PlacementProblemsNameTheFieldAndTheValue) {
 // Brown-Conrady by hand: without coefficients the pinhole; k1 alone scales by 1 + k1 r^2; the
 // tangential terms as OpenCV writes them.
 TEST(CameraTest, DistortionFollowsBrownConrady) {
-  CameraIntrinsics k;
+  CameraIntrinsics k = CameraIntrinsics::Pinhole();
   EXPECT_FALSE(k.HasDistortion());
+  EXPECT_TRUE(CameraIntrinsics{}.HasDistortion());  // the default is the factory lens
   double u = 0.0, v = 0.0;
   ProjectToPixel(k, {0.3, -0.2, 2.0}, u, v);
   EXPECT_NEAR(u, k.fx_px * 0.15 + k.cx_px, 1e-12);
@@ -100,7 +101,7 @@ TEST(CameraTest, DistortionFollowsBrownConrady) {
   DistortNormalized(k, 0.3, 0.4, x_d, y_d);  // r^2 = 0.25
   EXPECT_NEAR(x_d, 0.3 * 1.025, 1e-15);
   EXPECT_NEAR(y_d, 0.4 * 1.025, 1e-15);
-  k = {};
+  k = CameraIntrinsics::Pinhole();
   k.p1 = 0.01;
   k.p2 = 0.02;
   DistortNormalized(k, 0.3, 0.4, x_d, y_d);

@@ -54,7 +54,7 @@ TEST(MeasurementTest, PatchMeanExcludesZeros) {
   EXPECT_EQ(valid, 202);
 
   f.joints = {Joint(100.3, 99.6)};
-  const auto m = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+  const auto m = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), MeasurementConfig{});
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
   EXPECT_EQ(m[0].patch_valid_px, 202);
@@ -85,7 +85,7 @@ TEST(MeasurementTest, AllZeroPatchForcesNotTracked) {
   core::SensorFrame f = EmptyFrame();
   Set(f, 300, 300, 2500);  // far away from the joint
   f.joints = {Joint(100.0, 100.0)};
-  const auto m = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+  const auto m = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), MeasurementConfig{});
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0].state, core::TrackingState::kNotTracked);
   EXPECT_EQ(m[0].depth_m, 0.0);
@@ -95,7 +95,7 @@ TEST(MeasurementTest, AllZeroPatchForcesNotTracked) {
 TEST(MeasurementTest, AnglesFollowThePinholeModel) {
   core::SensorFrame f = EmptyFrame();
   std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 3000);
-  const core::CameraIntrinsics k;
+  const core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
   f.joints = {Joint(k.cx_px + 100.0, k.cy_px - 50.0)};
   const auto m = MeasureJoints(f, k, MeasurementConfig{});
   ASSERT_EQ(m.size(), 1u);
@@ -105,7 +105,7 @@ TEST(MeasurementTest, AnglesFollowThePinholeModel) {
 
 // The Kinect v2 factory example's lens (SENSOR_MODEL.md).
 core::CameraIntrinsics FactoryLens() {
-  core::CameraIntrinsics k;
+  core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
   k.k1 = 0.0905474;
   k.k2 = -0.26819;
   k.k3 = 0.0950862;
@@ -160,7 +160,7 @@ TEST(MeasurementTest, TheClientUndistortsTheJointsPixel) {
     ASSERT_EQ(m[0].state, core::TrackingState::kTracked);
     EXPECT_NEAR(m[0].theta1_rad, std::atan(p_C.x / p_C.z), 1e-9);
     EXPECT_NEAR(m[0].theta2_rad, std::atan(-p_C.y / p_C.z), 1e-9);
-    const auto ignoring = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+    const auto ignoring = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), MeasurementConfig{});
     worst_ignoring_rad =
         std::max({worst_ignoring_rad, std::abs(ignoring[0].theta1_rad - std::atan(p_C.x / p_C.z)),
                   std::abs(ignoring[0].theta2_rad - std::atan(-p_C.y / p_C.z))});
@@ -176,14 +176,14 @@ TEST(MeasurementTest, TrackerJointModeUsesTheCameraSpaceZ) {
   f.joints = {Joint(200.0, 150.0, 3.456)};
   MeasurementConfig config;
   config.depth_source = MeasurementConfig::DepthSource::kTrackerJoint;
-  const auto m = MeasureJoints(f, core::CameraIntrinsics{}, config);
+  const auto m = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), config);
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
   EXPECT_DOUBLE_EQ(m[0].depth_m, 3.456);
   EXPECT_EQ(m[0].patch_valid_px, 0);
   // A joint behind the camera has no valid depth.
   f.joints = {Joint(200.0, 150.0, -1.0)};
-  const auto behind = MeasureJoints(f, core::CameraIntrinsics{}, config);
+  const auto behind = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), config);
   ASSERT_EQ(behind.size(), 1u);
   EXPECT_EQ(behind[0].state, core::TrackingState::kNotTracked);
 }
@@ -218,7 +218,7 @@ TEST(MeasurementTest, BadInputNeverGivesNaN) {
   std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 1000);
   f.joints = {Joint(std::nan(""), 10.0), Joint(1e300, 10.0), Joint(-3.0, 10.0), Joint(10, 10)};
   f.joints[3].state = core::TrackingState::kNotTracked;
-  const auto measured = MeasureJoints(f, core::CameraIntrinsics{}, MeasurementConfig{});
+  const auto measured = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), MeasurementConfig{});
   ASSERT_EQ(measured.size(), 4u);  // one per joint, so that the loop checks each
   for (const auto& m : measured) {
     EXPECT_EQ(m.state, core::TrackingState::kNotTracked);
@@ -230,7 +230,8 @@ TEST(MeasurementTest, BadInputNeverGivesNaN) {
   core::SensorFrame broken = EmptyFrame();
   broken.depth.depth_mm.resize(10, 1000);
   broken.joints = {Joint(5.0, 5.0)};
-  const auto broken_measured = MeasureJoints(broken, core::CameraIntrinsics{}, MeasurementConfig{});
+  const auto broken_measured =
+      MeasureJoints(broken, core::CameraIntrinsics::Pinhole(), MeasurementConfig{});
   ASSERT_EQ(broken_measured.size(), 1u);
   EXPECT_EQ(broken_measured[0].state, core::TrackingState::kNotTracked);
 }
@@ -238,9 +239,9 @@ TEST(MeasurementTest, BadInputNeverGivesNaN) {
 TEST(MeasurementTest, RejectsBadConfiguration) {
   MeasurementConfig config;
   config.patch_px = 0;
-  EXPECT_THROW(MeasureJoints(EmptyFrame(), core::CameraIntrinsics{}, config),
+  EXPECT_THROW(MeasureJoints(EmptyFrame(), core::CameraIntrinsics::Pinhole(), config),
                std::invalid_argument);
-  core::CameraIntrinsics k;
+  core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
   k.fx_px = 0.0;
   EXPECT_THROW(MeasureJoints(EmptyFrame(), k, MeasurementConfig{}), std::invalid_argument);
 }

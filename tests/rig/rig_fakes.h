@@ -212,8 +212,7 @@ class FakeSensorDriver : public core::SensorDriver {
         frame.joints.push_back(joint);
         continue;
       }
-      joint.u_px = k.fx_px * joint.p_CJ_m.x / joint.p_CJ_m.z + k.cx_px;
-      joint.v_px = k.fy_px * joint.p_CJ_m.y / joint.p_CJ_m.z + k.cy_px;
+      core::ProjectToPixel(k, joint.p_CJ_m, joint.u_px, joint.v_px);
       joint.state = core::TrackingState::kTracked;
       const int u0 = static_cast<int>(std::lround(joint.u_px));
       const int v0 = static_cast<int>(std::lround(joint.v_px));

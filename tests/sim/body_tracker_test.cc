@@ -21,6 +21,7 @@ core::SensorPlacement Sensor() {
   core::SensorPlacement sensor;
   sensor.name = "t";
   sensor.yaw_deg = 90.0;
+  sensor.intrinsics = core::CameraIntrinsics::Pinhole();  // the tracker's cells, lens aside
   return sensor;
 }
 
@@ -47,10 +48,11 @@ TEST(BodyTrackerTest, ProjectsLikeThePinhole) {
   EXPECT_NEAR(joints[0].v_px, 365.456 * 0.2 + 205.395, 1e-9);
 }
 
-// The image spans 70.0 x 60.2 deg for the default intrinsics (SENSOR_MODEL.md): the half-angles
-// to the outer pixel edges are atan((cx + 0.5) / fx), atan((W - 0.5 - cx) / fx), and so on.
+// The image spans 70.0 x 60.2 deg for the default intrinsics without the lens (SENSOR_MODEL.md):
+// the half-angles to the outer pixel edges are atan((cx + 0.5) / fx), atan((W - 0.5 - cx) / fx),
+// and so on.
 TEST(BodyTrackerTest, FieldOfViewCorners) {
-  const core::CameraIntrinsics k;
+  const core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
   const double left = std::atan((k.cx_px + 0.5) / k.fx_px);
   const double right = std::atan((k.width_px - 0.5 - k.cx_px) / k.fx_px);
   const double top = std::atan((k.cy_px + 0.5) / k.fy_px);
@@ -121,13 +123,14 @@ TEST(BodyTrackerTest, FarHipInSideViewIsInferred) {
 }
 
 // Boundaries, on a camera where every projection is exact in binary: a sensor at the origin
-// looking along +x (yaw 0: p_C = (-y_W, -z_W, x_W) exactly), a 16 x 16 image with fx = fy = 64
+// looking along +x (yaw 0: p_C = (-y_W, -z_W, x_W) exactly), a 16 x 16 pinhole image with fx = fy = 64
 // and the principal point on pixel (7, 7). A point at depth z (a power of two) and pixel
 // (u, v) with few binary digits projects back onto exactly (u, v).
 core::SensorPlacement ExactSensor() {
   core::SensorPlacement sensor;
   sensor.name = "exact";
   sensor.yaw_deg = 0.0;
+  sensor.intrinsics = core::CameraIntrinsics::Pinhole();
   sensor.intrinsics.width_px = 16;
   sensor.intrinsics.height_px = 16;
   sensor.intrinsics.fx_px = 64.0;

@@ -342,10 +342,10 @@ TEST(TrackerErrorTest, ThePixelFollowsTheErroneousJoint) {
     const core::CameraIntrinsics intrinsics;
     for (const core::TrackedJoint& joint : joints) {
       if (joint.state == TrackingState::kNotTracked) continue;
-      EXPECT_NEAR(joint.u_px, intrinsics.fx_px * joint.p_CJ_m.x / joint.p_CJ_m.z + intrinsics.cx_px,
-                  1e-9);
-      EXPECT_NEAR(joint.v_px, intrinsics.fy_px * joint.p_CJ_m.y / joint.p_CJ_m.z + intrinsics.cy_px,
-                  1e-9);
+      double u = 0.0, v = 0.0;
+      core::ProjectToPixel(intrinsics, joint.p_CJ_m, u, v);  // through the lens
+      EXPECT_NEAR(joint.u_px, u, 1e-9);
+      EXPECT_NEAR(joint.v_px, v, 1e-9);
       ++moved;
     }
   }
