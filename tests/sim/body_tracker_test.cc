@@ -19,7 +19,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 // A sensor at the origin looking along +y: camera x = world x, camera y = -world z, z = world y.
 core::SensorPlacement Sensor() {
   core::SensorPlacement sensor;
-  sensor.name = "t";
+  sensor.name = std::string("t");  // not = "t": GCC 12 -O3 false -Wrestrict (GCC bug 105329)
   sensor.yaw_deg = 90.0;
   sensor.intrinsics = core::CameraIntrinsics::Pinhole();  // the tracker's cells, lens aside
   return sensor;
