@@ -79,9 +79,9 @@ void BM_DepthNoise(benchmark::State& state) {
   renderer.Render(world, sensor, depth);
   trigait::core::Rng rng(1);
   trigait::core::DepthImage image;
+  const auto rays = trigait::sim::PixelRays::Of(sensor.intrinsics);
   for (auto _ : state) {
-    trigait::sim::MakeKinectDepth(depth, sensor.intrinsics, trigait::sim::DepthNoiseConfig{}, rng,
-                                  image);
+    trigait::sim::MakeKinectDepth(depth, rays, trigait::sim::DepthNoiseConfig{}, rng, image);
     benchmark::DoNotOptimize(image.depth_mm.data());
   }
 }

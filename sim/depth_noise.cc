@@ -3,9 +3,30 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 namespace trigait::sim {
+
+core::ConfigProblems FlyingPixelConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("edge_jump_mm", edge_jump_mm, 1.0, 10000.0)
+      .Range("max_other_share", max_other_share, 0.0, 1.0);
+  return check.problems();
+}
+
+core::ConfigProblems EdgeFilterConfig::Problems() const {
+  core::ConfigCheck check;
+  check.Range("close_delta_mm", close_delta_mm, 0.0, 10000.0)
+      .Range("far_delta_mm", far_delta_mm, 0.0, 10000.0)
+      .Range("max_delta_mm", max_delta_mm, 0.0, 10000.0)
+      .Range("avg_delta_mm", avg_delta_mm, 0.0, 10000.0)
+      .Range("ab_std_dev_threshold", ab_std_dev_threshold, 0.0, 10.0)
+      .Range("ab_avg_min", ab_avg_min, 0.0, 1e6)
+      .Range("ab_sum_at_1m", ab_sum_at_1m, 0.0, 1e6);
+  return check.problems();
+}
 
 core::ConfigProblems DepthNoiseConfig::Problems() const {
   // Depths must fit uint16 millimetres (65.535 m).
@@ -13,7 +34,9 @@ core::ConfigProblems DepthNoiseConfig::Problems() const {
   check.Range("max_incidence_deg", max_incidence_deg, 0.0, 89.9)
       .Range("min_range_m", min_range_m, 0.01, 65.0)
       .Range("max_range_m", max_range_m, 0.01, 65.0)
-      .Require(max_range_m > min_range_m, "max_range_m", "must be larger than min_range_m");
+      .Require(max_range_m > min_range_m, "max_range_m", "must be larger than min_range_m")
+      .Nested("flying_pixels", flying_pixels.Problems())
+      .Nested("edge_filter", edge_filter.Problems());
   return check.problems();
 }
 
@@ -28,44 +51,31 @@ double AxialNoiseSigmaMm(double z_m, double theta_rad) {
 
 namespace {
 
-// The ray of each pixel column and row: a pixel's 3D point at depth z is z (x_over_z[u],
-// y_over_z[v], 1). Tabulated once per image.
-struct PixelRays {
-  std::vector<double> x_over_z;
-  std::vector<double> y_over_z;
-  explicit PixelRays(const core::CameraIntrinsics& k) {
-    x_over_z.resize(static_cast<std::size_t>(std::max(k.width_px, 0)));
-    y_over_z.resize(static_cast<std::size_t>(std::max(k.height_px, 0)));
-    for (std::size_t u = 0; u < x_over_z.size(); ++u) {
-      x_over_z[u] = (static_cast<double>(u) - k.cx_px) / k.fx_px;
-    }
-    for (std::size_t v = 0; v < y_over_z.size(); ++v) {
-      y_over_z[v] = (static_cast<double>(v) - k.cy_px) / k.fy_px;
-    }
-  }
-};
-
 // acos(x) for x in [0, 1] to within 5e-5 rad (Abramowitz & Stegun 4.4.45): a sixth of a
 // paper_walk run was std::acos (perf); the noise model needs the angle to a degree at best.
 inline double FastAcos01(double x) {
   return std::sqrt(1.0 - x) * (1.5707288 + x * (-0.2121144 + x * (0.0742610 - 0.0187293 * x)));
 }
 
-// The incidence angle at (u, v): see EstimateIncidenceRad. Depths of 0 (no surface) and pixels
-// outside the image are missing neighbours.
-inline double IncidenceRad(const float* depth_m, int w, int h, const PixelRays& rays, int u,
-                           int v) {
-  const std::size_t index =
-      static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-  const double z = depth_m[index];
-  if (!(z > 0.0)) return 0.0;
-  const double x_over_z = rays.x_over_z[static_cast<std::size_t>(u)];
-  const double y_over_z = rays.y_over_z[static_cast<std::size_t>(v)];
-  // The neighbours' depths (0 when missing).
-  const double z_right = u + 1 < w ? depth_m[index + 1] : 0.0;
-  const double z_left = u > 0 ? depth_m[index - 1] : 0.0;
-  const double z_down = v + 1 < h ? depth_m[index + static_cast<std::size_t>(w)] : 0.0;
-  const double z_up = v > 0 ? depth_m[index - static_cast<std::size_t>(w)] : 0.0;
+// The true depths of a pixel's four neighbours (0 where missing or outside the image).
+struct Neighbours {
+  double right = 0.0, left = 0.0, down = 0.0, up = 0.0;
+  Neighbours(const float* depth_m, int w, int h, std::size_t index, int u, int v) {
+    const auto row = static_cast<std::size_t>(w);
+    if (u + 1 < w) right = depth_m[index + 1];
+    if (u > 0) left = depth_m[index - 1];
+    if (v + 1 < h) down = depth_m[index + row];
+    if (v > 0) up = depth_m[index - row];
+  }
+};
+
+// The incidence angle at pixel `index` = (u, v) of true depth z > 0: see EstimateIncidenceRad.
+// Depths of 0 (no surface) and pixels outside the image are missing neighbours.
+inline double IncidenceRad(const PixelRays& rays, const Neighbours& n, double z,
+                           std::size_t index) {
+  const auto row = static_cast<std::size_t>(rays.width_px);
+  const double* x = rays.x_over_z.data();
+  const double* y = rays.y_over_z.data();
   // A tangent toward the neighbour (on either side) with the smaller depth step: the
   // difference of the 3D points z (x_over_z, y_over_z, 1), taken in the +u (+v) direction.
   auto pick = [z](double z_plus, double z_minus, bool& use_plus) {
@@ -76,91 +86,185 @@ inline double IncidenceRad(const float* depth_m, int w, int h, const PixelRays& 
     return true;
   };
   bool right = false, down = false;
-  if (!pick(z_right, z_left, right) || !pick(z_down, z_up, down)) return 0.0;
+  if (!pick(n.right, n.left, right) || !pick(n.down, n.up, down)) return 0.0;
+  // tangent = P(plus side) - P(minus side), P(i) = z_i (x_i, y_i, 1).
+  auto tangent = [&](double z_a, std::size_t a, double z_b, std::size_t b, double* t) {
+    t[0] = z_a * x[a] - z_b * x[b];
+    t[1] = z_a * y[a] - z_b * y[b];
+    t[2] = z_a - z_b;
+  };
   double tu[3], tv[3];
   if (right) {
-    const double x_next = rays.x_over_z[static_cast<std::size_t>(u + 1)];
-    tu[0] = z_right * x_next - z * x_over_z;
-    tu[1] = (z_right - z) * y_over_z;
-    tu[2] = z_right - z;
+    tangent(n.right, index + 1, z, index, tu);
   } else {
-    const double x_prev = rays.x_over_z[static_cast<std::size_t>(u - 1)];
-    tu[0] = z * x_over_z - z_left * x_prev;
-    tu[1] = (z - z_left) * y_over_z;
-    tu[2] = z - z_left;
+    tangent(z, index, n.left, index - 1, tu);
   }
   if (down) {
-    const double y_next = rays.y_over_z[static_cast<std::size_t>(v + 1)];
-    tv[0] = (z_down - z) * x_over_z;
-    tv[1] = z_down * y_next - z * y_over_z;
-    tv[2] = z_down - z;
+    tangent(n.down, index + row, z, index, tv);
   } else {
-    const double y_prev = rays.y_over_z[static_cast<std::size_t>(v - 1)];
-    tv[0] = (z - z_up) * x_over_z;
-    tv[1] = z * y_over_z - z_up * y_prev;
-    tv[2] = z - z_up;
+    tangent(z, index, n.up, index - row, tv);
   }
   // The normal n = tu x tv; the angle between it and the optical axis.
-  const double n[3] = {tu[1] * tv[2] - tu[2] * tv[1], tu[2] * tv[0] - tu[0] * tv[2],
-                       tu[0] * tv[1] - tu[1] * tv[0]};
-  const double norm = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  const double normal[3] = {tu[1] * tv[2] - tu[2] * tv[1], tu[2] * tv[0] - tu[0] * tv[2],
+                            tu[0] * tv[1] - tu[1] * tv[0]};
+  const double norm =
+      std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
   if (!(norm > 0.0)) return 0.0;
-  return FastAcos01(std::min(std::abs(n[2]) / norm, 1.0));
+  return FastAcos01(std::min(std::abs(normal[2]) / norm, 1.0));
+}
+
+// Step 1: the depth a pixel of true depth z > 0 reports when its footprint straddles an edge
+// (the formula in the header); z itself away from edges. Draws one uniform per edge pixel.
+inline double SeenDepth(const FlyingPixelConfig& flying, const Neighbours& n, double z,
+                        core::Rng& rng) {
+  double other = 0.0;
+  double step = flying.edge_jump_mm * 1e-3;
+  for (const double z_n : {n.right, n.left, n.down, n.up}) {
+    if (z_n > 0.0 && std::abs(z_n - z) > step) {
+      step = std::abs(z_n - z);
+      other = z_n;
+    }
+  }
+  if (other == 0.0) return z;
+  const double share = flying.max_other_share * rng.Uniform01();
+  const double w_self = (1.0 - share) / (z * z);
+  const double w_other = share / (other * other);
+  return (w_self * z + w_other * other) / (w_self + w_other);
+}
+
+void CheckSize(std::size_t pixels, const PixelRays& rays) {
+  const std::size_t count = static_cast<std::size_t>(std::max(rays.width_px, 0)) *
+                            static_cast<std::size_t>(std::max(rays.height_px, 0));
+  if (pixels != count || count == 0 || rays.x_over_z.size() != count ||
+      rays.y_over_z.size() != count) {
+    throw std::invalid_argument("depth image has " + std::to_string(pixels) +
+                                " pixels, the camera " + std::to_string(rays.width_px) + "x" +
+                                std::to_string(rays.height_px));
+  }
 }
 
 }  // namespace
 
-double EstimateIncidenceRad(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
-                            int u, int v) {
-  const std::size_t count = static_cast<std::size_t>(std::max(k.width_px, 0)) *
-                            static_cast<std::size_t>(std::max(k.height_px, 0));
-  if (depth_m.size() != count || u < 0 || v < 0 || u >= k.width_px || v >= k.height_px) return 0.0;
-  return IncidenceRad(depth_m.data(), k.width_px, k.height_px, PixelRays(k), u, v);
+double EstimateIncidenceRad(const std::vector<float>& depth_m, const PixelRays& rays, int u,
+                            int v) {
+  const int w = rays.width_px;
+  const int h = rays.height_px;
+  const std::size_t count = static_cast<std::size_t>(std::max(w, 0)) *
+                            static_cast<std::size_t>(std::max(h, 0));
+  if (depth_m.size() != count || rays.x_over_z.size() != count || u < 0 || v < 0 || u >= w ||
+      v >= h) {
+    return 0.0;
+  }
+  const std::size_t index =
+      static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+  const double z = depth_m[index];
+  if (!(z > 0.0)) return 0.0;
+  return IncidenceRad(rays, Neighbours(depth_m.data(), w, h, index, u, v), z, index);
 }
 
-void MakeKinectDepth(const std::vector<float>& depth_m, const core::CameraIntrinsics& k,
+void MakeKinectDepth(const std::vector<float>& depth_m, const PixelRays& rays,
                      const DepthNoiseConfig& config, core::Rng& rng, core::DepthImage& out) {
-  const std::size_t count = static_cast<std::size_t>(std::max(k.width_px, 0)) *
-                            static_cast<std::size_t>(std::max(k.height_px, 0));
-  if (depth_m.size() != count || count == 0) {
-    throw std::invalid_argument("depth image has " + std::to_string(depth_m.size()) +
-                                " pixels, the intrinsics " + std::to_string(k.width_px) + "x" +
-                                std::to_string(k.height_px));
-  }
+  CheckSize(depth_m.size(), rays);
   core::ThrowIfInvalid("depth noise", config.Problems());
-  out.width_px = k.width_px;
-  out.height_px = k.height_px;
-  out.depth_mm.resize(count);
+  const int w = rays.width_px;
+  const int h = rays.height_px;
+  out.width_px = w;
+  out.height_px = h;
+  out.depth_mm.resize(depth_m.size());
   const double max_theta = config.max_incidence_deg * std::numbers::pi / 180.0;
-  const PixelRays rays(k);
+  const float* depth = depth_m.data();
 
-  // Rows [row_begin, row_end) with their own random stream.
-  auto convert_rows = [&](int row_begin, int row_end, core::Rng& row_rng) {
-    for (int v = row_begin; v < row_end; ++v) {
-      std::size_t index = static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width_px);
-      for (int u = 0; u < k.width_px; ++u, ++index) {
-        const double z = depth_m[index];
-        // Validity on the true depth.
-        if (!(z >= config.min_range_m && z <= config.max_range_m)) {
-          out.depth_mm[index] = 0;
-          continue;
+  // Row-major, one random stream: a normal per valid pixel, and a uniform per edge pixel
+  // before it when flying pixels are on. (Two threads for the two halves of the image measured
+  // slower here: 4.05x against 4.4x real time for paper_walk on the 2-core machine.)
+  std::size_t index = 0;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u, ++index) {
+      const double z_true = depth[index];
+      if (!(z_true > 0.0)) {
+        out.depth_mm[index] = 0;
+        continue;
+      }
+      const Neighbours neighbours(depth, w, h, index, u, v);
+      const double z = config.flying_pixels.enabled
+                           ? SeenDepth(config.flying_pixels, neighbours, z_true, rng)
+                           : z_true;
+      // Validity on the depth before noise.
+      if (!(z >= config.min_range_m && z <= config.max_range_m)) {
+        out.depth_mm[index] = 0;
+        continue;
+      }
+      double mm = 1000.0 * z;
+      if (config.enabled) {
+        const double theta =
+            std::min(IncidenceRad(rays, neighbours, z_true, index), max_theta);
+        mm += AxialNoiseSigmaMm(z, theta) * rng.Normal01();
+      }
+      // Round half up, at least 1 mm (0 means "no return"): truncating the clamped positive
+      // value is floor(mm + 0.5), without floor's cost.
+      out.depth_mm[index] = static_cast<std::uint16_t>(std::clamp(mm + 0.5, 1.0, 65535.0));
+    }
+  }
+  if (config.edge_filter.enabled) FilterEdgePixels(config.edge_filter, out);
+}
+
+void FilterEdgePixels(const EdgeFilterConfig& config, core::DepthImage& depth) {
+  const int w = depth.width_px;
+  const int h = depth.height_px;
+  if (w < 3 || h < 3) return;  // every pixel on the border
+  // The 3x3 maximum and the 3x3 minimum over pixels with depth (OpenCV's SIMD morphology):
+  // only where they differ by more than max_delta_mm can the rule trip (max(|d - min|,
+  // |d - max|) <= max - min), so the exact rule runs on those few pixels alone.
+  const cv::Mat image(h, w, CV_16UC1, depth.depth_mm.data());
+  cv::Mat with_depth_or_top;
+  image.copyTo(with_depth_or_top);
+  with_depth_or_top.setTo(cv::Scalar(65535), image == 0);
+  cv::Mat max3, min3;
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  cv::dilate(image, max3, kernel);
+  cv::erode(with_depth_or_top, min3, kernel);
+
+  // The amplitude sum of a pixel of depth d mm: ab_sum_at_1m / z^2 (0 without depth).
+  const double ab_scale = config.ab_sum_at_1m * 1e6;
+  auto amplitude = [ab_scale](std::uint16_t d_mm) {
+    return d_mm == 0 ? 0.0 : ab_scale / (static_cast<double>(d_mm) * d_mm);
+  };
+  std::vector<std::size_t> dropped;
+  for (int v = 1; v + 1 < h; ++v) {
+    const std::uint16_t* row = image.ptr<std::uint16_t>(v);
+    const std::uint16_t* row_max = max3.ptr<std::uint16_t>(v);
+    const std::uint16_t* row_min = min3.ptr<std::uint16_t>(v);
+    for (int u = 1; u + 1 < w; ++u) {
+      const double d = row[u];
+      if (d == 0.0 || row_max[u] - static_cast<double>(row_min[u]) <= config.max_delta_mm) {
+        continue;
+      }
+      // libfreenect2's rule on this pixel's neighbourhood.
+      const double abs_min_diff = std::abs(d - row_min[u]);
+      const double abs_max_diff = std::abs(d - row_max[u]);
+      if (!(abs_min_diff > config.close_delta_mm && abs_max_diff > config.far_delta_mm &&
+            std::max(abs_min_diff, abs_max_diff) > config.max_delta_mm &&
+            0.5 * (abs_min_diff + abs_max_diff) > config.avg_delta_mm)) {
+        continue;
+      }
+      double ab_sum = 0.0, ab_squared_sum = 0.0;
+      for (int dv = -1; dv <= 1; ++dv) {
+        const std::uint16_t* near_row = image.ptr<std::uint16_t>(v + dv);
+        for (int du = -1; du <= 1; ++du) {
+          const double ab = amplitude(near_row[u + du]);
+          ab_sum += ab;
+          ab_squared_sum += ab * ab;
         }
-        double mm = 1000.0 * z;
-        if (config.enabled) {
-          const double theta = std::min(
-              IncidenceRad(depth_m.data(), k.width_px, k.height_px, rays, u, v), max_theta);
-          mm += AxialNoiseSigmaMm(z, theta) * row_rng.Normal01();
-        }
-        // Round half up, at least 1 mm (0 means "no return"): truncating the clamped positive
-        // value is floor(mm + 0.5), without floor's cost.
-        out.depth_mm[index] = static_cast<std::uint16_t>(std::clamp(mm + 0.5, 1.0, 65535.0));
+      }
+      const double ab_sd = std::sqrt(std::max(9.0 * ab_squared_sum - ab_sum * ab_sum, 0.0)) / 9.0;
+      if (ab_sd / std::max(ab_sum / 9.0, config.ab_avg_min) >= config.ab_std_dev_threshold) {
+        dropped.push_back(static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
+                          static_cast<std::size_t>(u));
       }
     }
-  };
-
-  // (Two threads for the two halves of the image measured slower here: 4.05x against 4.4x
-  // real time for paper_walk on the 2-core machine.)
-  convert_rows(0, k.height_px, rng);
+  }
+  // Decided on the unfiltered image, as libfreenect2 does; then zeroed.
+  for (const std::size_t i : dropped) depth.depth_mm[i] = 0;
 }
 
 }  // namespace trigait::sim

@@ -9,29 +9,63 @@
 
 namespace trigait::sim {
 
-LensDistortion::LensDistortion(const core::CameraIntrinsics& lens) : lens_(lens) {
+PixelRays PixelRays::Of(const core::CameraIntrinsics& k) {
+  if (k.width_px < 1 || k.height_px < 1 || !(k.fx_px > 0.0) || !(k.fy_px > 0.0)) {
+    throw std::invalid_argument("pixel rays: the camera needs a positive size and focal length");
+  }
+  PixelRays rays;
+  rays.width_px = k.width_px;
+  rays.height_px = k.height_px;
+  const std::size_t count =
+      static_cast<std::size_t>(k.width_px) * static_cast<std::size_t>(k.height_px);
+  rays.x_over_z.resize(count);
+  rays.y_over_z.resize(count);
+  // A pinhole's rays directly.
+  if (!k.HasDistortion()) {
+    std::size_t i = 0;
+    for (int v = 0; v < k.height_px; ++v) {
+      for (int u = 0; u < k.width_px; ++u, ++i) {
+        rays.x_over_z[i] = (u - k.cx_px) / k.fx_px;
+        rays.y_over_z[i] = (v - k.cy_px) / k.fy_px;
+      }
+    }
+    return rays;
+  }
+  // Through the lens: the undistorted normalized coordinates of every pixel centre (iterated
+  // to 1e-12; OpenCV's default stops after 5 iterations).
+  std::vector<cv::Point2d> pixels;
+  pixels.reserve(count);
+  for (int v = 0; v < k.height_px; ++v) {
+    for (int u = 0; u < k.width_px; ++u) pixels.emplace_back(u, v);
+  }
+  std::vector<cv::Point2d> undistorted;
+  cv::undistortPoints(
+      pixels, undistorted,
+      cv::Matx33d(k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0),
+      cv::Matx<double, 1, 5>(k.k1, k.k2, k.p1, k.p2, k.k3), cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  for (std::size_t i = 0; i < count; ++i) {
+    rays.x_over_z[i] = undistorted[i].x;
+    rays.y_over_z[i] = undistorted[i].y;
+  }
+  return rays;
+}
+
+LensDistortion::LensDistortion(const core::CameraIntrinsics& lens, const PixelRays& rays)
+    : lens_(lens) {
   core::ThrowIfInvalid("lens", lens.Problems());
   const int w = lens.width_px;
   const int h = lens.height_px;
-  // The undistorted normalized coordinates of every pixel centre (iterated to 1e-12; OpenCV's
-  // default stops after 5 iterations).
-  std::vector<cv::Point2d> pixels;
-  pixels.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) pixels.emplace_back(u, v);
+  if (rays.width_px != w || rays.height_px != h) {
+    throw std::invalid_argument("lens: the pixel rays are for another image size");
   }
-  std::vector<cv::Point2d> rays;
-  cv::undistortPoints(
-      pixels, rays,
-      cv::Matx33d(lens.fx_px, 0.0, lens.cx_px, 0.0, lens.fy_px, lens.cy_px, 0.0, 0.0, 1.0),
-      cv::Matx<double, 1, 5>(lens.k1, lens.k2, lens.p1, lens.p2, lens.k3), cv::noArray(),
-      cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   // The pinhole image spans x in [-(cx + 0.5), w - 0.5 - cx] / f' (and so for y): the largest
   // f' <= f (scale <= 1) that still holds every ray, with a tenth of a pixel to spare.
   double scale = 1.0;
-  for (const cv::Point2d& ray : rays) {
-    const double x_px = ray.x * lens.fx_px;  // the ray's offset at the lens's focal length
-    const double y_px = ray.y * lens.fy_px;
+  const std::size_t count = rays.x_over_z.size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const double x_px = rays.x_over_z[i] * lens.fx_px;  // the ray's offset at the lens's focal
+    const double y_px = rays.y_over_z[i] * lens.fy_px;  // length
     if (x_px < 0.0) scale = std::min(scale, (lens.cx_px + 0.4) / -x_px);
     if (x_px > 0.0) scale = std::min(scale, (w - 0.6 - lens.cx_px) / x_px);
     if (y_px < 0.0) scale = std::min(scale, (lens.cy_px + 0.4) / -y_px);
@@ -43,11 +77,11 @@ LensDistortion::LensDistortion(const core::CameraIntrinsics& lens) : lens_(lens)
   render_.fy_px = lens.fy_px * scale;
   render_.k1 = render_.k2 = render_.k3 = render_.p1 = render_.p2 = 0.0;
   // Each distorted pixel's position in the pinhole image.
-  map_u_px_.resize(rays.size());
-  map_v_px_.resize(rays.size());
-  for (std::size_t i = 0; i < rays.size(); ++i) {
-    map_u_px_[i] = static_cast<float>(render_.fx_px * rays[i].x + render_.cx_px);
-    map_v_px_[i] = static_cast<float>(render_.fy_px * rays[i].y + render_.cy_px);
+  map_u_px_.resize(count);
+  map_v_px_.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    map_u_px_[i] = static_cast<float>(render_.fx_px * rays.x_over_z[i] + render_.cx_px);
+    map_v_px_[i] = static_cast<float>(render_.fy_px * rays.y_over_z[i] + render_.cy_px);
   }
 }
 

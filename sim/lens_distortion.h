@@ -12,10 +12,27 @@
 
 namespace trigait::sim {
 
+/// The viewing ray of every pixel centre of an image: the 3D point (camera frame) that pixel
+/// (u, v) sees at depth z is z (x_over_z, y_over_z, 1), index v * width_px + u. Through the
+/// lens, these are the undistorted normalized coordinates (cv::undistortPoints, iterated to
+/// 1e-12); for a pinhole, ((u - cx) / fx, (v - cy) / fy).
+struct PixelRays {
+  int width_px = 0;
+  int height_px = 0;
+  std::vector<double> x_over_z;
+  std::vector<double> y_over_z;
+
+  /// The rays of `k`'s image (intrinsics that pass Problems()).
+  static PixelRays Of(const core::CameraIntrinsics& k);
+};
+
 class LensDistortion {
  public:
-  /// The map for `lens` (which has distortion and passes Problems()).
-  explicit LensDistortion(const core::CameraIntrinsics& lens);
+  /// The map for `lens` (which has distortion and passes Problems()); `rays` are its pixels'
+  /// rays (PixelRays::Of(lens), computed once by whoever also needs them).
+  LensDistortion(const core::CameraIntrinsics& lens, const PixelRays& rays);
+  explicit LensDistortion(const core::CameraIntrinsics& lens)
+      : LensDistortion(lens, PixelRays::Of(lens)) {}
 
   /// The pinhole intrinsics to render with: the lens's image size and principal point, a focal
   /// length scaled by render_scale() <= 1, no distortion.

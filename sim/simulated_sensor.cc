@@ -45,8 +45,9 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
     throw std::invalid_argument(who + "image size does not match the renderer's");
   }
   render_placement_ = placement_;
+  rays_ = PixelRays::Of(placement_.intrinsics);
   if (placement_.intrinsics.HasDistortion()) {
-    lens_.emplace(placement_.intrinsics);
+    lens_.emplace(placement_.intrinsics, rays_);
     render_placement_.intrinsics = lens_->render_intrinsics();
   }
   period_true_ns_ = timing.frame_period_ms * 1e6 / (1.0 + timing.device_drift_ppm * 1e-6);
@@ -107,7 +108,7 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
     renderer_.Render(world_, placement_, depth_m_);
   }
   core::Rng rng = core::Rng::Derive(seed_, "depth frame " + std::to_string(sequence));
-  MakeKinectDepth(depth_m_, placement_.intrinsics, noise_, rng, frame.depth);
+  MakeKinectDepth(depth_m_, rays_, noise_, rng, frame.depth);
   std::vector<TruePoint> points;
   for (core::JointId joint : world_.tracked_points()) {
     points.push_back({joint, world_.TruePoint(joint)});

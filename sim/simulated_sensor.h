@@ -90,6 +90,7 @@ class SimulatedSensor : public core::SensorDriver {
   core::TimeNs latency_ns_ = 0;
   std::deque<core::SensorFrame> cache_;  // the last few rendered frames
   std::vector<float> depth_m_;           // scratch: the rendered metric depth
+  PixelRays rays_;  // every pixel's viewing ray, through the lens (for the depth noise)
   // The lens (intrinsics with distortion): render pinhole, then distort (sim/lens_distortion.h).
   std::optional<LensDistortion> lens_;
   core::SensorPlacement render_placement_;  // the placement with the pinhole render intrinsics
