@@ -305,11 +305,35 @@ void ReadTrackerErrors(YamlMap& map, sim::TrackerErrorConfig& errors) {
   map.Check(errors.Problems());
 }
 
+// sensor_model.flying_pixels and sensor_model.edge_filter (sim/depth_noise.h): on by default;
+// each can be switched off and every parameter set (checked with the depth noise's config).
+void ReadDepthEdges(YamlMap& model, sim::DepthNoiseConfig& noise) {
+  if (auto flying = model.Child("flying_pixels")) {
+    flying->Read("enabled", noise.flying_pixels.enabled);
+    flying->Read("edge_jump_mm", noise.flying_pixels.edge_jump_mm);
+    flying->Read("max_other_share", noise.flying_pixels.max_other_share);
+    flying->RejectUnknown();
+  }
+  if (auto filter = model.Child("edge_filter")) {
+    sim::EdgeFilterConfig& c = noise.edge_filter;
+    filter->Read("enabled", c.enabled);
+    filter->Read("close_delta_mm", c.close_delta_mm);
+    filter->Read("far_delta_mm", c.far_delta_mm);
+    filter->Read("max_delta_mm", c.max_delta_mm);
+    filter->Read("avg_delta_mm", c.avg_delta_mm);
+    filter->Read("ab_std_dev_threshold", c.ab_std_dev_threshold);
+    filter->Read("ab_avg_min", c.ab_avg_min);
+    filter->Read("ab_sum_at_1m", c.ab_sum_at_1m);
+    filter->RejectUnknown();
+  }
+}
+
 // The sensor models of the simulated Kinects.
 void ReadSensorModel(YamlMap& top, Scenario& scenario) {
   auto model = top.Child("sensor_model");
   if (!model) return;
   model->Read("depth_noise", scenario.depth_noise.enabled);
+  ReadDepthEdges(*model, scenario.depth_noise);
   const int tracker = model->ReadChoice("tracker", {"occlusion", "ideal"});
   if (tracker == 1) scenario.tracker.mode = sim::TrackerConfig::Mode::kIdeal;
   model->Read("occlusion_margin_m", scenario.tracker.occlusion_margin_m);

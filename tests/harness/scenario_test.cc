@@ -196,6 +196,41 @@ TEST(ScenarioTest, TrackerErrorsAreReadAndCheckedAtTheirKey) {
             std::string::npos);
 }
 
+// sensor_model.flying_pixels and edge_filter: on by default; each switch and parameter read,
+// a bad value refused at its line with its dotted key, an unknown key named.
+TEST(ScenarioTest, DepthEdgeModelsAreReadAndCheckedAtTheirKey) {
+  const Scenario defaults = ParseScenario(kRig, "test.yaml");
+  EXPECT_TRUE(defaults.depth_noise.flying_pixels.enabled);
+  EXPECT_TRUE(defaults.depth_noise.edge_filter.enabled);
+  const Scenario scenario = ParseScenario(
+      std::string(kRig) +
+          "sensor_model:\n  flying_pixels: {enabled: false, edge_jump_mm: 40, max_other_share: "
+          "0.3}\n  edge_filter: {enabled: false, close_delta_mm: 60, far_delta_mm: 35, "
+          "max_delta_mm: 120, avg_delta_mm: 1, ab_std_dev_threshold: 0.1, ab_avg_min: 40, "
+          "ab_sum_at_1m: 900}\n",
+      "test.yaml");
+  const sim::DepthNoiseConfig& noise = scenario.depth_noise;
+  EXPECT_FALSE(noise.flying_pixels.enabled);
+  EXPECT_DOUBLE_EQ(noise.flying_pixels.edge_jump_mm, 40.0);
+  EXPECT_DOUBLE_EQ(noise.flying_pixels.max_other_share, 0.3);
+  EXPECT_FALSE(noise.edge_filter.enabled);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.close_delta_mm, 60.0);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.far_delta_mm, 35.0);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.max_delta_mm, 120.0);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.avg_delta_mm, 1.0);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.ab_std_dev_threshold, 0.1);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.ab_avg_min, 40.0);
+  EXPECT_DOUBLE_EQ(noise.edge_filter.ab_sum_at_1m, 900.0);
+  EXPECT_EQ(ErrorOf(std::string(kRig) +
+                    "sensor_model:\n  depth_noise: true\n  flying_pixels:\n    "
+                    "max_other_share: 2\n"),
+            "test.yaml:9: 'sensor_model.flying_pixels.max_other_share': must be between 0 and "
+            "1, got 2");
+  EXPECT_NE(ErrorOf(std::string(kRig) + "sensor_model:\n  edge_filter: {far_mm: 2}\n")
+                .find("'sensor_model.edge_filter.far_mm'"),
+            std::string::npos);
+}
+
 // Each section's values are checked as the section is read: its problem is the one reported
 // even when a part of the file read later (here an unknown top-level key) has another.
 TEST(ScenarioTest, ASectionsProblemIsReportedBeforeLaterOnes) {
