@@ -266,10 +266,9 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
   }
 }
 
-// sensor_model.tracker_errors: given, the errors are on (unless `enabled: false`); each effect
-// can be switched off and every size set (sim/tracker_error.h).
+// sensor_model.tracker_errors: on by default (unless `enabled: false`); each effect can be
+// switched off and every size set (sim/tracker_error.h).
 void ReadTrackerErrors(YamlMap& map, sim::TrackerErrorConfig& errors) {
-  errors.enabled = true;
   map.Read("enabled", errors.enabled);
   map.Read("offsets", errors.offsets);
   map.Read("jitter", errors.jitter);
@@ -337,8 +336,16 @@ void ReadSensorModel(YamlMap& top, Scenario& scenario) {
   const int tracker = model->ReadChoice("tracker", {"occlusion", "ideal"});
   if (tracker == 1) scenario.tracker.mode = sim::TrackerConfig::Mode::kIdeal;
   model->Read("occlusion_margin_m", scenario.tracker.occlusion_margin_m);
-  if (auto errors = model->Child("tracker_errors"))
+  if (auto errors = model->Child("tracker_errors")) {
+    // The ideal tracker reports the exact joint centres: errors on top would contradict it.
+    if (tracker == 1) {
+      throw ScenarioError(errors->file(), errors->Line(errors->node()), "sensor_model.tracker_errors",
+                          "the ideal tracker (sensor_model.tracker: ideal) has no errors; remove "
+                          "this section or use tracker: occlusion");
+    }
     ReadTrackerErrors(*errors, scenario.tracker_errors);
+  }
+  if (tracker == 1) scenario.tracker_errors.enabled = false;
   model->RejectUnknown();
   model->Check(scenario.depth_noise.Problems());
   model->Check(scenario.tracker.Problems());

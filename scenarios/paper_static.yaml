@@ -30,6 +30,9 @@ scene:
   kind: static_board
   board: {center_m: [0.915, 4.055, 1.41], width_m: 0.6, height_m: 0.6, thickness_m: 0.01}
 
+# The simulated Kinect with every default effect (docs/sensor_model.md): depth noise, flying
+# pixels and libfreenect2's edge filter, the factory lens, the body tracker's errors (the
+# board's centre: offsets and jitter only).
 sensor_model:
   depth_noise: true
   tracker: occlusion
@@ -41,14 +44,20 @@ reference:
   accuracy.single_k3.rmse_mm: 22.74
   accuracy.trilateration.rmse_mm: 12.20
 
-# Accuracy bounds are regression guards: the values measured when they were set (seed 1) plus
-# about a quarter (single sensors 5.0-5.2 mm, trilateration 54.4 mm: the board's two faces are
-# 5 mm in front of its centre, and z = sqrt(r1^2 - x^2 - y^2) multiplies a range error by
-# r / z = 10 at 0.41 m above the sensor plane).
+# The single sensors' bounds are the calibration target of the simulated Kinect (issue 6: the
+# paper's 17.73-22.74 mm, widened to 14-28 mm; seed 1 measured 21.95 / 21.24 / 19.99 mm, seeds
+# 1-5 18.1-23.8 mm). The trilateration's is a regression guard, the value measured when it was
+# set (seed 1: 66.6 mm) plus about a quarter. Why it is far above the paper's 12.20 mm: the
+# patch reads the board's front face, 5 mm in front of its centre (the single sensors' bias
+# along their axes is 4.98 mm), and z = sqrt(r1^2 - x^2 - y^2) multiplies a range error by
+# r / z = 4.16 / 0.41 = 10 at 0.41 m above the sensor plane: z is 63.7 mm low. With a 1 mm
+# board (--set scene.board.thickness_m=0.001) the trilateration comes to 22.2 mm (z 13.1 mm
+# low); what remains is the tracker's pixel jitter across the rays, which the ranges carry
+# into x and z (sd 10.5 and 13.7 mm). docs/sensor_model.md has the breakdown.
 checks:
   - {name: fused positions, metric: fused.target, min: 150}
-  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 6.5}
-  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 6.5}
-  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 6.5}
-  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 68}
+  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, min: 14, max: 28}
+  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, min: 14, max: 28}
+  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, min: 14, max: 28}
+  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 83}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}

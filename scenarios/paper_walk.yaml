@@ -99,19 +99,21 @@ reference:
   accuracy.trilateration.per_joint.ankle_left.std_mm.1: 22.7
   accuracy.trilateration.per_joint.ankle_left.std_mm.2: 42.4
 
-# The first check is the paper's session size. The accuracy bounds are regression guards: the
-# values measured when they were set (seed 1) plus about a seventh (single sensors 130-135 mm;
-# trilateration 306 mm: hips 430-436, knees 254-258, ankles 158-171). The timing guards
+# The first check is the paper's session size (1000 per joint) less what the tracker loses
+# (bodies lost for a window, joints off the image: 991 at seed 1). The accuracy bounds are
+# regression guards: the values measured when they were set (seed 1, every default effect of
+# the simulated Kinect on) plus about a seventh (single sensors 205-214 mm; trilateration
+# 408 mm: hips 477-500, knees 442-467, ankles 231-234). The timing guards
 # likewise: 97.2 % within 1 ms (the paper: 98.37 %), the largest error per sensor 11.7 / 2.4 /
 # 2.9 ms (the paper: 8 / 1 / 4), the sync error p50 0.024, p99 0.148, max 0.232 ms.
 checks:
-  - {name: fused positions per joint, metric: fused.min, min: 1000}
-  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 155}
-  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 150}
-  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 150}
-  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 350}
-  - {name: trilateration knees, metric: accuracy.trilateration.per_joint.knee_left.rmse_mm, max: 295}
-  - {name: trilateration ankles, metric: accuracy.trilateration.per_joint.ankle_right.rmse_mm, max: 195}
+  - {name: fused positions per joint, metric: fused.min, min: 950}
+  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 235}
+  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 238}
+  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 245}
+  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 466}
+  - {name: trilateration knees, metric: accuracy.trilateration.per_joint.knee_left.rmse_mm, max: 505}
+  - {name: trilateration ankles, metric: accuracy.trilateration.per_joint.ankle_right.rmse_mm, max: 267}
   - {name: frames within 1 ms of the schedule, metric: timing.within_1ms_pct, min: 95.0}
   - {name: k1 largest timing error, metric: timing.per_sensor.k1.max_error_ms, max: 15}
   - {name: k2 largest timing error, metric: timing.per_sensor.k2.max_error_ms, max: 4}

@@ -1,7 +1,8 @@
 # paper_walk_level: what-if: paper_walk's session with the sensors level (optical axes
 # horizontal) at 1.35 m, the rig trigait first chose. It shows the paper's method failing near
-# the sensor plane: the hips are never trilaterated (every cycle: negative_radicand), and the
-# knees and ankles are less accurate than in paper_walk's tilted rig (docs/geometry.md).
+# the sensor plane: the hips are almost never trilaterated (in 96 % of cycles the spheres do
+# not meet: negative_radicand), and the knees and ankles are less accurate than in paper_walk's
+# tilted rig (docs/geometry.md).
 #
 # paper_walk: the paper's gait session (Yang et al., Sec. IV-C, Fig. 5 and the timing table):
 # three Kinect v2 sensors at the vertices of an isosceles triangle 4.6 m high, a 176 cm subject
@@ -98,20 +99,22 @@ reference:
   accuracy.trilateration.per_joint.ankle_left.std_mm.2: 42.4
 
 # What the README says of this rig, then regression guards: the values measured when they were
-# set (seed 1) plus about a quarter (single sensors 118-123 mm; trilateration 246 mm, knees and
-# ankles only; knees and ankles fused 872-944 times of 1031 cycles).
+# set (seed 1, every default effect of the simulated Kinect on) plus about a quarter (single
+# sensors 179-223 mm; trilateration 431 mm, mostly knees and ankles; knees and ankles fused
+# 895-946 times of 1031 cycles). The hips: the spheres do not meet in 959-964 cycles; in 33-34
+# the tracker's errors happen to lengthen the ranges enough that they do.
 checks:
-  - {name: hips never fused (left), metric: fused.hip_left, max: 0}
-  - {name: hips never fused (right), metric: fused.hip_right, max: 0}
-  - {name: the spheres never meet at the hip, metric: fusion_failures.trilateration.hip_left.negative_radicand, min: 1000}
+  - {name: hips almost never fused (left), metric: fused.hip_left, max: 60}
+  - {name: hips almost never fused (right), metric: fused.hip_right, max: 60}
+  - {name: the spheres do not meet at the hip, metric: fusion_failures.trilateration.hip_left.negative_radicand, min: 900}
   - {name: knee_left fused, metric: fused.knee_left, min: 800}
   - {name: knee_right fused, metric: fused.knee_right, min: 800}
   - {name: ankle_left fused, metric: fused.ankle_left, min: 800}
   - {name: ankle_right fused, metric: fused.ankle_right, min: 800}
-  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 155}
-  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 150}
-  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 150}
-  - {name: trilateration (knees and ankles), metric: accuracy.trilateration.rmse_mm, max: 310}
+  - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 225}
+  - {name: k2 alone, metric: accuracy.single_k2.rmse_mm, max: 240}
+  - {name: k3 alone, metric: accuracy.single_k3.rmse_mm, max: 280}
+  - {name: trilateration, metric: accuracy.trilateration.rmse_mm, max: 540}
   - {name: frames within 1 ms of the schedule, metric: timing.within_1ms_pct, min: 95.0}
   - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.5}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}

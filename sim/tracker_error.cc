@@ -1,5 +1,6 @@
 #include "sim/tracker_error.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -34,22 +35,22 @@ core::JointId MirrorOf(core::JointId joint) {
   return joint;
 }
 
-// The joints the SDK infers a joint from: its neighbours along the same leg.
+// The joints an Inferred joint is drawn toward [E]. A knee: its hip and ankle (their mean: the
+// leg straightens). A hip or an ankle, at the end of the six-joint chain: the same joint of the
+// other leg (the hidden leg is drawn onto the visible one, the SDK's failure in side views);
+// drawing it toward its one leg neighbour would move it most of a bone's length.
 std::vector<core::JointId> NeighboursOf(core::JointId joint) {
   using core::JointId;
   switch (joint) {
-    case JointId::kHipLeft:
-      return {JointId::kKneeLeft};
-    case JointId::kHipRight:
-      return {JointId::kKneeRight};
     case JointId::kKneeLeft:
       return {JointId::kHipLeft, JointId::kAnkleLeft};
     case JointId::kKneeRight:
       return {JointId::kHipRight, JointId::kAnkleRight};
+    case JointId::kHipLeft:
+    case JointId::kHipRight:
     case JointId::kAnkleLeft:
-      return {JointId::kKneeLeft};
     case JointId::kAnkleRight:
-      return {JointId::kKneeRight};
+      return {MirrorOf(joint)};
     case JointId::kTarget:
       return {};
   }
@@ -184,8 +185,13 @@ void TrackerErrorModel::Apply(std::uint64_t frame_index, const std::vector<TrueP
   core::Rng window_rng = core::Rng::Derive(sensor_seed_, StreamName("window", window));
   const bool swap_window = window_rng.Uniform01() < config_.swap_rate_per_window;
   const bool lost_window = window_rng.Uniform01() < config_.body_loss_rate_per_window;
+  // The board's centre (kTarget) is not a skeleton joint: it has offsets and jitter, but no
+  // outliers, swaps or lost bodies.
+  const bool is_body = std::any_of(points.begin(), points.end(), [](const TruePoint& point) {
+    return point.joint != core::JointId::kTarget;
+  });
   // 7. The body lost for the whole window.
-  if (config_.body_loss && lost_window) {
+  if (config_.body_loss && lost_window && is_body) {
     joints.clear();
     return;
   }
@@ -265,7 +271,8 @@ void TrackerErrorModel::Apply(std::uint64_t frame_index, const std::vector<TrueP
     // 5. Outliers: uniform in a ball (direction uniform, radius R cbrt(u)).
     const double outlier_rate =
         inferred ? config_.outlier_rate_inferred : config_.outlier_rate_tracked;
-    if (config_.outliers && outlier_draw < outlier_rate && outlier_direction.Norm() > 0.0) {
+    if (config_.outliers && points[i].joint != core::JointId::kTarget &&
+        outlier_draw < outlier_rate && outlier_direction.Norm() > 0.0) {
       outlier_direction = (1.0 / outlier_direction.Norm()) * outlier_direction;
       p_W = p_W +
             config_.outlier_radius_mm * 1e-3 * std::cbrt(outlier_radius_draw) * outlier_direction;

@@ -170,6 +170,8 @@ TEST(ResultsTest, SchemaHasEveryMetricOfARealRun) {
 // frame, mm, and its length): the subject's, from the scenario's seed; off, no such section.
 TEST(ResultsTest, TrackerCommonOffsetsAreReportedWhenTheErrorsAreOn) {
   Scenario scenario = LoadScenario(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/paper_walk.yaml");
+  ASSERT_TRUE(scenario.tracker_errors.enabled);  // the default
+  scenario.tracker_errors.enabled = false;
   EXPECT_EQ(BuildResults(StartOutput(scenario)).count("sensor_model"), 0u);
   scenario.tracker_errors.enabled = true;
   const RunOutput output = StartOutput(scenario);

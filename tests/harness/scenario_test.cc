@@ -165,10 +165,16 @@ TEST(ScenarioTest, BadSceneValuesAreRefusedAtLoad) {
             "test.yaml:8: 'scene.board.width_m': must be between 0.001 and 20, got 0");
 }
 
-// sensor_model.tracker_errors: off unless given; given, on with every effect and size
-// readable, and a bad size refused at its line with its dotted key.
+// sensor_model.tracker_errors: on by default, every effect and size readable, a bad size
+// refused at its line with its dotted key; the ideal tracker has none, and refuses them given.
 TEST(ScenarioTest, TrackerErrorsAreReadAndCheckedAtTheirKey) {
-  EXPECT_FALSE(ParseScenario(kRig, "test.yaml").tracker_errors.enabled);
+  EXPECT_TRUE(ParseScenario(kRig, "test.yaml").tracker_errors.enabled);
+  EXPECT_FALSE(ParseScenario(std::string(kRig) + "sensor_model:\n  tracker: ideal\n", "test.yaml")
+                   .tracker_errors.enabled);
+  EXPECT_EQ(ErrorOf(std::string(kRig) +
+                    "sensor_model:\n  tracker: ideal\n  tracker_errors: {swaps: false}\n"),
+            "test.yaml:8: 'sensor_model.tracker_errors': the ideal tracker (sensor_model.tracker: "
+            "ideal) has no errors; remove this section or use tracker: occlusion");
   const Scenario scenario = ParseScenario(
       std::string(kRig) +
           "sensor_model:\n  tracker_errors:\n    swaps: false\n    jitter_rho_per_frame: 0.5\n"

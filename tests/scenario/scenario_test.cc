@@ -109,6 +109,24 @@ TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
   EXPECT_NE(a["trace_hash"], c["trace_hash"]);
 }
 
+// The simulated body tracker's calibration (issue 6): paper_walk with the tracker's own joint
+// depth, so only the tracker's errors (and the three slots' timing) separate a single sensor
+// from the truth. A real tracker is not exact (at least 20 mm), nor worse than 150 mm (seeds
+// 1-4 measured 107-131 mm per sensor). paper_static's single sensors, 14-28 mm, are checks of
+// its own file.
+TEST(ScenarioTest, TheSimulatedTrackerIsCalibrated) {
+  const std::string out = OutDir("tracker_calibration");
+  const CommandResult run = RunTrigait("run " + Scenario("paper_walk.yaml") +
+                                       " --set measurement.depth_source=tracker_joint --out " + out);
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  ASSERT_TRUE(results.contains("accuracy")) << run.output;
+  for (const char* sensor : {"single_k1", "single_k2", "single_k3"}) {
+    const double rmse_mm = results["accuracy"][sensor]["rmse_mm"].get<double>();
+    EXPECT_GE(rmse_mm, 20.0) << sensor;
+    EXPECT_LE(rmse_mm, 150.0) << sensor;
+  }
+}
+
 struct BadScenario {
   const char* file;
   const char* expected_text;  // what the message must name

@@ -81,7 +81,10 @@ double StdDev(const std::vector<double>& values) {
 }
 
 TEST(TrackerErrorTest, DisabledChangesNothing) {
-  const TrackerErrorModel model(TrackerErrorConfig{}, 1, 2);
+  TrackerErrorConfig disabled;
+  EXPECT_TRUE(disabled.enabled);  // on by default
+  disabled.enabled = false;
+  const TrackerErrorModel model(disabled, 1, 2);
   const auto points = Body(2.5);
   std::vector<core::TrackedJoint> joints = Track(points);
   const std::vector<core::TrackedJoint> exact = joints;
@@ -232,6 +235,14 @@ TEST(TrackerErrorTest, InferredJointsArePulledTowardTheirNeighboursAndJitterMore
   EXPECT_NEAR((core::CameraToWorld(Sensor(), joints[2].p_CJ_m) - expected).Norm(), 0.0, 1e-12);
   EXPECT_NEAR((core::CameraToWorld(Sensor(), joints[3].p_CJ_m) - points[3].p_W_m).Norm(), 0.0,
               1e-12);  // tracked: untouched
+  // An inferred ankle is drawn toward the other ankle (its leg neighbour, the knee, is most of
+  // a shank away).
+  std::vector<core::TrackedJoint> ankles = Track(points);
+  ankles[5].state = TrackingState::kInferred;  // ankle right: toward ankle left
+  model.Apply(0, points, Sensor(), ankles);
+  const core::Vec3 toward_left =
+      points[5].p_W_m + config.inferred_neighbour_pull * (points[4].p_W_m - points[5].p_W_m);
+  EXPECT_NEAR((core::CameraToWorld(Sensor(), ankles[5].p_CJ_m) - toward_left).Norm(), 0.0, 1e-12);
 
   TrackerErrorConfig jitter = Only(&TrackerErrorConfig::jitter);
   jitter.inferred = true;
@@ -275,8 +286,8 @@ TEST(TrackerErrorTest, OutliersComeAtTheirRateUniformInTheBall) {
               0.03 * 0.75 * config.outlier_radius_mm);
 }
 
-// Swaps only in side views, in whole windows at the configured rate: 3000 windows at 5 % give
-// 150 (binomial sd 12; bounds 110-190); a frontal body is never swapped.
+// Swaps only in side views, in whole windows at the configured rate: 3000 windows at 2 % give
+// 60 (binomial sd 7.7; bounds 35-85, over 3 sd); a frontal body is never swapped.
 TEST(TrackerErrorTest, LegsSwapInSideViewsOnlyInWholeWindows) {
   const TrackerErrorConfig config = Only(&TrackerErrorConfig::swaps);
   const TrackerErrorModel model(config, 1, 2);
@@ -307,8 +318,8 @@ TEST(TrackerErrorTest, LegsSwapInSideViewsOnlyInWholeWindows) {
     EXPECT_NEAR((core::CameraToWorld(Sensor(), front[0].p_CJ_m) - frontal[0].p_W_m).Norm(), 0.0,
                 1e-9);
   }
-  EXPECT_GT(swapped_windows, 110);
-  EXPECT_LT(swapped_windows, 190);
+  EXPECT_GT(swapped_windows, 35);
+  EXPECT_LT(swapped_windows, 85);
 }
 
 // The body is lost for whole windows at the configured rate: 20000 windows at 0.5 % give 100
@@ -326,6 +337,30 @@ TEST(TrackerErrorTest, TheBodyIsLostForWholeWindowsAtItsRate) {
   }
   EXPECT_GT(lost, 65);
   EXPECT_LT(lost, 135);
+}
+
+// The board's centre is no skeleton joint: with every effect on and outliers and lost bodies
+// certain, it is never lost and never thrown far, yet it has its offsets and jitter.
+TEST(TrackerErrorTest, TheBoardsCentreHasNoOutliersAndIsNeverLost) {
+  TrackerErrorConfig config;
+  config.enabled = true;
+  config.outlier_rate_tracked = config.outlier_rate_inferred = 1.0;
+  config.body_loss_rate_per_window = 1.0;
+  const TrackerErrorModel model(config, 1, 2);
+  const std::vector<TruePoint> board = {{JointId::kTarget, {0.0, 4.0, 1.0}}};
+  double largest_mm = 0.0, sum_squares_mm2 = 0.0;
+  for (std::uint64_t k = 0; k < 300; ++k) {
+    const auto errors = Errors(model, k, board);
+    ASSERT_EQ(errors.size(), 1u) << k;
+    largest_mm = std::max(largest_mm, errors[0].Norm() * 1e3);
+    sum_squares_mm2 += errors[0].Norm() * errors[0].Norm() * 1e6;
+  }
+  // Offsets (sd 6 mm per axis and 6 mm along the ray) and jitter (6 mm at 2 m, so 12 mm
+  // across and 18 mm along the ray at 4 m): an RMS of some 25 mm, nothing near 300 mm.
+  EXPECT_GT(std::sqrt(sum_squares_mm2 / 300.0), 5.0);
+  EXPECT_LT(largest_mm, 150.0);
+  // A body under the same config is lost (every window).
+  EXPECT_TRUE(Errors(model, 0, Body(2.5)).empty());
 }
 
 // The pixel the client reads follows from the erroneous joint (the coordinate mapper); a
