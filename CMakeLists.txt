@@ -69,7 +69,8 @@ trigait_library(trigait_rig FOLDERS rig DEPS trigait_core trigait_fusion opencv_
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_netsim
-                trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json)
+                trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json opencv_core
+                opencv_imgproc opencv_imgcodecs)
 # The sim folder needs the project's data folder (mocap clip) at run time; its path is baked in
 # as the default and can be overridden with TRIGAIT_DATA_DIR.
 target_compile_definitions(trigait_sim PUBLIC TRIGAIT_SOURCE_DATA_DIR="${CMAKE_SOURCE_DIR}/data")

@@ -99,6 +99,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   trigait::harness::RunControl control;
   control.stop_requested = &g_stop_requested;
   control.out_dir = out_dir;
+  control.save_frames = options.save_frames;
   if (isatty(STDERR_FILENO) != 0) {
     control.on_progress = [](double simulated_s, double total_s) {
       std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
@@ -117,6 +118,10 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   std::cout << trigait::harness::SummaryTable(results, outcomes);
   std::cout << "\nresults: " << out_dir
             << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
+  if (output.saved_frames) {
+    std::cout << "frames: " << out_dir << "/frames/<sensor>/ (" << output.frames_saved
+              << " frames)\n";
+  }
 
   if (output.interrupted) {
     std::cerr << "interrupted: the results cover " << output.simulated_s << " of "
@@ -126,6 +131,11 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   // A failed check is 1; so is one whose metric this run did not measure (the loader has made
   // sure the scenario can have it: e.g. the RMSE of a joint that was never fused).
   int status = kExitPass;
+  if (output.frames_not_saved > 0) {
+    std::cerr << "error: " << output.frames_not_saved
+              << " frames could not be saved: " << output.frame_error << std::endl;
+    status = kExitCheckFailed;
+  }
   if (output.metrics.lost_row_total() > 0) {
     std::cerr << "error: " << output.metrics.lost_row_total()
               << " rows could not be written (see results.json: files)" << std::endl;
@@ -159,7 +169,8 @@ int main(int argc, char** argv) {
         ->take_all();
   };
 
-  // trigait run SCENARIO [--out DIR] [--seed N] [--duration S] [--set PATH=VALUE]...
+  // trigait run SCENARIO [--out DIR] [--seed N] [--duration S] [--save-frames]
+  //   [--set PATH=VALUE]...
   std::string scenario_path;
   std::string out_dir;
   std::uint64_t seed = 0;
@@ -171,6 +182,10 @@ int main(int argc, char** argv) {
   CLI::Option* duration_option =
       run->add_option("--duration", duration_s, "Override the simulated duration, s")
           ->check(CLI::Range(0.1, 86400.0));
+  bool save_frames = false;
+  run->add_flag("--save-frames", save_frames,
+                "Write every rendered frame to DIR/frames/<sensor>/<frame index>.png (16-bit "
+                "depth, mm) and <frame index>_preview.png (colour-mapped)");
   add_set_option(run);
 
   // trigait server --scenario F --out DIR --duration S [--listen A:P]
@@ -218,6 +233,7 @@ int main(int argc, char** argv) {
       trigait::harness::RunOptions options;
       if (*seed_option) options.seed = seed;
       if (*duration_option) options.duration_s = duration_s;
+      options.save_frames = save_frames;
       return Run(scenario_path, overrides, out_dir, options);
     }
     if (*check) {

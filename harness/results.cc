@@ -205,6 +205,12 @@ json BuildResults(const RunOutput& output) {
 
   // The rows of the files, and any that could not be written (which fails the run).
   results["files"] = FilesJson(output.metrics);
+  // --save-frames: the frames written (and any that could not be, which fails the run).
+  if (output.saved_frames) {
+    json frames = {{"saved", output.frames_saved}, {"lost", output.frames_not_saved}};
+    if (!output.frame_error.empty()) frames["error"] = output.frame_error;
+    results["files"]["frames"] = frames;
+  }
   results["lost_rows"] = output.metrics.lost_row_total();
   results["frames_rendered"] = output.frames_rendered;
   results["events_run"] = output.events_run;

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "core/random.h"
+#include "harness/frame_writer.h"
 #include "netsim/network.h"
 #include "netsim/simulator.h"
 #include "rig/client.h"
@@ -103,6 +105,13 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
   };
   server.on_reception = [&](const rig::ReceptionRecord& record) { recorder.AddReception(record); };
 
+  // --save-frames: every rendered frame to out_dir/frames/<sensor>/.
+  std::optional<FrameWriter> frame_writer;
+  if (control.save_frames) {
+    frame_writer.emplace((control.out_dir.empty() ? std::string(".") : control.out_dir) +
+                         "/frames");
+  }
+
   // The sensor PCs: a simulated Kinect each, and the production client.
   std::vector<std::unique_ptr<sim::SimulatedSensor>> sensors;
   std::vector<std::unique_ptr<rig::RigClient>> clients;
@@ -122,6 +131,12 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         world, renderer, setup.TruePlacement(), timing, scenario.depth_noise, scenario.tracker,
         simulator.true_clock(), host.clock(), sensor_seed,
         sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed)));
+    if (frame_writer) {
+      sensors.back()->SetFrameObserver(
+          [&writer = *frame_writer, name](const core::SensorFrame& frame) {
+            writer.Write(name, frame);
+          });
+    }
 
     clients.push_back(std::make_unique<rig::RigClient>(
         scenario.ClientConfig(i, {kServerHostName, scenario.server_address.port}), host.loop(),
@@ -167,6 +182,12 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
   output.has_truth = true;
   CollectServerOutput(server, output);
   for (const auto& sensor : sensors) output.frames_rendered += sensor->frames_rendered();
+  if (frame_writer) {
+    output.saved_frames = true;
+    output.frames_saved = frame_writer->saved();
+    output.frames_not_saved = frame_writer->failed();
+    output.frame_error = frame_writer->first_error();
+  }
   output.has_network = true;
   output.network_stats = network.stats();
   output.network_in_flight = network.in_flight();

@@ -27,6 +27,7 @@ namespace trigait::harness {
 struct RunOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> duration_s;
+  bool save_frames = false;  ///< --save-frames: every rendered frame as images (frame_writer.h)
 };
 
 /// Applies the overrides of `options` to `scenario`.
@@ -77,6 +78,11 @@ struct RunOutput {
   /// left, up), metres: the part of its error that is the same for every sensor, so that no
   /// fusion can remove it (empty when sensor_model.tracker_errors is off).
   std::map<core::JointId, core::Vec3> tracker_common_offset_m;
+  /// RunControl::save_frames: the frames written and those that could not be (first reason).
+  bool saved_frames = false;
+  std::uint64_t frames_saved = 0;
+  std::uint64_t frames_not_saved = 0;
+  std::string frame_error;
 };
 
 /// A RunOutput with the scenario's identity: name, seed, sensor names, designed interval, and
@@ -101,6 +107,8 @@ struct RunControl {
   /// The folder (it must exist) the run streams trajectories.csv, timing.csv and sync.csv to
   /// as it goes (run_recorder.h); empty: no files, only the figures.
   std::string out_dir;
+  /// Every rendered frame as images under out_dir/frames (harness/frame_writer.h).
+  bool save_frames = false;
 };
 
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a

@@ -116,6 +116,7 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   frame.joints = TrackPoints(points, placement_, depth_m_, tracker_);
   tracker_errors_.Apply(sequence, points, placement_, frame.joints);
   ++frames_rendered_;
+  if (frame_observer_) frame_observer_(frame);
 
   cache_.push_back(std::move(frame));
   if (cache_.size() > kCachedFrames) cache_.pop_front();

@@ -13,6 +13,7 @@
 // (seed, k), so a frame's pixels do not depend on which frames were asked for before.
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,6 +64,10 @@ class SimulatedSensor : public core::SensorDriver {
   std::optional<core::SensorFrame> NewestFrameReceivedBy(core::TimeNs host_time_ns) override;
   std::string Describe() const override;
 
+  /// Called with every frame as it is rendered (e.g. to save it); none by default.
+  using FrameObserver = std::function<void(const core::SensorFrame&)>;
+  void SetFrameObserver(FrameObserver observer) { frame_observer_ = std::move(observer); }
+
   /// How many frames were rendered (lazy rendering: frames nobody asked for are not).
   std::uint64_t frames_rendered() const { return frames_rendered_; }
   /// True capture time of frame `sequence` (for ground truth).
@@ -96,6 +101,7 @@ class SimulatedSensor : public core::SensorDriver {
   core::SensorPlacement render_placement_;  // the placement with the pinhole render intrinsics
   std::vector<float> pinhole_m_;            // scratch: the pinhole rendering
   std::uint64_t frames_rendered_ = 0;
+  FrameObserver frame_observer_;
 };
 
 }  // namespace trigait::sim

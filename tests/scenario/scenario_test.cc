@@ -127,6 +127,35 @@ TEST(ScenarioTest, TheSimulatedTrackerIsCalibrated) {
   }
 }
 
+// --save-frames: every rendered frame of every sensor as a 16-bit depth PNG and a preview, as
+// many as results.json counts (and frames_rendered); without the flag, no frames folder.
+TEST(ScenarioTest, SaveFramesWritesEveryRenderedFrame) {
+  const std::string out = OutDir("save_frames");
+  const CommandResult run = RunTrigait("run " + Scenario("paper_static.yaml") +
+                                       " --duration 1 --save-frames --out " + out);
+  const nlohmann::json results = ReadJson(out + "/results.json");
+  ASSERT_TRUE(results["files"].contains("frames")) << run.output;
+  const auto saved = results["files"]["frames"]["saved"].get<std::uint64_t>();
+  EXPECT_EQ(results["files"]["frames"]["lost"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(saved, results["frames_rendered"].get<std::uint64_t>());
+  std::uint64_t depth_files = 0, previews = 0;
+  for (const char* sensor : {"k1", "k2", "k3"}) {
+    std::uint64_t of_sensor = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(out + "/frames/" + sensor)) {
+      const std::string file = entry.path().filename().string();
+      (file.find("_preview") == std::string::npos ? depth_files : previews) += 1;
+      ++of_sensor;
+    }
+    EXPECT_GT(of_sensor, 10u) << sensor;
+  }
+  EXPECT_EQ(depth_files, saved);
+  EXPECT_EQ(previews, saved);
+  const std::string plain = OutDir("no_frames");
+  RunTrigait("run " + Scenario("paper_static.yaml") + " --duration 1 --out " + plain);
+  EXPECT_FALSE(std::filesystem::exists(plain + "/frames"));
+  EXPECT_FALSE(ReadJson(plain + "/results.json")["files"].contains("frames"));
+}
+
 struct BadScenario {
   const char* file;
   const char* expected_text;  // what the message must name
