@@ -108,6 +108,7 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
       world, renderer, setup.TruePlacement(), setup.device, scenario.depth_noise, scenario.tracker,
       world_clock, clock, sensor_seed,
       sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed));
+  sensor.SetInterference(InterferenceOn(scenario, index));
 
   const rig::ClientConfig config =
       scenario.ClientConfig(index, options.server.value_or(scenario.server_address));

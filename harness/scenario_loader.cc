@@ -305,7 +305,8 @@ void ReadTrackerErrors(YamlMap& map, sim::TrackerErrorConfig& errors) {
 }
 
 // sensor_model.flying_pixels and sensor_model.edge_filter (sim/depth_noise.h): on by default;
-// each can be switched off and every parameter set (checked with the depth noise's config).
+// sensor_model.multipath and sensor_model.interference: off by default. Each can be switched
+// and every parameter set (checked with the depth noise's config).
 void ReadDepthEdges(YamlMap& model, sim::DepthNoiseConfig& noise) {
   if (auto flying = model.Child("flying_pixels")) {
     flying->Read("enabled", noise.flying_pixels.enabled);
@@ -324,6 +325,24 @@ void ReadDepthEdges(YamlMap& model, sim::DepthNoiseConfig& noise) {
     filter->Read("ab_avg_min", c.ab_avg_min);
     filter->Read("ab_sum_at_1m", c.ab_sum_at_1m);
     filter->RejectUnknown();
+  }
+  // The optional artefacts, off by default (sim/depth_artifacts.h).
+  if (auto multipath = model.Child("multipath")) {
+    sim::MultipathConfig& c = noise.multipath;
+    multipath->Read("enabled", c.enabled);
+    multipath->Read("bias_mm", c.bias_mm);
+    multipath->Read("radius_m", c.radius_m);
+    multipath->Read("height_m", c.height_m);
+    multipath->RejectUnknown();
+  }
+  if (auto interference = model.Child("interference")) {
+    sim::InterferenceConfig& c = noise.interference;
+    interference->Read("enabled", c.enabled);
+    interference->Read("period_s", c.period_s);
+    interference->Read("duty", c.duty);
+    interference->Read("bias_mm", c.bias_mm);
+    interference->Read("extra_noise_mm", c.extra_noise_mm);
+    interference->RejectUnknown();
   }
 }
 

@@ -72,6 +72,22 @@ RunOutput RunSimulation(const Scenario& scenario, const RunControl& control) {
   return RunSimulationIn(scenario, *world, renderer, control);
 }
 
+sim::Interference InterferenceOn(const Scenario& scenario, int sensor_index) {
+  const sim::InterferenceConfig& config = scenario.depth_noise.interference;
+  if (!config.enabled) return {};
+  const auto& self = scenario.sensors.at(static_cast<std::size_t>(sensor_index));
+  std::vector<double> phases;
+  for (const SensorSetup& other : scenario.sensors) {
+    if (other.placement.name == self.placement.name) continue;
+    if (!sim::ViewsOverlap(self.TruePlacement(), other.TruePlacement())) continue;
+    // One phase per pair, whichever of the two asks.
+    const std::string& a = std::min(self.placement.name, other.placement.name);
+    const std::string& b = std::max(self.placement.name, other.placement.name);
+    phases.push_back(core::Rng::Derive(scenario.seed, "interference/" + a + "/" + b).Uniform01());
+  }
+  return sim::Interference(config, std::move(phases));
+}
+
 RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::DepthRenderer& renderer,
                           const RunControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
@@ -131,6 +147,7 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         world, renderer, setup.TruePlacement(), timing, scenario.depth_noise, scenario.tracker,
         simulator.true_clock(), host.clock(), sensor_seed,
         sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed)));
+    sensors.back()->SetInterference(InterferenceOn(scenario, i));
     if (frame_writer) {
       sensors.back()->SetFrameObserver(
           [&writer = *frame_writer, name](const core::SensorFrame& frame) {

@@ -97,6 +97,11 @@ void CollectServerOutput(const rig::RigServer& server, RunOutput& output);
 /// "scene".
 std::unique_ptr<sim::World> BuildWorld(const Scenario& scenario);
 
+/// The interference on sensor `sensor_index` of the scenario (DepthNoiseConfig::interference):
+/// a beat from each other sensor whose view overlaps its own (sim::ViewsOverlap), its phase
+/// drawn from the seed per pair of sensors. None when interference is off.
+sim::Interference InterferenceOn(const Scenario& scenario, int sensor_index);
+
 /// How a caller follows and stops a run.
 struct RunControl {
   /// When it becomes true the run ends at the next simulated second, with what it has so far

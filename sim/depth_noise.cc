@@ -36,7 +36,9 @@ core::ConfigProblems DepthNoiseConfig::Problems() const {
       .Range("max_range_m", max_range_m, 0.01, 65.0)
       .Require(max_range_m > min_range_m, "max_range_m", "must be larger than min_range_m")
       .Nested("flying_pixels", flying_pixels.Problems())
-      .Nested("edge_filter", edge_filter.Problems());
+      .Nested("edge_filter", edge_filter.Problems())
+      .Nested("multipath", multipath.Problems())
+      .Nested("interference", interference.Problems());
   return check.problems();
 }
 

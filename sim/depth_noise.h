@@ -34,6 +34,7 @@
 
 #include "core/random.h"
 #include "core/sensor_frame.h"
+#include "sim/depth_artifacts.h"
 #include "sim/lens_distortion.h"
 
 namespace trigait::sim {
@@ -72,6 +73,10 @@ struct DepthNoiseConfig {
   double max_range_m = 4.5;
   FlyingPixelConfig flying_pixels;
   EdgeFilterConfig edge_filter;
+  /// Optional, off by default (sim/depth_artifacts.h): applied by the simulated sensor, which
+  /// knows the feet and the other sensors.
+  MultipathConfig multipath;
+  InterferenceConfig interference;
 
   /// An incidence cap of 0-89.9 deg (the model's own clamp), 0.01 m <= min_range_m <
   /// max_range_m <= 65 m (uint16 millimetres), and the parts' own problems.

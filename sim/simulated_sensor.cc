@@ -113,6 +113,22 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   for (core::JointId joint : world_.tracked_points()) {
     points.push_back({joint, world_.TruePoint(joint)});
   }
+  // The optional artefacts: multipath at the feet, the other Kinects' interference.
+  if (noise_.multipath.enabled) {
+    std::vector<core::Vec3> ankles_W;
+    for (const TruePoint& point : points) {
+      if (point.joint == core::JointId::kAnkleLeft || point.joint == core::JointId::kAnkleRight) {
+        ankles_W.push_back(point.p_W_m);
+      }
+    }
+    AddFootFloorMultipath(noise_.multipath, ankles_W, placement_, rays_, frame.depth);
+  }
+  const double t_s = core::NsToSeconds(t_k);
+  if (interference_.ActiveBeats(t_s) > 0) {
+    core::Rng beat_rng =
+        core::Rng::Derive(seed_, "interference frame " + std::to_string(sequence));
+    interference_.Apply(t_s, beat_rng, frame.depth);
+  }
   frame.joints = TrackPoints(points, placement_, depth_m_, tracker_);
   tracker_errors_.Apply(sequence, points, placement_, frame.joints);
   ++frames_rendered_;

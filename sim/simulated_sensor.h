@@ -64,6 +64,10 @@ class SimulatedSensor : public core::SensorDriver {
   std::optional<core::SensorFrame> NewestFrameReceivedBy(core::TimeNs host_time_ns) override;
   std::string Describe() const override;
 
+  /// The interference of the other sensors whose views overlap this one's (none by default;
+  /// DepthNoiseConfig::interference).
+  void SetInterference(Interference interference) { interference_ = std::move(interference); }
+
   /// Called with every frame as it is rendered (e.g. to save it); none by default.
   using FrameObserver = std::function<void(const core::SensorFrame&)>;
   void SetFrameObserver(FrameObserver observer) { frame_observer_ = std::move(observer); }
@@ -102,6 +106,7 @@ class SimulatedSensor : public core::SensorDriver {
   std::vector<float> pinhole_m_;            // scratch: the pinhole rendering
   std::uint64_t frames_rendered_ = 0;
   FrameObserver frame_observer_;
+  Interference interference_;
 };
 
 }  // namespace trigait::sim

@@ -235,6 +235,29 @@ TEST(ScenarioTest, DepthEdgeModelsAreReadAndCheckedAtTheirKey) {
   EXPECT_NE(ErrorOf(std::string(kRig) + "sensor_model:\n  edge_filter: {far_mm: 2}\n")
                 .find("'sensor_model.edge_filter.far_mm'"),
             std::string::npos);
+  // The optional artefacts: off by default, read when given.
+  EXPECT_FALSE(defaults.depth_noise.multipath.enabled);
+  EXPECT_FALSE(defaults.depth_noise.interference.enabled);
+  const Scenario optional = ParseScenario(
+      std::string(kRig) +
+          "sensor_model:\n  multipath: {enabled: true, bias_mm: 30, radius_m: 0.2, height_m: "
+          "0.05}\n  interference: {enabled: true, period_s: 3, duty: 0.5, bias_mm: 5, "
+          "extra_noise_mm: 2}\n",
+      "test.yaml");
+  const sim::MultipathConfig& multipath = optional.depth_noise.multipath;
+  EXPECT_TRUE(multipath.enabled);
+  EXPECT_DOUBLE_EQ(multipath.bias_mm, 30.0);
+  EXPECT_DOUBLE_EQ(multipath.radius_m, 0.2);
+  EXPECT_DOUBLE_EQ(multipath.height_m, 0.05);
+  const sim::InterferenceConfig& interference = optional.depth_noise.interference;
+  EXPECT_TRUE(interference.enabled);
+  EXPECT_DOUBLE_EQ(interference.period_s, 3.0);
+  EXPECT_DOUBLE_EQ(interference.duty, 0.5);
+  EXPECT_DOUBLE_EQ(interference.bias_mm, 5.0);
+  EXPECT_DOUBLE_EQ(interference.extra_noise_mm, 2.0);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "sensor_model:\n  interference: {duty: 2}\n")
+                .find("'sensor_model.interference.duty': must be between 0 and 1"),
+            std::string::npos);
 }
 
 // Each section's values are checked as the section is read: its problem is the one reported
