@@ -1,7 +1,10 @@
 // Simulation speed: depth renders per second of one 512x424 view of the walking mannequin
 // (OSMesa, CPU only), and the pieces around it. Run: build/sim_bench
+#include <GL/osmesa.h>
 #include <benchmark/benchmark.h>
+#include <mujoco/mujoco.h>
 
+#include <cstdint>
 #include <vector>
 
 #include "core/clock.h"
@@ -58,6 +61,61 @@ void BM_RenderDepth(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The stock baseline every speed figure is given beside (the brief): MuJoCo's own off-screen
+// path on OSMesa, mjv_updateScene + mjr_render (lit, coloured, every geom) + mjr_readPixels of
+// the colour and the depth, 512 x 424, the same walking world and pose sequence as
+// BM_RenderDepth, a free camera where Frontal() stands looking the same way. Machines of this
+// kind differ about 2x in speed between sessions: a speed figure means something only as a
+// ratio to this one, measured in the same session.
+void BM_StockMujocoRender(benchmark::State& state) {
+  World& world = WalkWorld();
+  constexpr int kWidth = 512, kHeight = 424;
+  // An OSMesa context of its own (the offscreen framebuffer mjr_makeContext makes is the
+  // model's offwidth x offheight, 640 x 480 by default: large enough).
+  std::vector<std::uint32_t> window(640 * 480);
+  OSMesaContext context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  if (context == nullptr || !OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, 640, 480)) {
+    state.SkipWithError("no OSMesa context");
+    return;
+  }
+  mjvScene scene;
+  mjvOption option;
+  mjvCamera camera;
+  mjrContext render_context;
+  mjv_defaultScene(&scene);
+  mjv_defaultOption(&option);
+  mjv_defaultCamera(&camera);
+  mjr_defaultContext(&render_context);
+  mjv_makeScene(world.model(), &scene, 2000);
+  mjr_makeContext(world.model(), &render_context, mjFONTSCALE_100);
+  mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
+  // Frontal(): at (0.915, 0, 0.8) looking along +y; the free camera looks at a point 2 m ahead.
+  camera.type = mjCAMERA_FREE;
+  camera.lookat[0] = 0.915;
+  camera.lookat[1] = 2.0;
+  camera.lookat[2] = 0.8;
+  camera.distance = 2.0;
+  camera.azimuth = 90.0;
+  camera.elevation = 0.0;
+  const mjrRect viewport = {0, 0, kWidth, kHeight};
+  std::vector<unsigned char> rgb(3 * kWidth * kHeight);
+  std::vector<float> depth(kWidth * kHeight);
+  trigait::core::TimeNs t = 0;
+  for (auto _ : state) {
+    world.SetTime(t += 33'333'333);
+    mjv_updateScene(world.model(), world.data(), &option, nullptr, &camera, mjCAT_ALL, &scene);
+    mjr_render(viewport, &scene, &render_context);
+    mjr_readPixels(rgb.data(), depth.data(), viewport, &render_context);
+    benchmark::DoNotOptimize(depth.data());
+  }
+  state.counters["renders/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  mjr_freeContext(&render_context);
+  mjv_freeScene(&scene);
+  OSMesaDestroyContext(context);
+}
+BENCHMARK(BM_StockMujocoRender)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // paper_walk's k1: 2.2 m high, looking 28 deg down toward the walking line (much floor in view).
 trigait::core::SensorPlacement PaperWalkK1() {
   trigait::core::SensorPlacement sensor;
@@ -69,7 +127,9 @@ trigait::core::SensorPlacement PaperWalkK1() {
 }
 
 // Kinect depth format + Fankhauser noise (with per-pixel incidence) of one rendered image:
-// argument 0 the level frontal view, 1 paper_walk's tilted k1.
+// argument 0 the level frontal view, 1 paper_walk's tilted k1; second argument 0 the axial
+// noise alone, 1 the defaults (with flying pixels and libfreenect2's edge filter), 2 flying
+// pixels without the filter.
 void BM_DepthNoise(benchmark::State& state) {
   World& world = WalkWorld();
   trigait::sim::DepthRenderer renderer(world, 512, 424);
@@ -80,12 +140,24 @@ void BM_DepthNoise(benchmark::State& state) {
   trigait::core::Rng rng(1);
   trigait::core::DepthImage image;
   const auto rays = trigait::sim::PixelRays::Of(sensor.intrinsics);
+  trigait::sim::DepthNoiseConfig config;
+  if (state.range(1) == 0) {
+    config.flying_pixels.enabled = false;
+    config.edge_filter.enabled = false;
+  }
+  if (state.range(1) == 2) config.edge_filter.enabled = false;
   for (auto _ : state) {
-    trigait::sim::MakeKinectDepth(depth, rays, trigait::sim::DepthNoiseConfig{}, rng, image);
+    trigait::sim::MakeKinectDepth(depth, rays, config, rng, image);
     benchmark::DoNotOptimize(image.depth_mm.data());
   }
 }
-BENCHMARK(BM_DepthNoise)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DepthNoise)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond);
 
 // A whole simulated sensor frame (pose, render, noise, tracker), one new frame per iteration.
 class SteppedClock : public trigait::core::Clock {

@@ -119,15 +119,19 @@ inline double IncidenceRad(const PixelRays& rays, const Neighbours& n, double z,
 // (the formula in the header); z itself away from edges. Draws one uniform per edge pixel.
 inline double SeenDepth(const FlyingPixelConfig& flying, const Neighbours& n, double z,
                         core::Rng& rng) {
-  double other = 0.0;
-  double step = flying.edge_jump_mm * 1e-3;
-  for (const double z_n : {n.right, n.left, n.down, n.up}) {
-    if (z_n > 0.0 && std::abs(z_n - z) > step) {
-      step = std::abs(z_n - z);
-      other = z_n;
-    }
-  }
-  if (other == 0.0) return z;
+  // The steps to the neighbours with a surface (branch-free: most pixels are no edge).
+  const double step_right = n.right > 0.0 ? std::abs(n.right - z) : 0.0;
+  const double step_left = n.left > 0.0 ? std::abs(n.left - z) : 0.0;
+  const double step_down = n.down > 0.0 ? std::abs(n.down - z) : 0.0;
+  const double step_up = n.up > 0.0 ? std::abs(n.up - z) : 0.0;
+  const double step = std::max(std::max(step_right, step_left), std::max(step_down, step_up));
+  if (step <= flying.edge_jump_mm * 1e-3) return z;
+  // The other surface: the neighbour with the largest step (the first of equals, in the
+  // order right, left, down, up).
+  const double other = step_right == step  ? n.right
+                       : step_left == step ? n.left
+                       : step_down == step ? n.down
+                                           : n.up;
   const double share = flying.max_other_share * rng.Uniform01();
   const double w_self = (1.0 - share) / (z * z);
   const double w_other = share / (other * other);
