@@ -2,7 +2,9 @@
 # three Kinect v2 sensors at the vertices of an isosceles triangle 4.6 m high, a 176 cm subject
 # walking the paper's script (3 steps forward, 4 back, 4 forward, 5 back, 3 forward) on a 3 m
 # line in its centre, one fused position per 60 ms cycle, LAN network, PC clocks with offsets
-# and drift. Depth noise on; body tracker with occlusion. Each Kinect free-runs at 30 Hz on its
+# and drift. The simulated Kinect with every default effect (docs/sensor_model.md: depth noise,
+# the factory lens, flying pixels and the edge filter, the tracker's errors; multipath and
+# interference off); body tracker with occlusion. Each Kinect free-runs at 30 Hz on its
 # own oscillator (drift) with its own device clock (three started together differed by ~3 s:
 # SENSOR_MODEL.md); the frame phases are drawn from the seed.
 #

@@ -8,7 +8,8 @@
 # three Kinect v2 sensors at the vertices of an isosceles triangle 4.6 m high, a 176 cm subject
 # walking the paper's script (3 steps forward, 4 back, 4 forward, 5 back, 3 forward) on a 3 m
 # line inside it, one fused position per 60 ms cycle, LAN network, PC clocks with offsets and
-# drift. Depth noise on; body tracker with occlusion. Each Kinect free-runs at 30 Hz on its own
+# drift. Every default effect of the simulated Kinect (docs/sensor_model.md); body tracker with
+# occlusion. Each Kinect free-runs at 30 Hz on its own
 # oscillator (drift) with its own device clock (three started together differed by ~3 s:
 # SENSOR_MODEL.md); the frame phases are drawn from the seed.
 #
