@@ -61,12 +61,15 @@ void BM_RenderDepth(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The stock baseline every speed figure is given beside (the brief): MuJoCo's own off-screen
-// path on OSMesa, mjv_updateScene + mjr_render (lit, coloured, every geom) + mjr_readPixels of
-// the colour and the depth, 512 x 424, the same walking world and pose sequence as
-// BM_RenderDepth, a free camera where Frontal() stands looking the same way. Machines of this
-// kind differ about 2x in speed between sessions: a speed figure means something only as a
-// ratio to this one, measured in the same session.
+// The stock baseline every speed figure is given beside (the brief, issue 8): MuJoCo's own
+// off-screen path on OSMesa, mjv_updateScene + mjr_render (lit, coloured, every geom) +
+// mjr_readPixels of the colour and the depth, 512 x 424, offscreen multisampling off, the same
+// walking world and pose sequence as BM_RenderDepth, a free camera where Frontal() stands
+// looking the same way. Its real-time factor is images/s / 90 (three sensors at 30 Hz).
+// Machines of this kind differ about 2x in speed between sessions: a speed figure means
+// something only as a ratio to this one, measured in the same session. Run it alone
+// (--benchmark_filter=Stock): DepthRenderer sets LP_NUM_THREADS=0 for the whole process, and
+// Mesa reads it once, so after another benchmark the stock path would run single-threaded.
 void BM_StockMujocoRender(benchmark::State& state) {
   World& world = WalkWorld();
   constexpr int kWidth = 512, kHeight = 424;
@@ -86,8 +89,11 @@ void BM_StockMujocoRender(benchmark::State& state) {
   mjv_defaultOption(&option);
   mjv_defaultCamera(&camera);
   mjr_defaultContext(&render_context);
-  mjv_makeScene(world.model(), &scene, 2000);
-  mjr_makeContext(world.model(), &render_context, mjFONTSCALE_100);
+  // A copy of the model with offscreen multisampling off (MuJoCo's default is 4 samples).
+  mjModel* model = mj_copyModel(nullptr, world.model());
+  model->vis.quality.offsamples = 0;
+  mjv_makeScene(model, &scene, 2000);
+  mjr_makeContext(model, &render_context, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
   // Frontal(): at (0.915, 0, 0.8) looking along +y; the free camera looks at a point 2 m ahead.
   camera.type = mjCAMERA_FREE;
@@ -103,15 +109,18 @@ void BM_StockMujocoRender(benchmark::State& state) {
   trigait::core::TimeNs t = 0;
   for (auto _ : state) {
     world.SetTime(t += 33'333'333);
-    mjv_updateScene(world.model(), world.data(), &option, nullptr, &camera, mjCAT_ALL, &scene);
+    mjv_updateScene(model, world.data(), &option, nullptr, &camera, mjCAT_ALL, &scene);
     mjr_render(viewport, &scene, &render_context);
     mjr_readPixels(rgb.data(), depth.data(), viewport, &render_context);
     benchmark::DoNotOptimize(depth.data());
   }
   state.counters["renders/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["realtime_factor"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) / 90.0, benchmark::Counter::kIsRate);
   mjr_freeContext(&render_context);
   mjv_freeScene(&scene);
+  mj_deleteModel(model);
   OSMesaDestroyContext(context);
 }
 BENCHMARK(BM_StockMujocoRender)->Unit(benchmark::kMillisecond)->UseRealTime();
