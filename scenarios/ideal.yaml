@@ -1,4 +1,5 @@
-# ideal: the paper_walk rig with every error source off: no depth noise, an ideal body tracker
+# ideal: the paper_walk rig with every error source off: no depth noise or edge effects (the
+# factory lens stays: the client undoes it exactly), an ideal body tracker
 # that reports the exact joint centres, the tracker's depth instead of the surface patch, no
 # network delay or loss, perfect clocks, and the three Kinects triggered in phase. The
 # trilateration must then recover the true joint centres (a test of the production code path,
@@ -30,7 +31,9 @@ scene:
 
 sensor_model:
   depth_noise: false
-  tracker: ideal
+  flying_pixels: {enabled: false}
+  edge_filter: {enabled: false}
+  tracker: ideal            # exact joint centres, no tracker errors
 
 checks:
   - {name: trilateration recovers the joint centres, metric: accuracy.trilateration.rmse_mm, max: 0.01}
