@@ -14,6 +14,12 @@ std::string_view FusionErrorName(FusionError error) {
       return "negative_radicand";
     case FusionError::kNonFiniteResult:
       return "non_finite_result";
+    case FusionError::kTooFewViews:
+      return "too_few_views";
+    case FusionError::kInconsistentViews:
+      return "inconsistent_views";
+    case FusionError::kNoConvergence:
+      return "no_convergence";
   }
   return "unknown";
 }

@@ -14,12 +14,16 @@ enum class FusionError {
   kDegenerateGeometry,  ///< Coincident or collinear sensors (the triangle has no area).
   kNegativeRadicand,    ///< The spheres do not meet: r1^2 - x^2 - y^2 < 0.
   kNonFiniteResult,     ///< The computation overflowed (a result would be infinite or NaN).
+  kTooFewViews,         ///< Fewer measurements than the method needs.
+  kInconsistentViews,   ///< The views disagree beyond the consistency gate, even after gating.
+  kNoConvergence,       ///< An iterative solver did not converge.
 };
 
 /// Every FusionError, for listings (the results' schema).
 inline constexpr FusionError kAllFusionErrors[] = {
     FusionError::kInvalidReading, FusionError::kNonFiniteInput, FusionError::kDegenerateGeometry,
-    FusionError::kNegativeRadicand, FusionError::kNonFiniteResult};
+    FusionError::kNegativeRadicand, FusionError::kNonFiniteResult, FusionError::kTooFewViews,
+    FusionError::kInconsistentViews, FusionError::kNoConvergence};
 
 /// The name of an error, for logs and results ("negative_radicand").
 std::string_view FusionErrorName(FusionError error);
