@@ -83,16 +83,21 @@ Expected<RangeFix> LeastSquaresRanges(std::span<const RangeObservation> observat
       JtJ += J * J.transpose();
       Jte += J * e;
     }
-    // Conditioning from the symmetric matrix's eigenvalues.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(JtJ, Eigen::EigenvaluesOnly);
-    const Eigen::Vector3d lambda = eigen.eigenvalues();
-    if (!(lambda(0) > config.min_conditioning * lambda(2))) {
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtJ);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
       return FusionError::kDegenerateGeometry;
     }
-    const Eigen::Vector3d step = JtJ.ldlt().solve(-Jte);
-    if (!step.allFinite()) return FusionError::kNonFiniteResult;
+    const Eigen::Vector3d step = ldlt.solve(-Jte);
+    if (!step.allFinite()) return FusionError::kDegenerateGeometry;
     x += step;
     if (step.norm() < config.tolerance_m) {
+      // Conditioning at the solution, from the symmetric matrix's eigenvalues (once: it costs
+      // more than a step).
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(JtJ, Eigen::EigenvaluesOnly);
+      const Eigen::Vector3d lambda = eigen.eigenvalues();
+      if (!(lambda(0) > config.min_conditioning * lambda(2))) {
+        return FusionError::kDegenerateGeometry;
+      }
       RangeFix fix;
       fix.p_W_m = x;
       fix.covariance_m2 = JtJ.inverse();

@@ -1,0 +1,100 @@
+// Fusion speed on one core: joint fusions per second of each method (issue 7's targets:
+// multiview at least 1 M/s, the paper's trilateration at least 10 M/s). Inputs are a ring of
+// precomputed noisy measurements of paper_walk's rig, so the loop measures the math alone.
+// Run: build/fusion_bench
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "core/random.h"
+#include "fusion/least_squares.h"
+#include "fusion/multiview.h"
+#include "fusion/trilateration.h"
+
+namespace {
+
+using trigait::fusion::RangeObservation;
+using trigait::fusion::View;
+
+constexpr std::size_t kRing = 1024;  // distinct inputs, cycled
+
+// paper_walk's sensors and points along its walking line, 0.1-1 m high.
+const std::array<Eigen::Vector3d, 3> kSensors = {Eigen::Vector3d(0.0, 0.0, 2.2),
+                                                 Eigen::Vector3d(3.6, 0.0, 2.2),
+                                                 Eigen::Vector3d(1.8, 4.6, 2.2)};
+Eigen::Vector3d PointNumber(trigait::core::Rng& rng) {
+  return {rng.Uniform(0.3, 3.3), rng.Uniform(1.8, 2.2), rng.Uniform(0.1, 1.0)};
+}
+
+void BM_Multiview(benchmark::State& state) {
+  trigait::core::Rng rng(1);
+  std::vector<std::array<View, 3>> inputs(kRing);
+  for (auto& views : inputs) {
+    const Eigen::Vector3d truth = PointNumber(rng);
+    for (std::size_t i = 0; i < 3; ++i) {
+      views[i] = View{truth + Eigen::Vector3d(rng.Normal(0.0, 0.02), rng.Normal(0.0, 0.02),
+                                              rng.Normal(0.0, 0.02)),
+                      kSensors[i], 0.02, 0.04};
+    }
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
+    benchmark::DoNotOptimize(fix);
+  }
+  state.counters["fusions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Multiview);
+
+void BM_LeastSquares(benchmark::State& state) {
+  trigait::core::Rng rng(2);
+  std::vector<std::array<RangeObservation, 3>> inputs(kRing);
+  std::vector<Eigen::Vector3d> starts(kRing);
+  for (std::size_t r = 0; r < kRing; ++r) {
+    const Eigen::Vector3d truth = PointNumber(rng);
+    for (std::size_t i = 0; i < 3; ++i) {
+      inputs[r][i] = {kSensors[i], (truth - kSensors[i]).norm() + rng.Normal(0.0, 0.01), 0.01};
+    }
+    starts[r] = truth + Eigen::Vector3d(0.05, -0.05, 0.05);  // e.g. the previous estimate
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t r = k++ % kRing;
+    auto fix = trigait::fusion::LeastSquaresRanges(inputs[r], starts[r]);
+    benchmark::DoNotOptimize(fix);
+  }
+  state.counters["fusions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_LeastSquares);
+
+void BM_Trilateration(benchmark::State& state) {
+  trigait::core::Rng rng(3);
+  const auto frame = trigait::fusion::MakeTrilaterationFrame(
+      (kSensors[1] - kSensors[0]).norm(), (kSensors[2] - kSensors[0]).norm(),
+      (kSensors[2] - kSensors[1]).norm());
+  std::vector<std::array<double, 3>> inputs(kRing);
+  for (auto& ranges : inputs) {
+    const Eigen::Vector3d truth = PointNumber(rng);
+    for (std::size_t i = 0; i < 3; ++i) {
+      ranges[i] = (truth - kSensors[i]).norm() + rng.Normal(0.0, 0.005);
+    }
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto p = trigait::fusion::TrilaterateRanges(frame.value(), inputs[k++ % kRing],
+                                                trigait::fusion::PlaneSide::kNegativeZ);
+    benchmark::DoNotOptimize(p);
+  }
+  state.counters["fusions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Trilateration);
+
+}  // namespace
+
+BENCHMARK_MAIN();
