@@ -101,6 +101,9 @@ std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
       continue;
     }
     m.depth_m = depth_m;
+    // The tracker's own depth of the joint, whatever D is (0 when it has none).
+    m.tracker_depth_m =
+        std::isfinite(joint.p_CJ_m.z) && joint.p_CJ_m.z > 0.0 ? joint.p_CJ_m.z : 0.0;
     // theta_1 = atan(x), theta_2 = atan(-y) for the pixel's undistorted normalized
     // coordinates (x, y): (u - cx) / fx and (v - cy) / fy for a pinhole camera, else
     // OpenCV's undistortPoints, iterated to 1e-12 (its default stops after 5 iterations).

@@ -39,6 +39,10 @@ struct JointMeasurement {
   double theta2_rad = 0.0;
   /// Non-zero pixels that entered the patch mean (0 in kTrackerJoint mode or when invalid).
   int patch_valid_px = 0;
+  /// The tracker's camera-space z of the joint (the SDK's CameraSpacePoint.Z), metres, whatever
+  /// D is: with the angles it gives the tracker's own 3D joint (multi-view fusion); 0 when the
+  /// state is kNotTracked or the tracker has no positive z.
+  double tracker_depth_m = 0.0;
 };
 
 /// Measures every joint of `frame` (in the frame's joint order; a kNotTracked joint is passed

@@ -15,7 +15,7 @@ namespace {
 constexpr std::size_t kSyncRequestBody = 8;
 constexpr std::size_t kSyncResponseBody = 24;
 constexpr std::size_t kMeasurementFixedBody = 2 + 8 + 8 + 4 + 8 + 8 + 2;
-constexpr std::size_t kWireJointBytes = 1 + 1 + 2 + 8 + 8 + 8;
+constexpr std::size_t kWireJointBytes = 1 + 1 + 2 + 8 + 8 + 8 + 8;
 
 // The CRC-32 table for the reflected polynomial 0xEDB88320.
 constexpr std::array<std::uint32_t, 256> MakeCrcTable() {
@@ -118,8 +118,10 @@ std::optional<Message> DecodeBody(MessageType type, std::span<const std::uint8_t
         j.depth_m = r.F64();
         j.theta1_rad = r.F64();
         j.theta2_rad = r.F64();
+        j.tracker_depth_m = r.F64();
         const std::uint32_t bit = id ? 1U << static_cast<unsigned>(*id) : 0U;
         if (!id || state > 2 || (seen & bit) != 0 || !std::isfinite(j.depth_m) || j.depth_m < 0.0 ||
+            !std::isfinite(j.tracker_depth_m) || j.tracker_depth_m < 0.0 ||
             !ValidAngle(j.theta1_rad) || !ValidAngle(j.theta2_rad)) {
           error = DecodeError::kBadFieldValue;
           return std::nullopt;
@@ -197,6 +199,7 @@ std::vector<std::uint8_t> Encode(const Message& message) {
       body.F64(j.depth_m);
       body.F64(j.theta1_rad);
       body.F64(j.theta2_rad);
+      body.F64(j.tracker_depth_m);
     }
   }
   // Header, body, CRC-32.
@@ -245,6 +248,7 @@ WireJoint ToWire(const JointMeasurement& m) {
   w.depth_m = m.depth_m;
   w.theta1_rad = m.theta1_rad;
   w.theta2_rad = m.theta2_rad;
+  w.tracker_depth_m = m.tracker_depth_m;
   return w;
 }
 
@@ -256,6 +260,7 @@ JointMeasurement FromWire(const WireJoint& w) {
   m.depth_m = w.depth_m;
   m.theta1_rad = w.theta1_rad;
   m.theta2_rad = w.theta2_rad;
+  m.tracker_depth_m = w.tracker_depth_m;
   return m;
 }
 

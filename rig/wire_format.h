@@ -12,13 +12,14 @@
 // Bodies:
 //   SyncRequest  (8):  t1 i64
 //   SyncResponse (24): t1 i64 (echoed), t2 i64, t3 i64
-//   Measurement  (40 + 28 n): sensor_index u16, cycle i64, frame_sequence u64,
+//   Measurement  (40 + 36 n): sensor_index u16, cycle i64, frame_sequence u64,
 //                device_timestamp_ticks u32, capture_time_ns i64, send_time_ns i64,
 //                joint_count u16, then per joint: joint u8, state u8, patch_valid_px u16,
-//                depth_m f64, theta1_rad f64, theta2_rad f64.
+//                depth_m f64, theta1_rad f64, theta2_rad f64, tracker_depth_m f64.
+// Version 2 added tracker_depth_m (version 1 datagrams are refused as bad_version).
 // Decoding checks, in order: truncated header, magic, version, type, body_length against the
 // limit and against the datagram size, checksum, the body's exact length, field values
-// (joint ids and states in range, no joint twice, finite depth >= 0 and |theta| < pi/2).
+// (joint ids and states in range, no joint twice, finite depths >= 0 and |theta| < pi/2).
 #include <cstdint>
 #include <span>
 #include <string_view>
@@ -31,7 +32,7 @@
 namespace trigait::rig {
 
 inline constexpr std::uint32_t kWireMagic = 0x54524754;
-inline constexpr std::uint8_t kWireVersion = 1;
+inline constexpr std::uint8_t kWireVersion = 2;
 inline constexpr std::size_t kWireHeaderBytes = 10;
 inline constexpr std::size_t kWireTrailerBytes = 4;
 /// The largest body a decoder accepts (bounded by the transport's payload limit).
@@ -64,6 +65,7 @@ struct WireJoint {
   double depth_m = 0.0;
   double theta1_rad = 0.0;
   double theta2_rad = 0.0;
+  double tracker_depth_m = 0.0;
   friend bool operator==(const WireJoint&, const WireJoint&) = default;
 };
 

@@ -210,6 +210,9 @@ TEST(MeasurementTest, ProjectedKnownPointIsRecoveredInCameraFrame) {
     EXPECT_NEAR(m[0].depth_m, p_C.z, tolerance_m);
     EXPECT_NEAR(m[0].depth_m * std::tan(m[0].theta1_rad), p_C.x, tolerance_m);
     EXPECT_NEAR(-m[0].depth_m * std::tan(m[0].theta2_rad), p_C.y, tolerance_m);
+    // Whatever D is, the tracker's depth comes along: with the angles, its exact 3D joint.
+    EXPECT_NEAR(m[0].tracker_depth_m, p_C.z, 1e-12);
+    EXPECT_NEAR(m[0].tracker_depth_m * std::tan(m[0].theta1_rad), p_C.x, 1e-9);
   }
 }
 

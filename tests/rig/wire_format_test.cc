@@ -27,6 +27,7 @@ MeasurementMessage SampleMeasurement() {
     j.depth_m = 3.0 + 0.1 * i;
     j.theta1_rad = -0.3 + 0.05 * i;
     j.theta2_rad = 0.2 - 0.07 * i;
+    j.tracker_depth_m = 3.1 + 0.1 * i;
     m.joints.push_back(j);
   }
   return m;
@@ -65,8 +66,8 @@ TEST(WireFormatTest, LayoutIsExplicitLittleEndian) {
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(bytes[bytes.size() - 4 + i], (crc >> (8 * i)) & 0xFF) << "trailer byte " << i;
   }
-  // A measurement is 40 + 28 n bytes of body.
-  EXPECT_EQ(Encode(SampleMeasurement()).size(), kWireHeaderBytes + 40 + 28 * 6 + kWireTrailerBytes);
+  // A measurement is 40 + 36 n bytes of body.
+  EXPECT_EQ(Encode(SampleMeasurement()).size(), kWireHeaderBytes + 40 + 36 * 6 + kWireTrailerBytes);
 }
 
 TEST(WireFormatTest, EveryTruncationIsRejected) {
@@ -103,7 +104,9 @@ TEST(WireFormatTest, HeaderErrorsAreTyped) {
   bad[0] = 'X';
   EXPECT_EQ(Decode(bad).error(), DecodeError::kBadMagic);
   bad = bytes;
-  bad[4] = 2;
+  bad[4] = kWireVersion + 1;
+  EXPECT_EQ(Decode(bad).error(), DecodeError::kBadVersion);
+  bad[4] = 1;  // version 1 (no tracker depth) is refused too
   EXPECT_EQ(Decode(bad).error(), DecodeError::kBadVersion);
   bad = bytes;
   bad[5] = 9;
@@ -137,7 +140,7 @@ TEST(WireFormatTest, BadFieldValuesAreRejectedEvenWithAValidChecksum) {
   bad[joint0 + 1] = 3;  // tracking state out of range
   EXPECT_EQ(Decode(Reframe(bad)).error(), DecodeError::kBadFieldValue);
   bad = bytes;
-  bad[joint0 + 28] = bad[joint0];  // the same joint twice
+  bad[joint0 + 36] = bad[joint0];  // the same joint twice
   EXPECT_EQ(Decode(Reframe(bad)).error(), DecodeError::kBadFieldValue);
   bad = bytes;
   bad[joint0 + 4 + 7] = 0xFF;  // depth: sign and exponent all ones -> NaN
@@ -155,6 +158,12 @@ TEST(WireFormatTest, BadFieldValuesAreRejectedEvenWithAValidChecksum) {
   // Angles of 90 degrees or more.
   MeasurementMessage m = SampleMeasurement();
   m.joints[0].theta1_rad = 1.6;
+  EXPECT_EQ(Decode(Encode(m)).error(), DecodeError::kBadFieldValue);
+  // A negative or non-finite tracker depth.
+  m = SampleMeasurement();
+  m.joints[2].tracker_depth_m = -0.1;
+  EXPECT_EQ(Decode(Encode(m)).error(), DecodeError::kBadFieldValue);
+  m.joints[2].tracker_depth_m = std::numeric_limits<double>::infinity();
   EXPECT_EQ(Decode(Encode(m)).error(), DecodeError::kBadFieldValue);
 }
 
