@@ -230,8 +230,11 @@ json ResultsSchema(const Scenario& scenario) {
   output.has_truth = true;
   output.has_network = true;
   RunRecorder recorder(output.sensor_names, output.tracked_joints, "");
-  std::vector<std::string> methods = {"trilateration"};
-  for (const std::string& sensor : output.sensor_names) methods.push_back("single_" + sensor);
+  std::vector<std::string> methods = {"trilateration", "multiview"};
+  for (const std::string& sensor : output.sensor_names) {
+    methods.push_back("single_" + sensor);
+    methods.push_back("tracker_" + sensor);
+  }
   for (const std::string& method : methods) {
     for (const core::JointId joint : output.tracked_joints) {
       rig::FusedEstimate estimate;

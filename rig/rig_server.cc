@@ -5,6 +5,7 @@
 #include <string>
 #include <variant>
 
+#include "fusion/multiview.h"
 #include "rig/geometry_check.h"
 
 namespace trigait::rig {
@@ -40,6 +41,7 @@ fusion::SensorReading Reading(const WireJoint& joint) {
 
 // Mean of int64 times without overflow: the first plus the mean of the differences.
 core::TimeNs MeanTime(const std::vector<core::TimeNs>& times) {
+  if (times.empty()) return 0;
   core::TimeNs sum = 0;
   for (const core::TimeNs t : times) sum += t - times.front();
   return times.front() + sum / static_cast<core::TimeNs>(times.size());
@@ -47,11 +49,22 @@ core::TimeNs MeanTime(const std::vector<core::TimeNs>& times) {
 
 }  // namespace
 
+core::ConfigProblems MultiviewModel::Problems() const {
+  core::ConfigCheck check;
+  check.Range("across_mm_per_m", across_mm_per_m, 0.01, 1000.0)
+      .Range("along_mm_per_m", along_mm_per_m, 0.01, 1000.0)
+      .Range("inferred_factor", inferred_factor, 1.0, 100.0)
+      .Range("gate_z", gate_z, 0.0, 100.0)
+      .IntRange("min_views", min_views, 1, 32);
+  return check.problems();
+}
+
 core::ConfigProblems ServerConfig::Problems() const {
   core::ConfigCheck check;
   const std::string geometry_problem = CheckGeometry(geometry);
   check.Require(geometry_problem.empty(), "geometry", geometry_problem)
-      .Nested("schedule", schedule.Problems());
+      .Nested("schedule", schedule.Problems())
+      .Nested("multiview", multiview.Problems());
   return check.problems();
 }
 
@@ -229,7 +242,11 @@ void RigServer::Fuse(std::int64_t cycle) {
       CountFailure("trilateration", joint, kIncompleteReason);
     }
 
-    // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose.
+    // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose, from
+    // the paper's measurement and from the tracker's own joint; the latter are the views of
+    // the multi-view fusion.
+    std::vector<fusion::View> views;
+    std::vector<core::TimeNs> view_times;
     for (const auto& [sensor, entry] : tracked) {
       const core::SensorPlacement& placement =
           config_.geometry.sensors[static_cast<std::size_t>(sensor)];
@@ -238,19 +255,60 @@ void RigServer::Fuse(std::int64_t cycle) {
       Eigen::Matrix3d R_WC;
       R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
       const Eigen::Vector3d p_WC(placement.p_WC_m.x, placement.p_WC_m.y, placement.p_WC_m.z);
-      const auto p_W = fusion::SingleSensorPosition(Reading(*entry.first), R_WC, p_WC);
-      if (!p_W || !p_W.value().allFinite()) {
-        ++stats_.fusion_failures;
-        CountFailure("single_" + placement.name, joint, FailureName(p_W));
-        continue;
-      }
+      auto emit_single = [&](const std::string& method, const fusion::SensorReading& reading) {
+        const auto p_W = fusion::SingleSensorPosition(reading, R_WC, p_WC);
+        if (!p_W || !p_W.value().allFinite()) {
+          ++stats_.fusion_failures;
+          CountFailure(method, joint, FailureName(p_W));
+          return fusion::Expected<Eigen::Vector3d>(fusion::FusionError::kNonFiniteResult);
+        }
+        FusedEstimate estimate;
+        estimate.cycle = cycle;
+        estimate.joint = joint;
+        estimate.method = method;
+        estimate.time_ns = entry.second;
+        estimate.p_W_m = {p_W.value().x(), p_W.value().y(), p_W.value().z()};
+        Emit(std::move(estimate));
+        return p_W;
+      };
+      static_cast<void>(emit_single("single_" + placement.name, Reading(*entry.first)));
+      const WireJoint& w = *entry.first;
+      if (!(w.tracker_depth_m > 0.0)) continue;
+      const auto tracker_point = emit_single(
+          "tracker_" + placement.name, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
+      if (!tracker_point) continue;
+      // The view's error model: sds growing with range, larger for an Inferred joint.
+      const MultiviewModel& model = config_.multiview;
+      const double range_m = (tracker_point.value() - p_WC).norm();
+      const double factor =
+          w.state == core::TrackingState::kInferred ? model.inferred_factor : 1.0;
+      views.push_back({tracker_point.value(), p_WC, model.across_mm_per_m * 1e-3 * range_m * factor,
+                       model.along_mm_per_m * 1e-3 * range_m * factor});
+      view_times.push_back(entry.second);
+    }
+
+    // Multi-view fusion of the tracker's joints.
+    fusion::MultiviewConfig multiview;
+    multiview.gate_z = config_.multiview.gate_z;
+    multiview.min_views = config_.multiview.min_views;
+    const auto fix = fusion::FuseViews(views, multiview);
+    if (fix && fix.value().p_W_m.allFinite()) {
       FusedEstimate estimate;
       estimate.cycle = cycle;
       estimate.joint = joint;
-      estimate.method = "single_" + placement.name;
-      estimate.time_ns = entry.second;
-      estimate.p_W_m = {p_W.value().x(), p_W.value().y(), p_W.value().z()};
+      estimate.method = "multiview";
+      std::vector<core::TimeNs> used_times;
+      for (std::size_t i = 0; i < view_times.size(); ++i) {
+        if ((fix.value().dropped >> i & 1U) == 0) used_times.push_back(view_times[i]);
+      }
+      estimate.time_ns = MeanTime(used_times);
+      const Eigen::Vector3d& p = fix.value().p_W_m;
+      estimate.p_W_m = {p.x(), p.y(), p.z()};
       Emit(std::move(estimate));
+    } else {
+      // Too few views is no failure of the math (like the trilateration's "incomplete").
+      if (fix || fix.error() != fusion::FusionError::kTooFewViews) ++stats_.fusion_failures;
+      CountFailure("multiview", joint, FailureName(fix));
     }
   }
 }

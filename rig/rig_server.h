@@ -1,8 +1,10 @@
 #pragma once
 // The rig's server: answers clock-sync requests at any time (its clock is the synchronized
 // clock), collects each cycle's measurements, and at the cycle's fusion time computes, per joint,
-// one "single_<sensor>" position from every sensor that tracked it (Eq. 8, general form) and one
-// "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4), and measures the arrival
+// one "single_<sensor>" position from every sensor that tracked it (Eq. 8, general form), one
+// "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4), one "tracker_<sensor>"
+// position per sensor from its tracker's 3D joint, and one "multiview" position fusing those
+// (fusion/multiview.h, with the error model MultiviewModel), and measures the arrival
 // timing of every accepted measurement (the paper's timing metric: interval minus design). It
 // keeps neither: each estimate and reception record goes to its callback as it is made, so a
 // server of any uptime runs in flat memory (the harness streams them to files).
@@ -28,7 +30,9 @@ namespace trigait::rig {
 struct FusedEstimate {
   std::int64_t cycle = 0;
   core::JointId joint = core::JointId::kHipLeft;
-  /// "trilateration" or "single_<sensor name>".
+  /// "trilateration", "single_<sensor name>" (Eq. 8 from the paper's measurement),
+  /// "tracker_<sensor name>" (that sensor's tracker joint alone) or "multiview" (every sensor's
+  /// tracker joint fused).
   std::string method;
   /// Server clock: the mean capture time of the inputs (a single's own capture time).
   core::TimeNs time_ns = 0;
@@ -50,11 +54,26 @@ struct ReceptionRecord {
   bool has_interval = false;
 };
 
+/// The error model of the tracker's 3D joints for multi-view fusion (fusion/multiview.h): the
+/// sd across a sensor's viewing ray and along it grow with the joint's range; Inferred joints'
+/// are larger by a factor.
+struct MultiviewModel {
+  double across_mm_per_m = 10.0;  ///< sd across the ray per metre of range
+  double along_mm_per_m = 20.0;   ///< sd along the ray per metre of range
+  double inferred_factor = 3.0;   ///< both sds x this for an Inferred joint
+  double gate_z = 3.09;           ///< the consistency gate (fusion::MultiviewConfig)
+  int min_views = 2;              ///< fewer views: no multiview estimate
+
+  /// Sds of 0.01-1000 mm/m, a factor of 1-100, a gate of 0-100, 1-32 views.
+  core::ConfigProblems Problems() const;
+};
+
 /// The server's configuration. Plain struct, every field defaulted.
 struct ServerConfig {
   core::Endpoint listen;
   RigGeometry geometry;
   ScheduleConfig schedule;
+  MultiviewModel multiview;
 
   /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
   /// (fields prefixed "schedule.").

@@ -166,14 +166,22 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   const RigRun run = RunRig(patch, 2, 3 * kNsPerS, 6);
   const RigGeometry geometry = testing::PaperLikeGeometry();
   double worst_single_m = 0.0;
+  double worst_tracker_m = 0.0;
+  std::size_t tracker_estimates = 0;
   std::size_t trilaterations = 0;
   std::size_t singles = 0;
   for (const FusedEstimate& e : run.estimates) {
     const core::Vec3 truth = Truth(e.joint);
     const double error_m = (e.p_W_m - truth).Norm();
-    if (e.method != "trilateration") {
+    if (e.method.rfind("single_", 0) == 0) {
       ++singles;
       worst_single_m = std::max(worst_single_m, error_m);
+      continue;
+    }
+    // The tracker's joints (exact here) and their fusion.
+    if (e.method.rfind("tracker_", 0) == 0 || e.method == "multiview") {
+      worst_tracker_m = std::max(worst_tracker_m, error_m);
+      ++tracker_estimates;
       continue;
     }
     ++trilaterations;
@@ -186,6 +194,8 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   EXPECT_GE(trilaterations, 6u * 46u);
   EXPECT_EQ(singles, 3u * trilaterations);
   EXPECT_LT(worst_single_m, 0.6e-3);
+  EXPECT_EQ(tracker_estimates, 4u * trilaterations);  // three sensors' and the multiview
+  EXPECT_LT(worst_tracker_m, 1e-9);
   EXPECT_EQ(run.server_rejected, 0u);
   EXPECT_EQ(run.server_stats.fusion_failures, 0u);
 }

@@ -164,11 +164,12 @@ TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
   EXPECT_EQ(f.server->stats().trilaterations, 0u);
   EXPECT_EQ(f.estimates.size(), 3u);  // the three singles still exist
   // The reason is kept per method and joint.
+  // (The messages carry no tracker depth: multiview has too few views, which is no failure
+  // of the math but is counted under its reason.)
   const auto& failures = f.server->failure_counts();
-  ASSERT_EQ(failures.size(), 1u);
-  EXPECT_EQ(failures.begin()->first,
-            (RigServer::FailureKey{"trilateration", core::JointId::kTarget, "negative_radicand"}));
-  EXPECT_EQ(failures.begin()->second, 1u);
+  ASSERT_EQ(failures.size(), 2u);
+  EXPECT_EQ(failures.at({"trilateration", core::JointId::kTarget, "negative_radicand"}), 1u);
+  EXPECT_EQ(failures.at({"multiview", core::JointId::kTarget, "too_few_views"}), 1u);
   // And what each sensor's tracker said.
   const auto& states = f.server->state_counts();
   ASSERT_EQ(states.size(), 3u);

@@ -231,7 +231,19 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
           << method << " " << joint << "\n"
           << output;
       estimates_total += estimates(method, joint);
+      // And one from its tracker's joint (its depth is always positive when seen here).
+      const std::string tracker = std::string("tracker_") + sensor;
+      EXPECT_EQ(estimates(tracker, joint) + FailuresOf(failures, tracker, joint), seen)
+          << tracker << " " << joint << "\n"
+          << output;
+      estimates_total += estimates(tracker, joint);
     }
+    // The multiview fusion: an estimate or a counted failure in every cycle the trilateration
+    // had all three sensors (and in others with two views).
+    const std::int64_t multiview = estimates("multiview", joint);
+    EXPECT_GE(multiview + FailuresOf(failures, "multiview", joint), fused) << joint << "\n"
+                                                                           << output;
+    estimates_total += multiview;
   }
   // Every estimate the server made is in trajectories.csv.
   EXPECT_EQ(server["estimates"].get<std::int64_t>(), estimates_total) << output;
