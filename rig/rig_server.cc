@@ -5,6 +5,7 @@
 #include <string>
 #include <variant>
 
+#include "fusion/least_squares.h"
 #include "fusion/multiview.h"
 #include "rig/geometry_check.h"
 
@@ -285,6 +286,40 @@ void RigServer::Fuse(std::int64_t cycle) {
       views.push_back({tracker_point.value(), p_WC, model.across_mm_per_m * 1e-3 * range_m * factor,
                        model.along_mm_per_m * 1e-3 * range_m * factor});
       view_times.push_back(entry.second);
+    }
+
+    // Range-only least squares over every sensor with a range (the paper's measurement:
+    // r = RangeFromReading), started from the linear solution on the points' side.
+    {
+      std::vector<fusion::RangeObservation> ranges;
+      std::vector<core::TimeNs> range_times;
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const auto& [sensor, entry] : tracked) {
+        const core::Vec3& p = config_.geometry.sensors[static_cast<std::size_t>(sensor)].p_WC_m;
+        const auto r = fusion::RangeFromReading(Reading(*entry.first));
+        if (!r) continue;
+        ranges.push_back({Eigen::Vector3d(p.x, p.y, p.z), r.value(), 0.01});
+        range_times.push_back(entry.second);
+        centre += Eigen::Vector3d(p.x, p.y, p.z);
+      }
+      if (!ranges.empty()) centre /= static_cast<double>(ranges.size());
+      const double up = config_.geometry.point_side == PointSide::kAbovePlane ? 1.0 : -1.0;
+      const auto start = fusion::RangeStart(ranges, centre + Eigen::Vector3d(0.0, 0.0, up));
+      const auto fix = start ? fusion::LeastSquaresRanges(ranges, start.value())
+                             : fusion::Expected<fusion::RangeFix>(start.error());
+      if (fix && fix.value().p_W_m.allFinite()) {
+        FusedEstimate estimate;
+        estimate.cycle = cycle;
+        estimate.joint = joint;
+        estimate.method = "least_squares";
+        estimate.time_ns = MeanTime(range_times);
+        const Eigen::Vector3d& p = fix.value().p_W_m;
+        estimate.p_W_m = {p.x(), p.y(), p.z()};
+        Emit(std::move(estimate));
+      } else {
+        if (fix || fix.error() != fusion::FusionError::kTooFewViews) ++stats_.fusion_failures;
+        CountFailure("least_squares", joint, FailureName(fix));
+      }
     }
 
     // Multi-view fusion of the tracker's joints.

@@ -3,7 +3,8 @@
 // clock), collects each cycle's measurements, and at the cycle's fusion time computes, per joint,
 // one "single_<sensor>" position from every sensor that tracked it (Eq. 8, general form), one
 // "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4), one "tracker_<sensor>"
-// position per sensor from its tracker's 3D joint, and one "multiview" position fusing those
+// position per sensor from its tracker's 3D joint, one "least_squares" position from the
+// ranges of every sensor (fusion/least_squares.h), and one "multiview" position fusing those
 // (fusion/multiview.h, with the error model MultiviewModel), and measures the arrival
 // timing of every accepted measurement (the paper's timing metric: interval minus design). It
 // keeps neither: each estimate and reception record goes to its callback as it is made, so a
@@ -31,8 +32,9 @@ struct FusedEstimate {
   std::int64_t cycle = 0;
   core::JointId joint = core::JointId::kHipLeft;
   /// "trilateration", "single_<sensor name>" (Eq. 8 from the paper's measurement),
-  /// "tracker_<sensor name>" (that sensor's tracker joint alone) or "multiview" (every sensor's
-  /// tracker joint fused).
+  /// "tracker_<sensor name>" (that sensor's tracker joint alone), "least_squares" (range-only
+  /// from the paper's measurement, any N >= 3) or "multiview" (every sensor's tracker joint
+  /// fused).
   std::string method;
   /// Server clock: the mean capture time of the inputs (a single's own capture time).
   core::TimeNs time_ns = 0;

@@ -168,6 +168,7 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   double worst_single_m = 0.0;
   double worst_tracker_m = 0.0;
   std::size_t tracker_estimates = 0;
+  std::size_t least_squares = 0;
   std::size_t trilaterations = 0;
   std::size_t singles = 0;
   for (const FusedEstimate& e : run.estimates) {
@@ -176,6 +177,14 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
     if (e.method.rfind("single_", 0) == 0) {
       ++singles;
       worst_single_m = std::max(worst_single_m, error_m);
+      continue;
+    }
+    // The least squares of three ranges is the trilateration's point (checked like it).
+    if (e.method == "least_squares") {
+      const double r1_m = (truth - geometry.sensors[0].p_WC_m).Norm();
+      const double dz_m = geometry.sensors[0].p_WC_m.z - truth.z;
+      EXPECT_LT(error_m, 0.5e-3 * (1.0 + r1_m / dz_m)) << core::JointName(e.joint);
+      ++least_squares;
       continue;
     }
     // The tracker's joints (exact here) and their fusion.
@@ -195,6 +204,7 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   EXPECT_EQ(singles, 3u * trilaterations);
   EXPECT_LT(worst_single_m, 0.6e-3);
   EXPECT_EQ(tracker_estimates, 4u * trilaterations);  // three sensors' and the multiview
+  EXPECT_EQ(least_squares, trilaterations);
   EXPECT_LT(worst_tracker_m, 1e-9);
   EXPECT_EQ(run.server_rejected, 0u);
   EXPECT_EQ(run.server_stats.fusion_failures, 0u);

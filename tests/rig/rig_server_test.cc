@@ -12,6 +12,11 @@
 namespace trigait::rig {
 namespace {
 
+// What one cycle of six joints seen by three sensors gives when the messages carry no tracker
+// depth: per joint the trilateration, the least squares and three singles.
+constexpr std::size_t kEstimatesPerJoint = 5;
+constexpr std::size_t kEstimatesPerCycle = 6 * kEstimatesPerJoint;
+
 using core::kNsPerMs;
 using core::TimeNs;
 
@@ -102,7 +107,8 @@ TEST(RigServerTest, FusesKnownPointsByTrilaterationAndSingleSensors) {
   }
   f.RunUntilServer(s.FusionTime(cycle) + 1);
   const auto& estimates = f.estimates;
-  ASSERT_EQ(estimates.size(), 6u * 4u);  // per joint: trilateration + 3 singles
+  // Per joint: trilateration, least squares and 3 singles (no tracker depths: no multiview).
+  ASSERT_EQ(estimates.size(), 6u * kEstimatesPerJoint);
   EXPECT_EQ(f.server->stats().estimates, estimates.size());
   int trilaterations = 0;
   for (const FusedEstimate& e : estimates) {
@@ -112,8 +118,8 @@ TEST(RigServerTest, FusesKnownPointsByTrilaterationAndSingleSensors) {
       if (joint == e.joint) truth = p;
     }
     EXPECT_LT((e.p_W_m - truth).Norm(), 1e-9) << e.method << " " << core::JointName(e.joint);
-    if (e.method == "trilateration") {
-      ++trilaterations;
+    if (e.method == "trilateration" || e.method == "least_squares") {
+      trilaterations += e.method == "trilateration" ? 1 : 0;
       EXPECT_EQ(e.time_ns, s.CaptureInstant(cycle) - 2 * kNsPerMs);  // mean of -1, -2, -3 ms
     } else {
       ASSERT_EQ(e.method.rfind("single_k", 0), 0u) << e.method;
@@ -160,15 +166,17 @@ TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
     f.Send(m);
   }
   f.RunUntilServer(s.FusionTime(cycle) + 1);
-  EXPECT_EQ(f.server->stats().fusion_failures, 1u);
+  EXPECT_EQ(f.server->stats().fusion_failures, 2u);  // trilateration and least squares
   EXPECT_EQ(f.server->stats().trilaterations, 0u);
   EXPECT_EQ(f.estimates.size(), 3u);  // the three singles still exist
   // The reason is kept per method and joint.
   // (The messages carry no tracker depth: multiview has too few views, which is no failure
-  // of the math but is counted under its reason.)
+  // of the math but is counted under its reason. The least squares finds no point either: the
+  // spheres' closest approach is on the sensors' plane, where the height is undetermined.)
   const auto& failures = f.server->failure_counts();
-  ASSERT_EQ(failures.size(), 2u);
+  ASSERT_EQ(failures.size(), 3u);
   EXPECT_EQ(failures.at({"trilateration", core::JointId::kTarget, "negative_radicand"}), 1u);
+  EXPECT_EQ(failures.at({"least_squares", core::JointId::kTarget, "degenerate_geometry"}), 1u);
   EXPECT_EQ(failures.at({"multiview", core::JointId::kTarget, "too_few_views"}), 1u);
   // And what each sensor's tracker said.
   const auto& states = f.server->state_counts();
@@ -295,7 +303,7 @@ TEST(RigServerTest, StartAfterStopKeepsPendingCyclesAndNeverFusesTwice) {
   f.server->Start();
   f.Send(ExactMessage(f.geometry, 2, cycle, s.CaptureInstant(cycle)));
   f.RunUntilServer(s.FusionTime(cycle) + 1);
-  ASSERT_EQ(f.estimates.size(), 24u);  // all three sensors' readings of the cycle
+  ASSERT_EQ(f.estimates.size(), kEstimatesPerCycle);  // all three sensors' readings of the cycle
   for (const FusedEstimate& e : f.estimates) EXPECT_EQ(e.cycle, cycle);
 
   // Stopped and started again right after the fusion: the fused cycle is not fused again, the
@@ -305,7 +313,7 @@ TEST(RigServerTest, StartAfterStopKeepsPendingCyclesAndNeverFusesTwice) {
   f.server->Start();
   f.RunUntilServer(s.FusionTime(cycle + 1) + 1);
   EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 1);
-  EXPECT_EQ(f.estimates.size(), 24u);  // nothing was sent for cycle + 1
+  EXPECT_EQ(f.estimates.size(), kEstimatesPerCycle);  // nothing was sent for cycle + 1
   f.server->Start();  // a second Start is a no-op: one fusion timer, one cycle per cycle time
   f.RunUntilServer(s.FusionTime(cycle + 2) + 1);
   EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 2);
@@ -322,13 +330,13 @@ TEST(RigServerTest, StartAtTheInstantOfAFusionDoesNotFuseThatCycleAgain) {
   f.RunUntilServer(s.FusionTime(cycle));  // runs the fusion timer due at exactly this time
   ASSERT_EQ(f.ServerNow(), s.FusionTime(cycle));
   ASSERT_EQ(s.NextFusionCycle(f.ServerNow()), cycle);
-  ASSERT_EQ(f.estimates.size(), 24u);
+  ASSERT_EQ(f.estimates.size(), kEstimatesPerCycle);
   const std::uint64_t fused_before = f.server->stats().cycles_fused;
   f.server->Stop();
   f.server->Start();
   f.RunUntilServer(s.FusionTime(cycle + 1) + 1);
   EXPECT_EQ(f.server->stats().cycles_fused, fused_before + 1);  // cycle + 1 only
-  EXPECT_EQ(f.estimates.size(), 24u);
+  EXPECT_EQ(f.estimates.size(), kEstimatesPerCycle);
   // A measurement of the fused cycle is still stale after the restart.
   f.Send(ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle)));
   f.world.RunFor(kNsPerMs);
@@ -361,8 +369,8 @@ TEST(RigServerTest, KeepsNothingPerEstimateOverAMillionEstimates) {
   const std::size_t heap_at_end = mallinfo2().uordblks;
   EXPECT_LT(heap_at_end, heap_after_warm_up + 256 * 1024)
       << "the heap grew by " << (heap_at_end - heap_after_warm_up) << " bytes";
-  static_assert(24 * kCycles > 1'000'000, "past the old cap of a million estimates");
-  EXPECT_EQ(estimates, 24u * kCycles);
+  static_assert(kEstimatesPerCycle * kCycles > 1'000'000, "past the old cap of a million estimates");
+  EXPECT_EQ(estimates, kEstimatesPerCycle * kCycles);
   EXPECT_EQ(receptions, 3u * kCycles);
   EXPECT_EQ(f.server->stats().estimates, estimates);
   EXPECT_EQ(f.server->stats().measurements_accepted, 3u * kCycles);
@@ -386,7 +394,7 @@ TEST(RigServerTest, WithoutAFusionSlotFusesAtTheNextCycleStart) {
   f.RunUntilServer(s.FusionTime(cycle) - 1);
   EXPECT_TRUE(f.estimates.empty());  // not before the fusion time
   f.RunUntilServer(s.FusionTime(cycle) + 1);
-  EXPECT_EQ(f.estimates.size(), 24u);
+  EXPECT_EQ(f.estimates.size(), kEstimatesPerCycle);
   EXPECT_EQ(f.server->rejected_total(), 0u);
 }
 

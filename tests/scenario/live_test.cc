@@ -244,6 +244,11 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
     EXPECT_GE(multiview + FailuresOf(failures, "multiview", joint), fused) << joint << "\n"
                                                                            << output;
     estimates_total += multiview;
+    // The least squares: with three sensors, wherever the trilateration found a point.
+    const std::int64_t least_squares = estimates("least_squares", joint);
+    EXPECT_GE(least_squares + FailuresOf(failures, "least_squares", joint), fused)
+        << joint << "\n" << output;
+    estimates_total += least_squares;
   }
   // Every estimate the server made is in trajectories.csv.
   EXPECT_EQ(server["estimates"].get<std::int64_t>(), estimates_total) << output;
