@@ -47,6 +47,7 @@ rig::ServerConfig Scenario::ServerConfig(const core::Endpoint& listen) const {
   config.listen = listen;
   config.geometry = Geometry();
   config.schedule = schedule;
+  config.multiview = multiview;
   return config;
 }
 

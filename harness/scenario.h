@@ -76,6 +76,7 @@ struct Scenario {
   rig::ScheduleConfig schedule;
   rig::ClockSyncConfig sync;
   rig::MeasurementConfig measurement;
+  rig::MultiviewModel multiview;  ///< fusion.multiview: the server's view error model
 
   sim::SceneConfig scene;
   int scene_line = 0;  ///< where `scene` is in the file (1-based; 0 if absent), for messages

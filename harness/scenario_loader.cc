@@ -255,6 +255,21 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
     sync->RejectUnknown();
     sync->Check(scenario.sync.Problems());
   }
+  if (auto fusion = top.Child("fusion")) {
+    if (auto multiview = fusion->Child("multiview")) {
+      rig::MultiviewModel& m = scenario.multiview;
+      multiview->Read("across_mm_per_m", m.across_mm_per_m);
+      multiview->Read("along_mm_per_m", m.along_mm_per_m);
+      multiview->Read("inferred_factor", m.inferred_factor);
+      multiview->Read("gate_z", m.gate_z);
+      multiview->Read("min_views", m.min_views);
+      multiview->RejectUnknown();
+    }
+    fusion->RejectUnknown();
+    core::ConfigCheck check;
+    check.Nested("multiview", scenario.multiview.Problems());
+    fusion->Check(check.problems());
+  }
   if (auto measurement = top.Child("measurement")) {
     measurement->Read("patch_px", scenario.measurement.patch_px);
     const int source = measurement->ReadChoice("depth_source", {"depth_patch", "tracker_joint"});

@@ -260,6 +260,25 @@ TEST(ScenarioTest, DepthEdgeModelsAreReadAndCheckedAtTheirKey) {
             std::string::npos);
 }
 
+// fusion.multiview: the server's view error model, every value read and checked at its key.
+TEST(ScenarioTest, TheMultiviewModelIsReadAndCheckedAtItsKey) {
+  const Scenario scenario = ParseScenario(
+      std::string(kRig) +
+          "fusion:\n  multiview: {across_mm_per_m: 12, along_mm_per_m: 25, inferred_factor: 2, "
+          "gate_z: 4, min_views: 3}\n",
+      "test.yaml");
+  EXPECT_DOUBLE_EQ(scenario.multiview.across_mm_per_m, 12.0);
+  EXPECT_DOUBLE_EQ(scenario.multiview.along_mm_per_m, 25.0);
+  EXPECT_DOUBLE_EQ(scenario.multiview.inferred_factor, 2.0);
+  EXPECT_DOUBLE_EQ(scenario.multiview.gate_z, 4.0);
+  EXPECT_EQ(scenario.multiview.min_views, 3);
+  EXPECT_EQ(scenario.ServerConfig({"127.0.0.1", 1}).multiview.min_views, 3);
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "fusion:\n  multiview:\n    inferred_factor: 0.5\n"),
+            "test.yaml:8: 'fusion.multiview.inferred_factor': must be between 1 and 100, got 0.5");
+  EXPECT_NE(ErrorOf(std::string(kRig) + "fusion:\n  kalman: {}\n").find("'fusion.kalman'"),
+            std::string::npos);
+}
+
 // Each section's values are checked as the section is read: its problem is the one reported
 // even when a part of the file read later (here an unknown top-level key) has another.
 TEST(ScenarioTest, ASectionsProblemIsReportedBeforeLaterOnes) {
