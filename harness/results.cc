@@ -230,7 +230,7 @@ json ResultsSchema(const Scenario& scenario) {
   output.has_truth = true;
   output.has_network = true;
   RunRecorder recorder(output.sensor_names, output.tracked_joints, "");
-  std::vector<std::string> methods = {"trilateration", "least_squares", "multiview"};
+  std::vector<std::string> methods = {"trilateration", "least_squares", "multiview", "filtered"};
   for (const std::string& sensor : output.sensor_names) {
     methods.push_back("single_" + sensor);
     methods.push_back("tracker_" + sensor);

@@ -48,6 +48,7 @@ rig::ServerConfig Scenario::ServerConfig(const core::Endpoint& listen) const {
   config.geometry = Geometry();
   config.schedule = schedule;
   config.multiview = multiview;
+  config.filter = filter;
   return config;
 }
 

@@ -77,6 +77,7 @@ struct Scenario {
   rig::ClockSyncConfig sync;
   rig::MeasurementConfig measurement;
   rig::MultiviewModel multiview;  ///< fusion.multiview: the server's view error model
+  fusion::TrackingFilterConfig filter;  ///< fusion.filter: the "filtered" method's filter
 
   sim::SceneConfig scene;
   int scene_line = 0;  ///< where `scene` is in the file (1-based; 0 if absent), for messages

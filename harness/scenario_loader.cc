@@ -265,9 +265,19 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
       multiview->Read("min_views", m.min_views);
       multiview->RejectUnknown();
     }
+    if (auto filter = fusion->Child("filter")) {
+      fusion::TrackingFilterConfig& f = scenario.filter;
+      filter->Read("acceleration_sd_m_s2", f.acceleration_sd_m_s2);
+      filter->Read("gate_chi2", f.gate_chi2);
+      filter->Read("max_rejections", f.max_rejections);
+      filter->Read("max_gap_s", f.max_gap_s);
+      filter->Read("initial_velocity_sd_m_s", f.initial_velocity_sd_m_s);
+      filter->RejectUnknown();
+    }
     fusion->RejectUnknown();
     core::ConfigCheck check;
-    check.Nested("multiview", scenario.multiview.Problems());
+    check.Nested("multiview", scenario.multiview.Problems())
+        .Nested("filter", rig::FilterProblems(scenario.filter));
     fusion->Check(check.problems());
   }
   if (auto measurement = top.Child("measurement")) {

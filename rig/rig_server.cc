@@ -60,12 +60,23 @@ core::ConfigProblems MultiviewModel::Problems() const {
   return check.problems();
 }
 
+core::ConfigProblems FilterProblems(const fusion::TrackingFilterConfig& filter) {
+  core::ConfigCheck check;
+  check.Range("acceleration_sd_m_s2", filter.acceleration_sd_m_s2, 0.001, 1000.0)
+      .Range("gate_chi2", filter.gate_chi2, 0.1, 1000.0)
+      .IntRange("max_rejections", filter.max_rejections, 1, 1000)
+      .Range("max_gap_s", filter.max_gap_s, 0.001, 60.0)
+      .Range("initial_velocity_sd_m_s", filter.initial_velocity_sd_m_s, 0.001, 1000.0);
+  return check.problems();
+}
+
 core::ConfigProblems ServerConfig::Problems() const {
   core::ConfigCheck check;
   const std::string geometry_problem = CheckGeometry(geometry);
   check.Require(geometry_problem.empty(), "geometry", geometry_problem)
       .Nested("schedule", schedule.Problems())
-      .Nested("multiview", multiview.Problems());
+      .Nested("multiview", multiview.Problems())
+      .Nested("filter", FilterProblems(filter));
   return check.problems();
 }
 
@@ -87,7 +98,9 @@ RigServer::RigServer(ServerConfig config, core::EventLoop& loop, core::Transport
       plane_(MakePlaneFrame(config_.geometry)),
       side_(PointsOnPositiveZ(config_.geometry, plane_) ? fusion::PlaneSide::kPositiveZ
                                                         : fusion::PlaneSide::kNegativeZ),
-      sensor_state_(config_.geometry.sensors.size()) {}
+      sensor_state_(config_.geometry.sensors.size()),
+      filters_(static_cast<std::size_t>(core::kJointCount),
+               fusion::TrackingFilter(config_.filter)) {}
 
 RigServer::~RigServer() {
   if (running_) Stop();
@@ -339,7 +352,17 @@ void RigServer::Fuse(std::int64_t cycle) {
       estimate.time_ns = MeanTime(used_times);
       const Eigen::Vector3d& p = fix.value().p_W_m;
       estimate.p_W_m = {p.x(), p.y(), p.z()};
+      // The tracking filter: the fix updates it (or is gated out); its answer is its position
+      // at the fix's time either way.
+      fusion::TrackingFilter& filter = filters_[static_cast<std::size_t>(joint_index)];
+      const double time_s = core::NsToSeconds(estimate.time_ns);
+      static_cast<void>(filter.Update(time_s, p, fix.value().covariance_m2));
+      FusedEstimate filtered = estimate;
+      filtered.method = "filtered";
+      const Eigen::Vector3d p_filtered = filter.PositionAt(time_s);
+      filtered.p_W_m = {p_filtered.x(), p_filtered.y(), p_filtered.z()};
       Emit(std::move(estimate));
+      Emit(std::move(filtered));
     } else {
       // Too few views is no failure of the math (like the trilateration's "incomplete").
       if (fix || fix.error() != fusion::FusionError::kTooFewViews) ++stats_.fusion_failures;

@@ -20,6 +20,7 @@
 
 #include "core/event_loop.h"
 #include "core/transport.h"
+#include "fusion/tracking_filter.h"
 #include "fusion/trilateration.h"
 #include "rig/rig_geometry.h"
 #include "rig/schedule.h"
@@ -33,8 +34,8 @@ struct FusedEstimate {
   core::JointId joint = core::JointId::kHipLeft;
   /// "trilateration", "single_<sensor name>" (Eq. 8 from the paper's measurement),
   /// "tracker_<sensor name>" (that sensor's tracker joint alone), "least_squares" (range-only
-  /// from the paper's measurement, any N >= 3) or "multiview" (every sensor's tracker joint
-  /// fused).
+  /// from the paper's measurement, any N >= 3), "multiview" (every sensor's tracker joint
+  /// fused) or "filtered" (multiview through a causal per-joint tracking filter).
   std::string method;
   /// Server clock: the mean capture time of the inputs (a single's own capture time).
   core::TimeNs time_ns = 0;
@@ -70,12 +71,18 @@ struct MultiviewModel {
   core::ConfigProblems Problems() const;
 };
 
+/// A tracking filter's configuration problems: sds of 0.001-1000, a gate of 0.1-1000, 1-1000
+/// rejections, a gap of 0.001-60 s.
+core::ConfigProblems FilterProblems(const fusion::TrackingFilterConfig& filter);
+
 /// The server's configuration. Plain struct, every field defaulted.
 struct ServerConfig {
   core::Endpoint listen;
   RigGeometry geometry;
   ScheduleConfig schedule;
   MultiviewModel multiview;
+  /// The "filtered" method's tracking filter (fusion/tracking_filter.h).
+  fusion::TrackingFilterConfig filter;
 
   /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
   /// (fields prefixed "schedule.").
@@ -168,6 +175,8 @@ class RigServer {
   Stats stats_;
   std::map<FailureKey, std::uint64_t> failure_counts_;
   std::map<StateKey, std::uint64_t> state_counts_;
+  // The "filtered" method's state: one tracking filter per joint, fed the multiview fixes.
+  std::vector<fusion::TrackingFilter> filters_;
 };
 
 }  // namespace trigait::rig

@@ -55,16 +55,19 @@ TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
   options.duration_s = 2.0;
   const RunOutput output = RunSimulation(WithOptions(LoadShipped("ideal.yaml"), options));
   ASSERT_TRUE(output.has_truth);
-  // trilateration, least squares, multiview, and per sensor its single and its tracker joint
-  ASSERT_EQ(output.metrics.accuracy.size(), 9u);
+  // trilateration, least squares, multiview, filtered, and per sensor its single and its
+  // tracker joint. Every method but the tracking filter is exact here; the filter blends each
+  // exact fix with its prediction (measured on ideal.yaml: RMSE 0.3-0.9 mm per joint; the
+  // bound, 50 mm, only guards against a filter that does not follow).
+  ASSERT_EQ(output.metrics.accuracy.size(), 10u);
   std::int64_t estimates = 0;
   for (const auto& [method, accuracy] : output.metrics.accuracy) {
-    EXPECT_LT(accuracy.all.max_error(), 1e-9) << method;
+    EXPECT_LT(accuracy.all.max_error(), method == "filtered" ? 0.05 : 1e-9) << method;
     EXPECT_EQ(accuracy.all.rejected_count(), 0) << method;
     estimates += accuracy.all.count();
   }
-  // 2 s / 60 ms = 33 cycles, less the start-up, of 54 estimates (measured: 32 cycles).
-  EXPECT_GE(estimates, 54 * 30);
+  // 2 s / 60 ms = 33 cycles, less the start-up, of 60 estimates (measured: 32 cycles).
+  EXPECT_GE(estimates, 60 * 30);
   EXPECT_EQ(static_cast<std::uint64_t>(estimates), output.server_stats.estimates);
   EXPECT_DOUBLE_EQ(output.designed_interval_ms, 60.0);
   ASSERT_EQ(output.sensor_names.size(), 3u);
@@ -91,9 +94,9 @@ TEST(SimulationRunTest, TiltedIdealRigIsStillExact) {
     sensor.placement.pitch_deg = -20.0;
   }
   const RunOutput output = RunSimulation(scenario);
-  ASSERT_EQ(output.metrics.accuracy.size(), 9u);  // every method
+  ASSERT_EQ(output.metrics.accuracy.size(), 10u);  // every method
   for (const auto& [method, accuracy] : output.metrics.accuracy) {
-    EXPECT_LT(accuracy.all.max_error(), 1e-9) << method;
+    EXPECT_LT(accuracy.all.max_error(), method == "filtered" ? 0.05 : 1e-9) << method;
     EXPECT_GE(accuracy.all.count(), 150) << method;
   }
 }

@@ -169,6 +169,8 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   double worst_tracker_m = 0.0;
   std::size_t tracker_estimates = 0;
   std::size_t least_squares = 0;
+  std::size_t filtered = 0;
+  double worst_filtered_m = 0.0;
   std::size_t trilaterations = 0;
   std::size_t singles = 0;
   for (const FusedEstimate& e : run.estimates) {
@@ -185,6 +187,12 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
       const double dz_m = geometry.sensors[0].p_WC_m.z - truth.z;
       EXPECT_LT(error_m, 0.5e-3 * (1.0 + r1_m / dz_m)) << core::JointName(e.joint);
       ++least_squares;
+      continue;
+    }
+    // The tracking filter blends the exact fixes with its prediction: close, not exact.
+    if (e.method == "filtered") {
+      worst_filtered_m = std::max(worst_filtered_m, error_m);
+      ++filtered;
       continue;
     }
     // The tracker's joints (exact here) and their fusion.
@@ -205,6 +213,8 @@ TEST(RigEndToEndTest, DepthPatchModeIsAccurateToTheMillimetreRounding) {
   EXPECT_LT(worst_single_m, 0.6e-3);
   EXPECT_EQ(tracker_estimates, 4u * trilaterations);  // three sensors' and the multiview
   EXPECT_EQ(least_squares, trilaterations);
+  EXPECT_EQ(filtered, trilaterations);
+  EXPECT_LT(worst_filtered_m, 0.05);
   EXPECT_LT(worst_tracker_m, 1e-9);
   EXPECT_EQ(run.server_rejected, 0u);
   EXPECT_EQ(run.server_stats.fusion_failures, 0u);

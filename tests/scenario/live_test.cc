@@ -249,6 +249,9 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
     EXPECT_GE(least_squares + FailuresOf(failures, "least_squares", joint), fused)
         << joint << "\n" << output;
     estimates_total += least_squares;
+    // The tracking filter: one estimate with every multiview one.
+    EXPECT_EQ(estimates("filtered", joint), multiview) << joint << "\n" << output;
+    estimates_total += estimates("filtered", joint);
   }
   // Every estimate the server made is in trajectories.csv.
   EXPECT_EQ(server["estimates"].get<std::int64_t>(), estimates_total) << output;
