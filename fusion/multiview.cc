@@ -61,6 +61,14 @@ Eigen::Matrix3d ViewInformation(const View& view) {
          along / (view.sigma_along_m * view.sigma_along_m);
 }
 
+Eigen::Matrix3d ViewCovariance(const View& view) {
+  const Eigen::Vector3d ray = view.point_W_m - view.sensor_W_m;
+  const Eigen::Vector3d d = ray / ray.norm();
+  const Eigen::Matrix3d along = d * d.transpose();
+  return view.sigma_across_m * view.sigma_across_m * (Eigen::Matrix3d::Identity() - along) +
+         view.sigma_along_m * view.sigma_along_m * along;
+}
+
 Expected<MultiviewFix> FuseViews(std::span<const View> views, const MultiviewConfig& config) {
   const int n = static_cast<int>(views.size());
   const int min_views = config.min_views < 1 ? 1 : config.min_views;

@@ -56,5 +56,7 @@ Expected<MultiviewFix> FuseViews(std::span<const View> views, const MultiviewCon
 
 /// The information matrix W of one view (see the header comment).
 Eigen::Matrix3d ViewInformation(const View& view);
+/// Its covariance: sigma_across^2 (I - d d^T) + sigma_along^2 d d^T.
+Eigen::Matrix3d ViewCovariance(const View& view);
 
 }  // namespace trigait::fusion

@@ -15,7 +15,7 @@
 namespace trigait::fusion {
 
 struct TrackingFilterConfig {
-  double acceleration_sd_m_s2 = 10.0;  ///< q: white acceleration, per axis
+  double acceleration_sd_m_s2 = 2.0;  ///< q: white acceleration, per axis (measured choice)
   double gate_chi2 = 16.27;            ///< 3 dof, 0.999
   int max_rejections = 3;              ///< rejected fixes in a row before a restart
   double max_gap_s = 0.5;              ///< a longer gap between fixes restarts the filter

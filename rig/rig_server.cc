@@ -1,6 +1,7 @@
 #include "rig/rig_server.h"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -352,11 +353,22 @@ void RigServer::Fuse(std::int64_t cycle) {
       estimate.time_ns = MeanTime(used_times);
       const Eigen::Vector3d& p = fix.value().p_W_m;
       estimate.p_W_m = {p.x(), p.y(), p.z()};
-      // The tracking filter: the fix updates it (or is gated out); its answer is its position
-      // at the fix's time either way.
+      // The tracking filter, time-aligned: each view the consensus kept updates it at its own
+      // frame's capture time, in time order, with its own covariance (so views up to a frame
+      // apart are not mixed as if simultaneous); its answer is its position at the estimate's
+      // time.
       fusion::TrackingFilter& filter = filters_[static_cast<std::size_t>(joint_index)];
+      std::vector<std::size_t> order;
+      for (std::size_t i = 0; i < views.size(); ++i) {
+        if ((fix.value().dropped >> i & 1U) == 0) order.push_back(i);
+      }
+      std::sort(order.begin(), order.end(),
+                [&](std::size_t a, std::size_t b) { return view_times[a] < view_times[b]; });
+      for (const std::size_t i : order) {
+        static_cast<void>(filter.Update(core::NsToSeconds(view_times[i]), views[i].point_W_m,
+                                        fusion::ViewCovariance(views[i])));
+      }
       const double time_s = core::NsToSeconds(estimate.time_ns);
-      static_cast<void>(filter.Update(time_s, p, fix.value().covariance_m2));
       FusedEstimate filtered = estimate;
       filtered.method = "filtered";
       const Eigen::Vector3d p_filtered = filter.PositionAt(time_s);

@@ -106,8 +106,8 @@ reference:
 # regression guards: the values measured when they were set (seed 1, every default effect of
 # the simulated Kinect on) plus about a seventh (single sensors 205-214 mm; trilateration
 # 408 mm: hips 477-500, knees 442-467, ankles 231-234; multiview 50.5 mm: hips 42.8-47.7,
-# knees 45.6-48.8, ankles 57.9-58.3, 1029-1031 fused per joint). The timing guards
-# likewise: 97.2 % within 1 ms (the paper: 98.37 %), the largest error per sensor 11.7 / 2.4 /
+# knees 45.6-48.8, ankles 57.9-58.3, 1029-1031 fused per joint; filtered 48.1 mm). The timing
+# guards likewise: 97.2 % within 1 ms (the paper: 98.37 %), the largest error per sensor 11.7 / 2.4 /
 # 2.9 ms (the paper: 8 / 1 / 4), the sync error p50 0.024, p99 0.148, max 0.232 ms.
 checks:
   - {name: fused positions per joint, metric: fused.min, min: 950}
@@ -122,6 +122,7 @@ checks:
   - {name: multiview knees, metric: accuracy.multiview.per_joint.knee_left.rmse_mm, max: 56}
   - {name: multiview ankles, metric: accuracy.multiview.per_joint.ankle_right.rmse_mm, max: 67}
   - {name: multiview fused per joint, metric: accuracy.multiview.per_joint.knee_left.n, min: 1000}
+  - {name: filtered, metric: accuracy.filtered.rmse_mm, max: 55}
   - {name: frames within 1 ms of the schedule, metric: timing.within_1ms_pct, min: 95.0}
   - {name: k1 largest timing error, metric: timing.per_sensor.k1.max_error_ms, max: 15}
   - {name: k2 largest timing error, metric: timing.per_sensor.k2.max_error_ms, max: 4}

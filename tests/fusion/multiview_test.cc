@@ -72,6 +72,13 @@ TEST(MultiviewTest, CovarianceOfTwoOrthogonalViews) {
   EXPECT_NEAR(c(0, 1), 0.0, 1e-15);
 }
 
+// A view's covariance is its information's inverse.
+TEST(MultiviewTest, ViewCovarianceIsTheInformationsInverse) {
+  const View view{Eigen::Vector3d(1.0, 2.0, 0.5), Eigen::Vector3d(0.0, 0.0, 2.2), 0.012, 0.04};
+  const Eigen::Matrix3d product = ViewCovariance(view) * ViewInformation(view);
+  EXPECT_LT((product - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+}
+
 // With errors as stated, over 20000 fusions of 3 views: the fused error's covariance is the
 // reported one (each variance within 5 %; an estimate's sd is sqrt(2/n) = 1 %), chi2's mean is
 // its 6 degrees of freedom (within 2 %: its sd is sqrt(12/n) = 0.4 %), and the gate at 3.09
