@@ -41,6 +41,11 @@ struct CameraIntrinsics {
   bool HasDistortion() const {
     return k1 != 0.0 || k2 != 0.0 || k3 != 0.0 || p1 != 0.0 || p2 != 0.0;
   }
+  /// True if the sub-pixel position (u, v) lies on the image: pixel (i, j) covers
+  /// [i - 0.5, i + 0.5) x [j - 0.5, j + 0.5). False for NaN.
+  bool ContainsPixel(double u_px, double v_px) const {
+    return u_px >= -0.5 && u_px < width_px - 0.5 && v_px >= -0.5 && v_px < height_px - 0.5;
+  }
 
   /// What the renderer and the measurement cannot use: an image of 16-4096 pixels a side,
   /// focal lengths of 1-1e5 px, a principal point on the image, radial coefficients within

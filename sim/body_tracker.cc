@@ -43,8 +43,7 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
       // -0.5 (the image's left or top edge) to -1, outside the image.
       const long u = static_cast<long>(std::floor(joint.u_px + 0.5));
       const long v = static_cast<long>(std::floor(joint.v_px + 0.5));
-      const bool in_image = joint.u_px >= -0.5 && joint.u_px < k.width_px - 0.5 &&
-                            joint.v_px >= -0.5 && joint.v_px < k.height_px - 0.5;
+      const bool in_image = k.ContainsPixel(joint.u_px, joint.v_px);
       const bool in_range = p.z >= config.min_range_m && p.z <= config.max_range_m;
       if (in_image && in_range) {
         joint.state = core::TrackingState::kTracked;

@@ -304,8 +304,7 @@ void TrackerErrorModel::Apply(std::uint64_t frame_index, const std::vector<TrueP
       continue;
     }
     core::ProjectToPixel(k, p, joint.u_px, joint.v_px);
-    if (!(joint.u_px >= -0.5 && joint.u_px < k.width_px - 0.5 && joint.v_px >= -0.5 &&
-          joint.v_px < k.height_px - 0.5)) {
+    if (!k.ContainsPixel(joint.u_px, joint.v_px)) {
       joint.state = core::TrackingState::kNotTracked;
     }
   }

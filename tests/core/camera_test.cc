@@ -87,6 +87,18 @@ TEST(CameraTest, PlacementProblemsNameTheFieldAndTheValue) {
 
 // Brown-Conrady by hand: without coefficients the pinhole; k1 alone scales by 1 + k1 r^2; the
 // tangential terms as OpenCV writes them.
+// The image's pixels cover [-0.5, w - 0.5) x [-0.5, h - 0.5): the edges, inclusive on the
+// left and top, exclusive on the right and bottom; NaN is outside.
+TEST(CameraTest, ContainsPixelCoversEachPixelsCell) {
+  const CameraIntrinsics k = CameraIntrinsics::Pinhole();  // 512 x 424
+  EXPECT_TRUE(k.ContainsPixel(-0.5, -0.5));
+  EXPECT_TRUE(k.ContainsPixel(511.49, 423.49));
+  EXPECT_FALSE(k.ContainsPixel(511.5, 100.0));
+  EXPECT_FALSE(k.ContainsPixel(100.0, 423.5));
+  EXPECT_FALSE(k.ContainsPixel(-0.51, 100.0));
+  EXPECT_FALSE(k.ContainsPixel(std::nan(""), 100.0));
+}
+
 TEST(CameraTest, DistortionFollowsBrownConrady) {
   CameraIntrinsics k = CameraIntrinsics::Pinhole();
   EXPECT_FALSE(k.HasDistortion());

@@ -57,8 +57,8 @@ TEST(SimulationRunTest, IdealRunMatchesTruthAtEveryEstimate) {
   ASSERT_TRUE(output.has_truth);
   // trilateration, least squares, multiview, filtered, and per sensor its single and its
   // tracker joint. Every method but the tracking filter is exact here; the filter blends each
-  // exact fix with its prediction (measured on ideal.yaml: RMSE 0.3-0.9 mm per joint; the
-  // bound, 50 mm, only guards against a filter that does not follow).
+  // exact fix with its prediction (measured on ideal.yaml, q = 2 m/s^2: RMSE 2.6-9.7 mm per
+  // joint; the bound, 50 mm, only guards against a filter that does not follow).
   ASSERT_EQ(output.metrics.accuracy.size(), 10u);
   std::int64_t estimates = 0;
   for (const auto& [method, accuracy] : output.metrics.accuracy) {

@@ -630,7 +630,7 @@ TEST(DepthNoiseTest, EdgeFilterEqualsThePlainRuleOnRandomImages) {
 // The whole pipeline at a 2 m / 3 m step with the defaults: without the filter many pixels
 // beside the edge float more than 100 mm from both surfaces; the filter removes most of them.
 // Not all: a floating pixel whose neighbours on the other side float too can be within 50 mm
-// of the nearest of them (measured: 142 of some 1500 survive, 9 %; the bound is 20 %).
+// of the nearest of them (measured: 142 of 1483 survive, 9.6 %; the bound is 20 %).
 TEST(DepthNoiseTest, TheFilterRemovesThePixelsFloatingBetweenTheSurfaces) {
   const core::CameraIntrinsics k = SmallCamera(20);
   const auto depth = Step(k, 2.0, 3.0);
@@ -650,7 +650,7 @@ TEST(DepthNoiseTest, TheFilterRemovesThePixelsFloatingBetweenTheSurfaces) {
   DepthNoiseConfig unfiltered;
   unfiltered.edge_filter.enabled = false;
   // Of 2 x 20 x 50 = 2000 edge pixels: a share above 0.047 moves a far-side pixel more than
-  // 100 mm (about 90 % of them), above 0.2 a near-side one (about 60 %): some 1500 in all.
+  // 100 mm (about 90 % of them), above 0.2 a near-side one (about 60 %): 1483 measured.
   const int without_filter = floating(unfiltered);
   EXPECT_GT(without_filter, 1200);
   EXPECT_LT(floating(DepthNoiseConfig{}), 0.2 * without_filter);
