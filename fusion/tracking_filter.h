@@ -39,6 +39,8 @@ class TrackingFilter {
   const Eigen::Vector3d& position_W_m() const { return p_; }
   const Eigen::Vector3d& velocity_W_m_s() const { return v_; }
   const Eigen::Matrix3d& position_covariance_m2() const { return P_pp_; }
+  /// The time of the last update (0 before the first).
+  double time_s() const { return time_s_; }
 
  private:
   void Start(double time_s, const Eigen::Vector3d& fix, const Eigen::Matrix3d& R);

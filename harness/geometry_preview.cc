@@ -36,6 +36,7 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
   const std::vector<core::JointId>& joints = world.tracked_points();
   std::vector<std::vector<int>> in_view(joints.size(), std::vector<int>(sensor_count, 0));
   std::vector<int> in_view_of_three(joints.size(), 0);
+  std::vector<int> in_view_of_two(joints.size(), 0);
   std::vector<double> distance_min(joints.size(), std::numeric_limits<double>::infinity());
   std::vector<double> distance_max(joints.size(), -std::numeric_limits<double>::infinity());
   std::vector<double> gain_sum(joints.size(), 0.0);
@@ -59,6 +60,7 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
     }
     for (std::size_t j = 0; j < joints.size(); ++j) {
       if (sees[j][0] && sees[j][1] && sees[j][2]) ++in_view_of_three[j];
+      if (std::count(sees[j].begin(), sees[j].end(), true) >= 2) ++in_view_of_two[j];
       // Distance from the plane, and the error gain: mean range / distance.
       const double distance_m = side * plane.ToFrame(points[j].p_W_m).z;
       distance_min[j] = std::min(distance_min[j], distance_m);
@@ -81,6 +83,7 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
     for (std::size_t k = 0; k < sensor_count; ++k)
       point.in_view_pct.push_back(100.0 * in_view[j][k] / samples);
     point.in_view_of_all_three_pct = 100.0 * in_view_of_three[j] / samples;
+    point.in_view_of_two_pct = 100.0 * in_view_of_two[j] / samples;
     point.plane_distance_min_m = distance_min[j];
     point.plane_distance_max_m = distance_max[j];
     point.mean_error_gain = gain_count[j] > 0 ? gain_sum[j] / gain_count[j] : 0.0;
@@ -103,6 +106,7 @@ nlohmann::json GeometryPreviewJson(const GeometryPreview& preview) {
     points[std::string(core::JointName(point.joint))] = {
         {"in_view_pct", in_view},
         {"in_view_of_all_three_pct", round_to(point.in_view_of_all_three_pct, 2)},
+        {"in_view_of_two_pct", round_to(point.in_view_of_two_pct, 2)},
         {"plane_distance_min_m", round_to(point.plane_distance_min_m, 3)},
         {"plane_distance_max_m", round_to(point.plane_distance_max_m, 3)},
         {"error_gain", round_to(point.mean_error_gain, 2)}};
@@ -148,7 +152,7 @@ std::string GeometryPreviewTable(const GeometryPreview& preview) {
     std::snprintf(line, sizeof line, " %6s", name.c_str());
     out << line;
   }
-  out << "  all three  from plane (m)  r/z\n";
+  out << "  all three  any two  from plane (m)  r/z\n";
   for (const PointPreview& point : preview.points) {
     std::snprintf(line, sizeof line, "  %-12s", std::string(core::JointName(point.joint)).c_str());
     out << line;
@@ -156,12 +160,14 @@ std::string GeometryPreviewTable(const GeometryPreview& preview) {
       std::snprintf(line, sizeof line, " %5.1f%%", pct);
       out << line;
     }
-    std::snprintf(line, sizeof line, "  %8.1f%%  %5.2f to %5.2f  %4.1f\n",
-                  point.in_view_of_all_three_pct, point.plane_distance_min_m,
+    std::snprintf(line, sizeof line, "  %8.1f%%  %6.1f%%  %5.2f to %5.2f  %4.1f\n",
+                  point.in_view_of_all_three_pct, point.in_view_of_two_pct,
+                  point.plane_distance_min_m,
                   point.plane_distance_max_m, point.mean_error_gain);
     out << line;
   }
-  out << "  (in view: in the image and 0.5-4.5 m deep; r/z: a range error dr becomes about\n"
+  out << "  (in view: in the image and 0.5-4.5 m deep; all three: k1, k2 and k3, the\n"
+         "   trilateration's inputs; any two: multiview's; r/z: a range error dr becomes about\n"
          "   (r/z) dr of height error in the paper's trilateration)\n";
   out << GeometryPreviewWarnings(preview);
   return out.str();

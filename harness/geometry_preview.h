@@ -23,6 +23,9 @@ struct PointPreview {
   /// The share of the samples in which the first three sensors all have it in view: the
   /// trilateration's inputs exist, %.
   double in_view_of_all_three_pct = 0.0;
+  /// The share in which at least two sensors (any of them) have it in view: multiview's
+  /// inputs exist (its min_views default), %.
+  double in_view_of_two_pct = 0.0;
   /// Distance from the sensor plane on the configured side (negative: the wrong side), m.
   double plane_distance_min_m = 0.0;
   double plane_distance_max_m = 0.0;
@@ -40,7 +43,7 @@ struct GeometryPreview {
 /// Samples the scene of `scenario` (built as `world`) every `sample_interval_s` over its
 /// duration, seen from the sensors' true poses (calibration plus mounting error), and the
 /// plane of their calibration. Throws std::invalid_argument for an interval <= 0 or fewer
-/// than 3 sensors (a loaded scenario always has 3).
+/// than 3 sensors (a loaded scenario always has at least 3).
 GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
                                 double sample_interval_s = 0.1);
 
@@ -53,7 +56,7 @@ std::string GeometryPreviewWarnings(const GeometryPreview& preview);
 
 /// The preview as JSON (results.json's "geometry_preview", `trigait check --json`):
 /// { "sample_interval_s", "samples", "points": { "<joint>": { "in_view_pct": { "<sensor>": % },
-///   "in_view_of_all_three_pct", "plane_distance_min_m", "plane_distance_max_m",
+///   "in_view_of_all_three_pct", "in_view_of_two_pct", "plane_distance_min_m", "plane_distance_max_m",
 ///   "error_gain" } } }.
 nlohmann::json GeometryPreviewJson(const GeometryPreview& preview);
 

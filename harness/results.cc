@@ -187,6 +187,7 @@ json BuildResults(const RunOutput& output) {
     clients[output.sensor_names[i]] = {{"sent", c.sent},
                                        {"frames_missing", c.frames_missing},
                                        {"late_skipped", c.late_skipped},
+                                       {"frames_repeated", c.frames_repeated},
                                        {"send_failures", c.send_failures},
                                        {"sync_requests", c.sync_requests},
                                        {"sync_responses", c.sync_responses},

@@ -78,6 +78,10 @@ struct Scenario {
   rig::MeasurementConfig measurement;
   rig::MultiviewModel multiview;  ///< fusion.multiview: the server's view error model
   fusion::TrackingFilterConfig filter;  ///< fusion.filter: the "filtered" method's filter
+  /// fusion.rate: `cycle` (the paper: one output per cycle of the schedule's slots) or `frame`
+  /// (one per frame of the sensors: the cycle is set to their frame period, the slots share it).
+  enum class FusionRate { kCycle, kFrame };
+  FusionRate fusion_rate = FusionRate::kCycle;
 
   sim::SceneConfig scene;
   int scene_line = 0;  ///< where `scene` is in the file (1-based; 0 if absent), for messages

@@ -263,6 +263,7 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
       multiview->Read("inferred_factor", m.inferred_factor);
       multiview->Read("gate_z", m.gate_z);
       multiview->Read("min_views", m.min_views);
+      multiview->Read("time_align", m.time_align);
       multiview->RejectUnknown();
     }
     if (auto filter = fusion->Child("filter")) {
@@ -273,6 +274,29 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
       filter->Read("max_gap_s", f.max_gap_s);
       filter->Read("initial_velocity_sd_m_s", f.initial_velocity_sd_m_s);
       filter->RejectUnknown();
+    }
+    if (fusion->ReadChoice("rate", {"cycle", "frame"}) == 1) {
+      scenario.fusion_rate = Scenario::FusionRate::kFrame;
+      // The cycle becomes the sensors' frame period, so each cycle carries each sensor's next
+      // frame: every sensor must run at one period, and the slots follow from it.
+      if (top.Child("schedule") && top.Child("schedule")->Has("slot_ms")) {
+        fusion->Fail("fusion.rate", fusion->node()["rate"],
+                     "`frame` sets the slots from the frame period: leave out schedule.slot_ms");
+      }
+      const double period_ms = scenario.sensors.front().device.frame_period_ms;
+      for (const SensorSetup& sensor : scenario.sensors) {
+        if (std::abs(sensor.device.frame_period_ms - period_ms) > 1e-9) {
+          fusion->Fail("fusion.rate", fusion->node()["rate"],
+                       "`frame` needs one frame period for every sensor; '" +
+                           sensor.placement.name + "' has " +
+                           std::to_string(sensor.device.frame_period_ms) + " ms, '" +
+                           scenario.sensors.front().placement.name + "' " +
+                           std::to_string(period_ms) + " ms");
+        }
+      }
+      scenario.schedule.slot_ms =
+          period_ms / static_cast<double>(scenario.sensors.size() +
+                                          static_cast<std::size_t>(scenario.schedule.fusion_slots));
     }
     fusion->RejectUnknown();
     core::ConfigCheck check;

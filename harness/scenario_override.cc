@@ -96,10 +96,21 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment, const std::s
   }
   const Step& last = steps.back();
   if (last.index >= 0) {
-    if (!node.IsSequence() || static_cast<std::size_t>(last.index) >= node.size()) {
-      fail("no such list entry");
+    // An existing entry is replaced; the index one past the end appends (a sensor added).
+    if (!node.IsSequence() || static_cast<std::size_t>(last.index) > node.size()) {
+      std::string message = "no such list entry";
+      if (node.IsSequence()) {
+        const std::string size = std::to_string(node.size());
+        message.append(" (the list has ").append(size).append(" entries: [").append(size);
+        message.append("] appends one)");
+      }
+      fail(message);
     }
-    node[static_cast<std::size_t>(last.index)] = value;
+    if (static_cast<std::size_t>(last.index) == node.size()) {
+      node.push_back(value);
+    } else {
+      node[static_cast<std::size_t>(last.index)] = value;
+    }
   } else {
     if (!node.IsMap() && !node.IsNull()) fail("'" + walked + "' is not a mapping");
     node[last.key] = value;

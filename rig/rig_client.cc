@@ -151,6 +151,12 @@ void RigClient::OnSendSlot(std::int64_t cycle) {
     ScheduleNextSend();
     return;
   }
+  // A frame goes out once: the next cycle gets the next frame.
+  if (has_sent_frame_ && frame->sequence == last_sent_frame_sequence_) {
+    ++stats_.frames_repeated;
+    ScheduleNextSend();
+    return;
+  }
   // Measure and send one datagram.
   MeasurementMessage message;
   message.sensor_index = static_cast<std::uint16_t>(config_.sensor_index);
@@ -172,6 +178,8 @@ void RigClient::OnSendSlot(std::int64_t cycle) {
     message.joints.push_back(ToWire(m));
   }
   message.send_time_ns = sync_.ToSynced(loop_.clock().NowNs());
+  has_sent_frame_ = true;
+  last_sent_frame_sequence_ = frame->sequence;
   if (transport_.SendTo(config_.server, Encode(message))) {
     ++stats_.sent;
   } else {

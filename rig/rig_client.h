@@ -76,6 +76,9 @@ class RigClient {
     std::uint64_t sync_samples_rejected = 0;  ///< Matched responses the delay filter rejected.
     std::uint64_t send_failures = 0;          ///< SendTo returned false.
     std::uint64_t late_skipped = 0;  ///< Slots missed because the timer fired past the fusion.
+    /// Slots whose newest frame had been sent already (a cycle shorter than the frame period,
+    /// e.g. fusion.rate frame with a device clock slower than the synchronized clock).
+    std::uint64_t frames_repeated = 0;
   };
   Stats stats() const { return stats_; }
 
@@ -98,6 +101,8 @@ class RigClient {
   std::int64_t next_cycle_ = 0;  // the cycle send_timer_ is for
   bool has_last_cycle_ = false;
   std::int64_t last_cycle_ = 0;  // the last cycle whose slot was handled
+  bool has_sent_frame_ = false;
+  std::uint64_t last_sent_frame_sequence_ = 0;  // the newest frame sent
   int burst_remaining_ = 0;
   Stats stats_;
 };

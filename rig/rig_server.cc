@@ -336,6 +336,23 @@ void RigServer::Fuse(std::int64_t cycle) {
       }
     }
 
+    // Time alignment: every view moved to the views' mean capture time along the joint's
+    // velocity as tracked up to the previous cycle, p_i(t) = p_i + v (t - t_i) (causal: this
+    // cycle's views have not entered the filter yet).
+    fusion::TrackingFilter& filter = filters_[static_cast<std::size_t>(joint_index)];
+    const core::TimeNs fusion_time_ns = MeanTime(view_times);
+    const bool aligned =
+        config_.multiview.time_align && filter.started() && !views.empty() &&
+        core::NsToSeconds(fusion_time_ns) - filter.time_s() < config_.filter.max_gap_s;
+    std::vector<Eigen::Vector3d> taken_points_W_m;
+    for (const fusion::View& view : views) taken_points_W_m.push_back(view.point_W_m);
+    if (aligned) {
+      for (std::size_t i = 0; i < views.size(); ++i) {
+        views[i].point_W_m +=
+            core::NsToSeconds(fusion_time_ns - view_times[i]) * filter.velocity_W_m_s();
+      }
+    }
+
     // Multi-view fusion of the tracker's joints.
     fusion::MultiviewConfig multiview;
     multiview.gate_z = config_.multiview.gate_z;
@@ -350,14 +367,14 @@ void RigServer::Fuse(std::int64_t cycle) {
       for (std::size_t i = 0; i < view_times.size(); ++i) {
         if ((fix.value().dropped >> i & 1U) == 0) used_times.push_back(view_times[i]);
       }
-      estimate.time_ns = MeanTime(used_times);
+      // Aligned views are all at the fusion time; otherwise the kept views' mean time.
+      estimate.time_ns = aligned ? fusion_time_ns : MeanTime(used_times);
       const Eigen::Vector3d& p = fix.value().p_W_m;
       estimate.p_W_m = {p.x(), p.y(), p.z()};
       // The tracking filter, time-aligned: each view the consensus kept updates it at its own
       // frame's capture time, in time order, with its own covariance (so views up to a frame
       // apart are not mixed as if simultaneous); its answer is its position at the estimate's
       // time.
-      fusion::TrackingFilter& filter = filters_[static_cast<std::size_t>(joint_index)];
       std::vector<std::size_t> order;
       for (std::size_t i = 0; i < views.size(); ++i) {
         if ((fix.value().dropped >> i & 1U) == 0) order.push_back(i);
@@ -365,7 +382,7 @@ void RigServer::Fuse(std::int64_t cycle) {
       std::sort(order.begin(), order.end(),
                 [&](std::size_t a, std::size_t b) { return view_times[a] < view_times[b]; });
       for (const std::size_t i : order) {
-        static_cast<void>(filter.Update(core::NsToSeconds(view_times[i]), views[i].point_W_m,
+        static_cast<void>(filter.Update(core::NsToSeconds(view_times[i]), taken_points_W_m[i],
                                         fusion::ViewCovariance(views[i])));
       }
       const double time_s = core::NsToSeconds(estimate.time_ns);

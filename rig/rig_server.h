@@ -66,6 +66,11 @@ struct MultiviewModel {
   double inferred_factor = 3.0;   ///< both sds x this for an Inferred joint
   double gate_z = 3.09;           ///< the consistency gate (fusion::MultiviewConfig)
   int min_views = 2;              ///< fewer views: no multiview estimate
+  /// Time alignment: each view is moved to the views' mean capture time along the joint's
+  /// tracked velocity (the "filtered" method's filter, as it stood before this cycle) before
+  /// the views are fused, so frames up to 33 ms apart are not fused as if simultaneous. Off, or
+  /// with no track younger than the filter's max_gap_s, the views are fused as taken.
+  bool time_align = true;
 
   /// Sds of 0.01-1000 mm/m, a factor of 1-100, a gate of 0-100, 1-32 views.
   core::ConfigProblems Problems() const;

@@ -54,7 +54,7 @@ server:
 network:
   link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 0.0}   # a quiet switched LAN
 
-schedule: {slot_ms: 15, fusion_slots: 1}   # the paper: 3 client slots + 1 fusion slot = 60 ms
+schedule: {fusion_slots: 1}   # the paper: 15 ms slots (the default), 3 client slots + 1 fusion slot = 60 ms
 sync: {burst_count: 8, burst_interval_ms: 20, poll_interval_s: 1.0, window_size: 16}
 measurement: {patch_px: 20, depth_source: depth_patch}   # the paper's D: 20x20 patch mean
 

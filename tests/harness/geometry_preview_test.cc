@@ -65,6 +65,8 @@ TEST(GeometryPreviewTest, ASensorTurnedAwaySeesNothing) {
     EXPECT_EQ(point.in_view_pct[2], 0.0);
     EXPECT_GT(point.in_view_pct[0], 90.0);
     EXPECT_EQ(point.in_view_of_all_three_pct, 0.0);
+    // k1 and k2 still see it: multiview's two views.
+    EXPECT_GT(point.in_view_of_two_pct, 90.0);
   }
   const std::string table = GeometryPreviewTable(preview);
   EXPECT_NE(table.find("warning: hip_left is in view of all three sensors in only 0.0 %"),

@@ -110,6 +110,11 @@ TEST(ScenarioTest, OverridesChangeValuesBeforeTheFileIsRead) {
   EXPECT_DOUBLE_EQ(changed.sensors[2].placement.p_WC_m.y, 4.7);
   // Later overrides win.
   EXPECT_EQ(parse({"seed=7", "seed=9"}).seed, 9u);
+  // The index one past a list's end appends: a 4th sensor for a what-if run.
+  const Scenario four = parse({"rig.sensors[3]={name: k4, position_m: [-0.4, 3.0, 1.35]}"});
+  ASSERT_EQ(four.sensors.size(), 4u);
+  EXPECT_EQ(four.sensors[3].placement.name, "k4");
+  EXPECT_DOUBLE_EQ(four.sensors[3].placement.p_WC_m.x, -0.4);
 
   const auto error = [&](const std::vector<std::string>& overrides) {
     try {
@@ -124,6 +129,8 @@ TEST(ScenarioTest, OverridesChangeValuesBeforeTheFileIsRead) {
             "(given with --set)");
   EXPECT_NE(error({"rig.sensors[0].pich_deg=1"}).find("unknown key"), std::string::npos);
   EXPECT_NE(error({"rig.sensors[3].pitch_deg=1"}).find("'rig.sensors[3]': no such list entry"),
+            std::string::npos);
+  EXPECT_NE(error({"rig.sensors[4]={name: k5, position_m: [0, 1, 1.35]}"}).find("[3] appends"),
             std::string::npos);
   EXPECT_NE(error({"seed"}).find("'--set seed': expected PATH=VALUE"), std::string::npos);
   EXPECT_NE(error({"seed=[1"}).find("not valid YAML"), std::string::npos);
@@ -276,6 +283,39 @@ TEST(ScenarioTest, TheMultiviewModelIsReadAndCheckedAtItsKey) {
   EXPECT_EQ(ErrorOf(std::string(kRig) + "fusion:\n  multiview:\n    inferred_factor: 0.5\n"),
             "test.yaml:8: 'fusion.multiview.inferred_factor': must be between 1 and 100, got 0.5");
   EXPECT_NE(ErrorOf(std::string(kRig) + "fusion:\n  kalman: {}\n").find("'fusion.kalman'"),
+            std::string::npos);
+}
+
+// fusion.multiview.time_align is read; fusion.rate: frame makes the cycle one frame period
+// (3 sensors + 1 fusion slot: slots of 33.333 / 4 ms), refuses an explicit slot_ms and sensors
+// with different frame periods, naming them.
+TEST(ScenarioTest, TheFusionRateSetsTheCycleToTheFramePeriod) {
+  EXPECT_FALSE(ParseScenario(std::string(kRig) + "fusion: {multiview: {time_align: false}}\n",
+                             "test.yaml")
+                   .multiview.time_align);
+  const Scenario cycle = ParseScenario(kRig, "test.yaml");
+  EXPECT_EQ(cycle.fusion_rate, Scenario::FusionRate::kCycle);
+  EXPECT_DOUBLE_EQ(cycle.schedule.slot_ms, 15.0);
+  const Scenario frame = ParseScenario(std::string(kRig) + "fusion: {rate: frame}\n", "test.yaml");
+  EXPECT_EQ(frame.fusion_rate, Scenario::FusionRate::kFrame);
+  EXPECT_DOUBLE_EQ(frame.schedule.slot_ms, 1000.0 / 30.0 / 4.0);
+  const Scenario no_fusion_slot = ParseScenario(
+      std::string(kRig) + "schedule: {fusion_slots: 0}\nfusion: {rate: frame}\n", "test.yaml");
+  EXPECT_DOUBLE_EQ(no_fusion_slot.schedule.slot_ms, 1000.0 / 30.0 / 3.0);
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "schedule: {slot_ms: 10}\nfusion: {rate: frame}\n"),
+            "test.yaml:7: 'fusion.rate': `frame` sets the slots from the frame period: leave "
+            "out schedule.slot_ms");
+  const std::string two_periods = R"(rig:
+  sensors:
+    - {name: k1, position_m: [0, 0, 1.35], yaw_deg: 43.73}
+    - {name: k2, position_m: [4.6, 0, 1.35], yaw_deg: 136.27, device: {frame_period_ms: 66.667}}
+    - {name: k3, position_m: [2.3, 4.6, 1.35], yaw_deg: 270}
+fusion: {rate: frame}
+)";
+  EXPECT_NE(ErrorOf(two_periods).find("one frame period for every sensor; 'k2' has 66.667"),
+            std::string::npos)
+      << ErrorOf(two_periods);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "fusion: {rate: often}\n").find("'fusion.rate'"),
             std::string::npos);
 }
 

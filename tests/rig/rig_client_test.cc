@@ -210,11 +210,20 @@ TEST(RigClientTest, FramesOlderThanTheLimitAreMissingNotSent) {
     EXPECT_LE(age_ns, 100 * kNsPerMs + 20 * kNsPerUs) << m.cycle;
   }
   // ~99 cycles handled in 6 s: 100 of every 200 ms of frame age are too old, half the cycles
-  // (measured: 49 of 99; bound 45-55 %).
-  const double handled = static_cast<double>(stats.sent + stats.frames_missing);
+  // (measured: 49 of 99; bound 45-55 %). The other half see a fresh frame, but a 200 ms frame
+  // is fresh for one or two 60 ms cycles and goes out once: 30 frames in 6 s, each sent once
+  // (frame sequences strictly increasing), the rest counted repeated.
+  const double handled =
+      static_cast<double>(stats.sent + stats.frames_missing + stats.frames_repeated);
   EXPECT_GE(handled, 95.0);
   EXPECT_GT(static_cast<double>(stats.frames_missing), 0.45 * handled);
   EXPECT_LT(static_cast<double>(stats.frames_missing), 0.55 * handled);
+  EXPECT_GE(stats.sent, 29u);
+  EXPECT_LE(stats.sent, 31u);
+  EXPECT_GT(stats.frames_repeated, 10u);
+  for (std::size_t i = 1; i < f.arrivals.size(); ++i) {
+    EXPECT_GT(f.arrivals[i].first.frame_sequence, f.arrivals[i - 1].first.frame_sequence);
+  }
   // With the default limit (100 ms too, but 30 Hz frames) nothing is missing.
   ClientFixture fresh;
   fresh.world.RunFor(2'000 * kNsPerMs);

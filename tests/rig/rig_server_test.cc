@@ -36,11 +36,12 @@ struct ServerFixture {
   std::vector<FusedEstimate> estimates;
   std::vector<ReceptionRecord> receptions;
 
-  explicit ServerFixture(ScheduleConfig schedule = {}) {
+  explicit ServerFixture(ScheduleConfig schedule = {}, MultiviewModel multiview = {}) {
     ServerConfig config;
     config.listen = {"server", 9000};
     config.geometry = geometry;
     config.schedule = schedule;
+    config.multiview = multiview;
     server = std::make_unique<RigServer>(config, loop, server_transport);
     server->on_estimate = [this](const FusedEstimate& e) { estimates.push_back(e); };
     server->on_reception = [this](const ReceptionRecord& r) { receptions.push_back(r); };
@@ -396,6 +397,54 @@ TEST(RigServerTest, WithoutAFusionSlotFusesAtTheNextCycleStart) {
   f.RunUntilServer(s.FusionTime(cycle) + 1);
   EXPECT_EQ(f.estimates.size(), kEstimatesPerCycle);
   EXPECT_EQ(f.server->rejected_total(), 0u);
+}
+
+// Time alignment: a hip moving at a constant 1.2 m/s, seen by the three sensors in frames
+// taken 0, 12 and 28 ms before the cycle start (exact tracker joints). Aligned, each view is
+// moved to the views' mean time along the tracked velocity, and after 2 s of cycles (the
+// filter has learnt the velocity) multiview is exact at that time to 0.1 mm; fused as taken,
+// the views' unequal weights leave it millimetres off (measured: 8.1 mm; bound 4 mm).
+TEST(RigServerTest, TimeAlignmentFusesTheViewsAtOneInstant) {
+  const core::Vec3 start_W_m{1.0, 2.2, 0.9};
+  const core::Vec3 velocity_W_m_s{1.2, 0.3, 0.0};
+  const TimeNs frame_age_ns[3] = {0, 12 * kNsPerMs, 28 * kNsPerMs};
+  auto final_error_m = [&](bool time_align) {
+    MultiviewModel model;
+    model.time_align = time_align;
+    ServerFixture f({}, model);
+    const Schedule& s = f.server->schedule();
+    const std::int64_t first = s.CycleAt(f.ServerNow()) + 1;
+    double error_m = -1.0;
+    for (std::int64_t cycle = first; cycle < first + 34; ++cycle) {
+      for (int i = 0; i < 3; ++i) {
+        f.RunUntilServer(s.SlotStart(cycle, i));
+        const TimeNs capture_ns = s.CaptureInstant(cycle) - frame_age_ns[i];
+        const core::Vec3 p_W = start_W_m + core::NsToSeconds(capture_ns) * velocity_W_m_s;
+        MeasurementMessage m;
+        m.sensor_index = static_cast<std::uint16_t>(i);
+        m.cycle = cycle;
+        m.capture_time_ns = capture_ns;
+        m.send_time_ns = capture_ns;
+        WireJoint w = ExactReading(f.geometry.sensors[static_cast<std::size_t>(i)],
+                                   core::JointId::kHipLeft, p_W);
+        w.tracker_depth_m = w.depth_m;
+        m.joints.push_back(w);
+        f.Send(m);
+      }
+      f.RunUntilServer(s.FusionTime(cycle) + 1);
+    }
+    int multiview_estimates = 0;
+    for (const FusedEstimate& e : f.estimates) {
+      if (e.method != "multiview") continue;
+      ++multiview_estimates;
+      const core::Vec3 truth = start_W_m + core::NsToSeconds(e.time_ns) * velocity_W_m_s;
+      error_m = (e.p_W_m - truth).Norm();
+    }
+    EXPECT_EQ(multiview_estimates, 34);
+    return error_m;
+  };
+  EXPECT_LT(final_error_m(true), 1e-4);
+  EXPECT_GT(final_error_m(false), 4e-3);
 }
 
 }  // namespace
