@@ -436,12 +436,13 @@ TEST(ScenarioTest, LoadScenarioReportsAMissingFile) {
 // Each shipped scenario loads with every check and reference figure of its file (read here
 // with yaml-cpp directly), in the file's order.
 TEST(ScenarioTest, ShippedScenariosLoad) {
-  for (const char* name :
-       {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml", "ideal.yaml"}) {
+  for (const char* name : {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml",
+                           "ideal.yaml", "rig5_walk.yaml"}) {
     const std::string path = std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name;
     const Scenario scenario = LoadScenario(path);
     const YAML::Node file = YAML::LoadFile(path);
-    EXPECT_EQ(scenario.sensors.size(), 3u) << name;
+    EXPECT_EQ(scenario.sensors.size(), file["rig"]["sensors"].size()) << name;
+    EXPECT_EQ(scenario.sensors.size(), std::string(name) == "rig5_walk.yaml" ? 5u : 3u) << name;
     ASSERT_TRUE(file["checks"].IsSequence()) << name;
     ASSERT_GE(file["checks"].size(), 3u) << name;
     ASSERT_EQ(scenario.checks.size(), file["checks"].size()) << name;

@@ -36,7 +36,9 @@ struct ServerFixture {
   std::vector<FusedEstimate> estimates;
   std::vector<ReceptionRecord> receptions;
 
-  explicit ServerFixture(ScheduleConfig schedule = {}, MultiviewModel multiview = {}) {
+  explicit ServerFixture(ScheduleConfig schedule = {}, MultiviewModel multiview = {},
+                         RigGeometry rig = testing::PaperLikeGeometry()) {
+    geometry = std::move(rig);
     ServerConfig config;
     config.listen = {"server", 9000};
     config.geometry = geometry;
@@ -397,6 +399,55 @@ TEST(RigServerTest, WithoutAFusionSlotFusesAtTheNextCycleStart) {
   f.RunUntilServer(s.FusionTime(cycle) + 1);
   EXPECT_EQ(f.estimates.size(), kEstimatesPerCycle);
   EXPECT_EQ(f.server->rejected_total(), 0u);
+}
+
+// Any number of sensors: a rig of 5 (paper-like k1-k3 and two more, tilted and rolled), every
+// sensor's exact reading and tracker joint of the six known joints. Per joint: the
+// trilateration from k1-k3, least_squares, 5 singles, 5 tracker joints, multiview and filtered
+// (from the first fix: the filter starts on it), each exact; the schedule has 5 client slots.
+TEST(RigServerTest, FiveSensorsFuseByEveryMethod) {
+  RigGeometry rig = testing::PaperLikeGeometry();
+  core::SensorPlacement k4 = rig.sensors[0];
+  k4.name = "k4";
+  k4.p_WC_m = {-0.5, 2.5, 1.0};
+  k4.yaw_deg = -10.0;
+  k4.pitch_deg = -20.0;
+  core::SensorPlacement k5 = k4;
+  k5.name = "k5";
+  k5.p_WC_m = {3.5, 2.6, 1.0};
+  k5.yaw_deg = 190.0;
+  k5.roll_deg = 3.0;
+  rig.sensors.push_back(k4);
+  rig.sensors.push_back(k5);
+  ServerFixture f({}, {}, rig);
+  const Schedule& s = f.server->schedule();
+  EXPECT_EQ(s.client_count(), 5);
+  EXPECT_EQ(s.cycle_ns(), 90 * kNsPerMs);
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  for (int i = 0; i < 5; ++i) {
+    f.RunUntilServer(s.SlotStart(cycle, i));
+    MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
+    for (WireJoint& w : m.joints) w.tracker_depth_m = w.depth_m;
+    f.Send(m);
+  }
+  f.RunUntilServer(s.FusionTime(cycle) + 1);
+  std::map<std::string, int> per_method;
+  for (const FusedEstimate& e : f.estimates) {
+    ++per_method[e.method];
+    core::Vec3 truth;
+    for (const auto& [joint, p] : testing::KnownJoints()) {
+      if (joint == e.joint) truth = p;
+    }
+    EXPECT_LT((e.p_W_m - truth).Norm(), 1e-6) << e.method << " " << core::JointName(e.joint);
+  }
+  const std::vector<std::string> methods = {
+      "filtered",  "least_squares", "multiview",  "single_k1",  "single_k2",
+      "single_k3", "single_k4",     "single_k5",  "tracker_k1", "tracker_k2",
+      "tracker_k3", "tracker_k4",   "tracker_k5", "trilateration"};
+  ASSERT_EQ(per_method.size(), methods.size());
+  for (const std::string& method : methods) EXPECT_EQ(per_method[method], 6) << method;
+  EXPECT_EQ(f.server->stats().measurements_accepted, 5u);
+  EXPECT_EQ(f.server->stats().fusion_failures, 0u);
 }
 
 // Time alignment: a hip moving at a constant 1.2 m/s, seen by the three sensors in frames

@@ -71,7 +71,7 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest,
-                         testing::Values("paper_walk", "paper_walk_level", "paper_static", "ideal"),
+                         testing::Values("paper_walk", "paper_walk_level", "paper_static", "ideal", "rig5_walk"),
                          [](const testing::TestParamInfo<const char*>& param_info) {
                            return std::string(param_info.param);
                          });
@@ -322,7 +322,8 @@ TEST(ScenarioTest, CheckValidatesWithoutRunning) {
   const std::map<std::string, std::vector<std::string>> points = {{"paper_walk.yaml", joints},
                                                                   {"paper_walk_level.yaml", joints},
                                                                   {"paper_static.yaml", {"target"}},
-                                                                  {"ideal.yaml", joints}};
+                                                                  {"ideal.yaml", joints},
+                                                                  {"rig5_walk.yaml", joints}};
   for (const auto& [name, expected_points] : points) {
     const CommandResult ok = RunTrigait("check " + Scenario(name));
     EXPECT_EQ(ok.exit_status, 0) << ok.output;
