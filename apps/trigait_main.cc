@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "harness/calibration_run.h"
 #include "harness/checks.h"
 #include "harness/geometry_preview.h"
 #include "harness/live_run.h"
@@ -154,6 +155,44 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   return status;
 }
 
+// `trigait calibrate`: every sensor's pose from a walk of the subject (rig/calibration.h).
+int Calibrate(const std::string& scenario_path, const std::vector<std::string>& overrides,
+              std::string out_dir, const trigait::harness::RunOptions& options,
+              const std::string& reference) {
+  const Scenario scenario = trigait::harness::WithOptions(
+      trigait::harness::LoadScenario(scenario_path, overrides), options);
+  if (out_dir.empty()) out_dir = "out/" + scenario.name + "_calibration";
+  PrepareOutputDir(out_dir);
+  StopRunOnSignals();
+  trigait::harness::RunControl control;
+  control.stop_requested = &g_stop_requested;
+  if (isatty(STDERR_FILENO) != 0) {
+    control.on_progress = [](double simulated_s, double total_s) {
+      std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
+      if (simulated_s >= total_s) std::fprintf(stderr, "\n");
+    };
+  }
+  trigait::harness::CalibrationOutput output;
+  try {
+    output = trigait::harness::RunCalibration(scenario, reference, control);
+  } catch (const trigait::harness::ScenarioError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    // Not enough of the walk to estimate a pose: the data's fault, not the program's.
+    std::cerr << "calibration failed: " << e.what() << std::endl;
+    return kExitCheckFailed;
+  }
+  const std::string json_path = std::filesystem::absolute(out_dir + "/calibration.json").string();
+  trigait::harness::WriteFileAtomically(json_path,
+                                        trigait::harness::CalibrationJson(output).dump(2) + "\n");
+  trigait::harness::WriteFileAtomically(
+      out_dir + "/calibration.yaml", trigait::harness::CalibrationFragment(output, json_path));
+  std::cout << trigait::harness::CalibrationTable(output);
+  std::cout << "\ncalibration: " << json_path << "\nscenario fragment: " << out_dir
+            << "/calibration.yaml (or --set rig.calibration=" << json_path << ")\n";
+  return output.interrupted ? kExitInterrupted : kExitPass;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -187,6 +226,22 @@ int main(int argc, char** argv) {
                 "Write every rendered frame to DIR/frames/<sensor>/<frame index>.png (16-bit "
                 "depth, mm) and <frame index>_preview.png (colour-mapped)");
   add_set_option(run);
+
+  // trigait calibrate SCENARIO [--out DIR] [--seed N] [--duration S] [--reference NAME]
+  //   [--set PATH=VALUE]...
+  std::string reference;
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "Estimate every sensor's pose from a walk of the subject (in simulation)");
+  calibrate->add_option("scenario", scenario_path, "Scenario file (YAML)")->required();
+  calibrate->add_option("--out", out_dir, "Output folder (default out/<scenario>_calibration)");
+  CLI::Option* calibrate_seed = calibrate->add_option("--seed", seed, "Override the seed");
+  CLI::Option* calibrate_duration =
+      calibrate->add_option("--duration", duration_s, "Override the simulated duration, s")
+          ->check(CLI::Range(0.1, 86400.0));
+  calibrate->add_option("--reference", reference,
+                        "The sensor that keeps its given heading and position in the floor's "
+                        "plane (default: the first)");
+  add_set_option(calibrate);
 
   // trigait server --scenario F --out DIR --duration S [--listen A:P]
   std::string listen_text;
@@ -235,6 +290,12 @@ int main(int argc, char** argv) {
       if (*duration_option) options.duration_s = duration_s;
       options.save_frames = save_frames;
       return Run(scenario_path, overrides, out_dir, options);
+    }
+    if (*calibrate) {
+      trigait::harness::RunOptions options;
+      if (*calibrate_seed) options.seed = seed;
+      if (*calibrate_duration) options.duration_s = duration_s;
+      return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);

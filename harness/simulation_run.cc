@@ -120,6 +120,7 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
     recorder.AddEstimate(estimate, &truth_W_m);
   };
   server.on_reception = [&](const rig::ReceptionRecord& record) { recorder.AddReception(record); };
+  if (control.on_measurement) server.on_measurement = control.on_measurement;
 
   // --save-frames: every rendered frame to out_dir/frames/<sensor>/.
   std::optional<FrameWriter> frame_writer;
@@ -148,11 +149,12 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         simulator.true_clock(), host.clock(), sensor_seed,
         sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed)));
     sensors.back()->SetInterference(InterferenceOn(scenario, i));
-    if (frame_writer) {
-      sensors.back()->SetFrameObserver(
-          [&writer = *frame_writer, name](const core::SensorFrame& frame) {
-            writer.Write(name, frame);
-          });
+    if (frame_writer || control.on_frame) {
+      sensors.back()->SetFrameObserver([writer = frame_writer ? &*frame_writer : nullptr, name,
+                                        i, &control](const core::SensorFrame& frame) {
+        if (writer != nullptr) writer->Write(name, frame);
+        if (control.on_frame) control.on_frame(i, frame);
+      });
     }
 
     clients.push_back(std::make_unique<rig::RigClient>(

@@ -114,6 +114,10 @@ struct RunControl {
   std::string out_dir;
   /// Every rendered frame as images under out_dir/frames (harness/frame_writer.h).
   bool save_frames = false;
+  /// Called with every measurement the server accepted (optional; `trigait calibrate`).
+  std::function<void(const rig::MeasurementMessage&)> on_measurement;
+  /// Called with every frame a simulated sensor rendered, by sensor index (optional).
+  std::function<void(int sensor, const core::SensorFrame&)> on_frame;
 };
 
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a

@@ -197,6 +197,7 @@ void RigServer::OnMeasurement(const MeasurementMessage& message, core::TimeNs re
   state.previous_cycle = message.cycle;
   state.previous_receive_ns = receive_time_ns;
   if (on_reception) on_reception(record);
+  if (on_measurement) on_measurement(message);
 }
 
 void RigServer::ArmFusion(std::int64_t cycle) {

@@ -148,6 +148,9 @@ class RigServer {
   std::function<void(const FusedEstimate&)> on_estimate;
   /// Called for every accepted measurement's reception record as it arrives (optional).
   std::function<void(const ReceptionRecord&)> on_reception;
+  /// Called with every accepted measurement as it arrives (optional; e.g. the calibration's
+  /// collector, rig/calibration.h).
+  std::function<void(const MeasurementMessage&)> on_measurement;
 
  private:
   void OnDatagram(const core::Datagram& datagram);
