@@ -6,6 +6,14 @@
 //   theta_1 = atan((u - cx) / fx)   (horizontal, positive to the image's right),
 //   theta_2 = atan(-(v - cy) / fy)  (vertical, positive up).
 // With D = z_C this gives back the camera-frame point (D tan theta_1, -D tan theta_2, D).
+//
+// Beside the paper's D, a robust one (docs/fusion.md, "Better measurements"): the median of the
+// patch's pixels within a depth band around the joint (background and occluders rejected), the
+// body's surface, moved to the joint's centre by a per-joint-kind offset R along the pixel's
+// ray. The surface point and the centre lie on one ray (direction (tan theta_1, -tan theta_2,
+// 1) / s, s = sqrt(1 + tan^2 theta_1 + tan^2 theta_2), Eq. 2: r = D s), the centre R farther:
+//   r_centre = r_surface + R   =>   D_centre = D_surface + R / s.
+// Adding R to D itself would move the range by R s, too far by R (s - 1) off the optical axis.
 #include <vector>
 
 #include "core/joint.h"
@@ -18,14 +26,48 @@ struct MeasurementConfig {
   /// Side of the depth patch, pixels (paper: 20). For an even side the patch spans
   /// [c - side/2, c + side/2 - 1] around the centre pixel c = round(u), round(v).
   int patch_px = 20;
-  /// Where D comes from: the depth patch (the paper), or the tracker's camera-space z of the
-  /// joint (the ideal mode: no background pixels, no surface-versus-centre offset).
-  enum class DepthSource { kDepthPatch, kTrackerJoint };
+  /// Where D comes from: the depth patch's mean (the paper), the tracker's camera-space z of
+  /// the joint (the ideal mode: no background pixels, no surface-versus-centre offset), or the
+  /// median of the patch's pixels within the depth band (BandReference, band_half_width_mm)
+  /// plus the joint kind's centre offset along the ray (centre_offset_mm).
+  enum class DepthSource { kDepthPatch, kTrackerJoint, kPatchBandMedian };
   DepthSource depth_source = DepthSource::kDepthPatch;
 
-  /// A patch of 1-512 pixels a side.
+  /// What the band of kPatchBandMedian is centred on: where the tracker's joint puts the body's
+  /// surface, its camera-space z less the joint kind's centre offset on the ray (the band is
+  /// [z_t - R / s - w, z_t - R / s + w], s as in the file's comment), or the patch's densest
+  /// depth interval of width 2 w (the window [d, d + 2 w] over the sorted non-zero depths
+  /// holding the most pixels; of equal windows the nearest), which needs nothing from the
+  /// tracker but its pixel. Measured on paper_walk (docs/fusion.md), the densest interval is
+  /// often the floor or the other leg: kTrackerDepth is the default.
+  enum class BandReference { kTrackerDepth, kDensestCluster };
+  BandReference band_reference = BandReference::kTrackerDepth;
+  /// w: the band's half width, mm. Chosen by measurement (docs/fusion.md): wide enough for the
+  /// body's surface between the tracker's centre and the nearest point of the pelvis, narrow
+  /// enough to exclude the floor and the other leg.
+  double band_half_width_mm = 150.0;
+
+  /// R per joint kind: how far behind the surface the patch's band median sees the joint's
+  /// centre lies along the ray, mm (kPatchBandMedian only; the paper's D and the tracker's z
+  /// are not changed). The joints' defaults are the mean range error of the band median
+  /// without them, measured on paper_walk, seed 1, and iterated to within 3 mm
+  /// (docs/fusion.md); they are near the mannequin's radii (thigh 74.8 mm at the knee, shank
+  /// 51.0 mm at the ankle, the pelvis 102-150 mm about the hips; sim/mannequin.cc).
+  struct CentreOffsetMm {
+    double hip = 125.0;
+    double knee = 81.0;
+    double ankle = 39.0;
+    /// The static board's centre (paper_static): half its 10 mm thickness.
+    double target = 5.0;
+  };
+  CentreOffsetMm centre_offset_mm;
+
+  /// A patch of 1-512 pixels a side, a band of 1-2000 mm, offsets of 0-500 mm.
   core::ConfigProblems Problems() const;
 };
+
+/// The centre offset R of `joint`'s kind (hip, knee, ankle, target), millimetres.
+double CentreOffsetMmOf(const MeasurementConfig::CentreOffsetMm& offsets, core::JointId joint);
 
 /// What a client reports of one joint.
 struct JointMeasurement {
@@ -37,7 +79,8 @@ struct JointMeasurement {
   double depth_m = 0.0;
   double theta1_rad = 0.0;
   double theta2_rad = 0.0;
-  /// Non-zero pixels that entered the patch mean (0 in kTrackerJoint mode or when invalid).
+  /// Non-zero pixels that entered the patch mean or the band's median (0 in kTrackerJoint mode
+  /// or when invalid).
   int patch_valid_px = 0;
   /// The tracker's camera-space z of the joint (the SDK's CameraSpacePoint.Z), metres, whatever
   /// D is: with the angles it gives the tracker's own 3D joint (multi-view fusion); 0 when the
@@ -51,6 +94,16 @@ struct JointMeasurement {
 std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
                                             const core::CameraIntrinsics& k,
                                             const MeasurementConfig& config);
+
+/// The median of the non-zero pixels of the patch (as PatchMeanDepthMm) whose depth lies
+/// within [reference - half_width, reference + half_width], millimetres; the reference is
+/// `reference_mm` for kTrackerDepth and the densest interval's centre for kDensestCluster
+/// (reference_mm unused). For an even count, the mean of the two middle values. `valid_px`
+/// receives the pixels in the band. Returns 0 with valid_px = 0 when the band is empty (no
+/// valid pixel, an image whose size does not match its data, a reference not finite or <= 0).
+double PatchBandMedianDepthMm(const core::DepthImage& depth, int u_px, int v_px, int patch_px,
+                              MeasurementConfig::BandReference reference, double reference_mm,
+                              double half_width_mm, int& valid_px);
 
 /// The mean of the non-zero pixels of the patch_px x patch_px patch centred at pixel
 /// (u_px, v_px), clipped to the image, millimetres; `valid_px` receives the count. Returns 0

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
 #include <numbers>
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
@@ -247,6 +250,313 @@ TEST(MeasurementTest, RejectsBadConfiguration) {
   core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
   k.fx_px = 0.0;
   EXPECT_THROW(MeasureJoints(EmptyFrame(), k, MeasurementConfig{}), std::invalid_argument);
+}
+
+// --- The band median (depth_source: patch_band_median) ---
+
+// A leg seen across a 20 x 20 patch at (100, 100) (u, v in [90, 109]): the body in columns
+// 95-105, its depth rising 10 mm per column from the middle (3000 mm at u = 100, 3050 at the
+// silhouette), an occluder nearer (columns 90-92 at 2600 mm) and background behind (columns
+// 93-94 and 106-109 at 4200 mm). Sorted, the body's 220 pixels are 3000 x 20, 3010 x 40,
+// 3020 x 40, 3030 x 40, 3040 x 40, 3050 x 40: the 110th and 111th are 3030, its median.
+constexpr double kLegMedianMm = 3030.0;
+core::SensorFrame LegFrame() {
+  core::SensorFrame f = EmptyFrame();
+  for (int v = 90; v < 110; ++v) {
+    for (int u = 90; u < 110; ++u) {
+      std::uint16_t mm = 4200;
+      if (u <= 92) mm = 2600;
+      if (u >= 95 && u <= 105) mm = static_cast<std::uint16_t>(3000 + 10 * std::abs(u - 100));
+      Set(f, u, v, mm);
+    }
+  }
+  return f;
+}
+
+MeasurementConfig BandMedian(MeasurementConfig::BandReference reference) {
+  MeasurementConfig config;
+  config.depth_source = MeasurementConfig::DepthSource::kPatchBandMedian;
+  config.band_reference = reference;
+  config.band_half_width_mm = 150.0;
+  config.centre_offset_mm = {.hip = 0.0, .knee = 0.0, .ankle = 0.0, .target = 0.0};  // the surface
+  return config;
+}
+
+// Either reference keeps the body's pixels and nothing else: its median to the mm, where the
+// paper's mean is pulled 285 mm off by the background and the occluder.
+TEST(MeasurementTest, BandMedianReturnsTheBodysDepthThroughBackgroundAndOccluders) {
+  core::SensorFrame f = LegFrame();
+  f.joints = {Joint(100.2, 99.7, 3.08)};  // the tracker's centre, behind the surface
+  for (const auto reference : {MeasurementConfig::BandReference::kTrackerDepth,
+                               MeasurementConfig::BandReference::kDensestCluster}) {
+    int valid = 0;
+    EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20, reference, 3080.0, 150.0, valid),
+              kLegMedianMm);
+    EXPECT_EQ(valid, 220);
+    const auto m = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), BandMedian(reference));
+    ASSERT_EQ(m.size(), 1u);
+    EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
+    EXPECT_NEAR(m[0].depth_m, kLegMedianMm * 1e-3, 1e-12);
+    EXPECT_EQ(m[0].patch_valid_px, 220);
+    EXPECT_NEAR(m[0].tracker_depth_m, 3.08, 1e-12);
+  }
+  // The paper's mean of the same patch: (666000 + 60 x 2600 + 120 x 4200) / 400 = 3315 mm (the
+  // body's 220 pixels sum to 666000 mm).
+  const auto paper = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), MeasurementConfig{});
+  ASSERT_EQ(paper.size(), 1u);
+  EXPECT_EQ(paper[0].patch_valid_px, 400);
+  EXPECT_NEAR(paper[0].depth_m, 3.315, 1e-12);
+}
+
+// The tracker's reference rejects an occluder that fills most of the patch (the densest
+// cluster would take it); the densest cluster ignores a tracker depth that is far off.
+TEST(MeasurementTest, TheTwoReferencesDifferWhereTheyShould) {
+  core::SensorFrame f = EmptyFrame();
+  // 300 pixels of an occluder at 2500 mm, 99 of the body at 3100 mm, one zero.
+  for (int v = 90; v < 110; ++v) {
+    for (int u = 90; u < 110; ++u) Set(f, u, v, (v - 90) * 20 + (u - 90) < 300 ? 2500 : 3100);
+  }
+  Set(f, 109, 109, 0);
+  int valid = 0;
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20,
+                                   MeasurementConfig::BandReference::kTrackerDepth, 3150.0, 150.0,
+                                   valid),
+            3100.0);
+  EXPECT_EQ(valid, 99);
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20,
+                                   MeasurementConfig::BandReference::kDensestCluster, 3150.0,
+                                   150.0, valid),
+            2500.0);
+  EXPECT_EQ(valid, 300);
+  // The densest cluster does not read the tracker's depth at all.
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20,
+                                   MeasurementConfig::BandReference::kDensestCluster,
+                                   std::nan(""), 150.0, valid),
+            2500.0);
+}
+
+// Of two equally dense intervals the nearer is the body's; the band's edges are inclusive; an
+// even count gives the mean of the two middle depths.
+TEST(MeasurementTest, DensestClusterTiesGoToTheNearerAndEvenCountsAverage) {
+  core::SensorFrame f = EmptyFrame();
+  // 5 x 5 patch at (10, 10): 12 pixels at 3000 and 3001, 12 at 3600, one zero.
+  int n = 0;
+  for (int v = 8; v <= 12; ++v) {
+    for (int u = 8; u <= 12; ++u, ++n) {
+      Set(f, u, v, n < 12 ? static_cast<std::uint16_t>(3000 + n % 2) : (n < 24 ? 3600 : 0));
+    }
+  }
+  int valid = 0;
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 10, 10, 5,
+                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
+                                   valid),
+            3000.5);
+  EXPECT_EQ(valid, 12);
+  // Tracker band [3500, 3600]: the edge pixel is in it.
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 10, 10, 5,
+                                   MeasurementConfig::BandReference::kTrackerDepth, 3550.0, 50.0,
+                                   valid),
+            3600.0);
+  EXPECT_EQ(valid, 12);
+  // A band wide enough for both: the 24 depths' middle two are 3001 and 3600.
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 10, 10, 5,
+                                   MeasurementConfig::BandReference::kTrackerDepth, 3300.0, 400.0,
+                                   valid),
+            0.5 * (3001.0 + 3600.0));
+  EXPECT_EQ(valid, 24);
+}
+
+// The correction moves the surface R farther along the pixel's ray: the range grows by exactly
+// R (Eq. 2: r = D sqrt(1 + tan^2 theta_1 + tan^2 theta_2)), so D grows by R / sqrt(1 + ...);
+// adding R to D would be 10 mm too far here (the pixel is 30 deg off the axis). Each joint
+// kind takes its own offset.
+TEST(MeasurementTest, TheCentreOffsetIsAddedAlongTheRay) {
+  const core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
+  core::SensorFrame f = EmptyFrame();
+  std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 3000);
+  const double u = k.cx_px + k.fx_px * std::tan(30.0 * std::numbers::pi / 180.0);
+  const double v = k.cy_px - 40.0;
+  MeasurementConfig config = BandMedian(MeasurementConfig::BandReference::kTrackerDepth);
+  config.centre_offset_mm = {.hip = 120.0, .knee = 75.0, .ankle = 50.0, .target = 5.0};
+  const std::pair<core::JointId, double> cases[] = {{core::JointId::kHipRight, 120.0},
+                                                    {core::JointId::kKneeLeft, 75.0},
+                                                    {core::JointId::kAnkleRight, 50.0},
+                                                    {core::JointId::kTarget, 5.0}};
+  for (const auto& [joint, offset_mm] : cases) {
+    EXPECT_EQ(CentreOffsetMmOf(config.centre_offset_mm, joint), offset_mm);
+    f.joints = {Joint(u, v, 3.05)};
+    f.joints[0].joint = joint;
+    const auto m = MeasureJoints(f, k, config);
+    ASSERT_EQ(m.size(), 1u);
+    ASSERT_EQ(m[0].state, core::TrackingState::kTracked);
+    const double s = std::sqrt(1.0 + std::pow(std::tan(m[0].theta1_rad), 2) +
+                               std::pow(std::tan(m[0].theta2_rad), 2));
+    EXPECT_NEAR(m[0].depth_m * s - 3.0 * s, offset_mm * 1e-3, 1e-12);
+    EXPECT_NEAR(m[0].depth_m, 3.0 + offset_mm * 1e-3 / s, 1e-12);
+    EXPECT_GT(s, 1.15);  // 30 deg and more off the axis: adding R to D would differ
+  }
+  // The paper's mean and the tracker's z take no offset.
+  f.joints = {Joint(u, v, 3.05)};
+  for (const auto source : {MeasurementConfig::DepthSource::kDepthPatch,
+                            MeasurementConfig::DepthSource::kTrackerJoint}) {
+    config.depth_source = source;
+    const auto m = MeasureJoints(f, k, config);
+    ASSERT_EQ(m.size(), 1u);
+    EXPECT_NEAR(m[0].depth_m, source == MeasurementConfig::DepthSource::kDepthPatch ? 3.0 : 3.05,
+                1e-12);
+  }
+}
+
+// With the tracker's reference the band is centred where the tracker's centre puts the surface,
+// z_t - R / s: a centre 220 mm behind the leg's median finds the leg with R = 200 mm and a band
+// of +/-100 mm, and finds nothing with R = 0 (the band [3150, 3350] holds no pixel).
+TEST(MeasurementTest, TheTrackersBandIsCentredOnTheSurfaceItsCentreImplies) {
+  const core::CameraIntrinsics k = core::CameraIntrinsics::Pinhole();
+  core::SensorFrame f = LegFrame();
+  f.joints = {Joint(100.0, 100.0, 3.25)};
+  MeasurementConfig config = BandMedian(MeasurementConfig::BandReference::kTrackerDepth);
+  config.band_half_width_mm = 100.0;
+  config.centre_offset_mm.knee = 200.0;
+  const auto m = MeasureJoints(f, k, config);
+  ASSERT_EQ(m.size(), 1u);
+  ASSERT_EQ(m[0].state, core::TrackingState::kTracked);
+  EXPECT_EQ(m[0].patch_valid_px, 220);
+  const double x = (100.0 - k.cx_px) / k.fx_px, y = (100.0 - k.cy_px) / k.fy_px;
+  EXPECT_NEAR(m[0].depth_m, (kLegMedianMm + 200.0 / std::sqrt(1.0 + x * x + y * y)) * 1e-3,
+              1e-12);
+  config.centre_offset_mm.knee = 0.0;
+  const auto unshifted = MeasureJoints(f, k, config);
+  ASSERT_EQ(unshifted.size(), 1u);
+  EXPECT_EQ(unshifted[0].state, core::TrackingState::kNotTracked);
+}
+
+// An empty band (no pixel within w of the tracker's depth), an all-zero patch or a tracker
+// depth that is not a depth make the joint NotTracked with D = 0, like the paper's all-zero
+// patch; nothing is NaN.
+TEST(MeasurementTest, AnEmptyBandForcesNotTracked) {
+  const auto expect_not_tracked = [](const core::SensorFrame& f, const MeasurementConfig& c) {
+    const auto m = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), c);
+    ASSERT_EQ(m.size(), 1u);
+    EXPECT_EQ(m[0].state, core::TrackingState::kNotTracked);
+    EXPECT_EQ(m[0].depth_m, 0.0);
+    EXPECT_EQ(m[0].patch_valid_px, 0);
+    EXPECT_EQ(m[0].theta1_rad, 0.0);
+    EXPECT_EQ(m[0].theta2_rad, 0.0);
+  };
+  const MeasurementConfig tracker = BandMedian(MeasurementConfig::BandReference::kTrackerDepth);
+  const MeasurementConfig cluster = BandMedian(MeasurementConfig::BandReference::kDensestCluster);
+  core::SensorFrame f = LegFrame();
+  // The leg's nearest pixels are 2600 and farthest 4200: [3450, 3750] holds none.
+  f.joints = {Joint(100.0, 100.0, 3.6)};
+  expect_not_tracked(f, tracker);
+  // The tracker's depth behind the camera, or not a number.
+  f.joints = {Joint(100.0, 100.0, -3.0)};
+  expect_not_tracked(f, tracker);
+  f.joints = {Joint(100.0, 100.0, std::nan(""))};
+  expect_not_tracked(f, tracker);
+  // The densest cluster still measures that joint (it needs only the pixel).
+  const auto measured = MeasureJoints(f, core::CameraIntrinsics::Pinhole(), cluster);
+  ASSERT_EQ(measured.size(), 1u);
+  EXPECT_NEAR(measured[0].depth_m, kLegMedianMm * 1e-3, 1e-12);
+  EXPECT_EQ(measured[0].tracker_depth_m, 0.0);
+  // No return anywhere in the patch: both references have nothing.
+  core::SensorFrame zeros = EmptyFrame();
+  Set(zeros, 300, 300, 2500);  // far away from the joint
+  zeros.joints = {Joint(100.0, 100.0, 2.5)};
+  expect_not_tracked(zeros, tracker);
+  expect_not_tracked(zeros, cluster);
+  // An image whose data does not match its size.
+  core::SensorFrame broken = EmptyFrame();
+  broken.depth.depth_mm.resize(10, 1000);
+  broken.joints = {Joint(5.0, 5.0, 1.0)};
+  expect_not_tracked(broken, tracker);
+  expect_not_tracked(broken, cluster);
+}
+
+// Zeros never enter the band; the patch is clipped at the image's borders as the paper's is.
+TEST(MeasurementTest, BandMedianSkipsZerosAndIsClippedAtTheBorders) {
+  core::SensorFrame f = EmptyFrame();
+  int valid = 0;
+  // One pixel with a return among 399 zeros.
+  Set(f, 105, 95, 2750);
+  for (const auto reference : {MeasurementConfig::BandReference::kTrackerDepth,
+                               MeasurementConfig::BandReference::kDensestCluster}) {
+    EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20, reference, 2800.0, 150.0, valid),
+              2750.0);
+    EXPECT_EQ(valid, 1);
+  }
+  // Corner (0, 0): [-10, 9]^2 clipped to [0, 9]^2, 100 pixels; 49 of them ([0, 6]^2) nearer.
+  std::fill(f.depth.depth_mm.begin(), f.depth.depth_mm.end(), 2000);
+  for (int v = 0; v <= 6; ++v) {
+    for (int u = 0; u <= 6; ++u) Set(f, u, v, 1500);
+  }
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 0, 0, 20,
+                                   MeasurementConfig::BandReference::kTrackerDepth, 2000.0, 100.0,
+                                   valid),
+            2000.0);
+  EXPECT_EQ(valid, 51);
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 0, 0, 20,
+                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
+                                   valid),
+            2000.0);
+  EXPECT_EQ(valid, 51);
+  // Bottom-right corner (511, 423): 11 x 11 pixels.
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 511, 423, 20,
+                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
+                                   valid),
+            2000.0);
+  EXPECT_EQ(valid, 121);
+  // Entirely off the image.
+  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, -50, 10, 20,
+                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
+                                   valid),
+            0.0);
+  EXPECT_EQ(valid, 0);
+  // A joint on the corner pixel through MeasureJoints.
+  f.joints = {Joint(0.2, -0.3, 2.05)};
+  const auto m = MeasureJoints(f, core::CameraIntrinsics::Pinhole(),
+                               BandMedian(MeasurementConfig::BandReference::kTrackerDepth));
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].state, core::TrackingState::kTracked);
+  EXPECT_NEAR(m[0].depth_m, 2.0, 1e-12);
+  EXPECT_EQ(m[0].patch_valid_px, 51);
+}
+
+// Every new key is range-checked, named as in scenario files.
+TEST(MeasurementTest, BandAndOffsetProblemsNameTheirField) {
+  const auto first_field = [](const MeasurementConfig& c) {
+    const core::ConfigProblems problems = c.Problems();
+    return problems.empty() ? std::string() : problems.front().field;
+  };
+  EXPECT_EQ(first_field(MeasurementConfig{}), "");
+  MeasurementConfig config;
+  config.band_half_width_mm = 0.5;
+  EXPECT_EQ(first_field(config), "band_half_width_mm");
+  config.band_half_width_mm = std::nan("");
+  EXPECT_EQ(first_field(config), "band_half_width_mm");
+  config.band_half_width_mm = 2001.0;
+  EXPECT_EQ(first_field(config), "band_half_width_mm");
+  EXPECT_EQ(config.Problems().front().message, "must be between 1 and 2000, got 2001");
+  config = MeasurementConfig{};
+  config.centre_offset_mm.hip = -1.0;
+  EXPECT_EQ(first_field(config), "centre_offset_mm.hip");
+  config = MeasurementConfig{};
+  config.centre_offset_mm.knee = 501.0;
+  EXPECT_EQ(first_field(config), "centre_offset_mm.knee");
+  config = MeasurementConfig{};
+  config.centre_offset_mm.ankle = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(first_field(config), "centre_offset_mm.ankle");
+  config = MeasurementConfig{};
+  config.centre_offset_mm.target = -0.1;
+  EXPECT_EQ(first_field(config), "centre_offset_mm.target");
+  EXPECT_THROW(MeasureJoints(EmptyFrame(), core::CameraIntrinsics::Pinhole(), config),
+               std::invalid_argument);
+}
+
+// The paper's measurement stays the default.
+TEST(MeasurementTest, ThePapersPatchMeanIsTheDefault) {
+  EXPECT_EQ(MeasurementConfig{}.depth_source, MeasurementConfig::DepthSource::kDepthPatch);
+  EXPECT_EQ(MeasurementConfig{}.patch_px, 20);
 }
 
 }  // namespace
