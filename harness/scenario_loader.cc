@@ -281,10 +281,27 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
     fusion->Check(check.problems());
   }
   if (auto measurement = top.Child("measurement")) {
-    measurement->Read("patch_px", scenario.measurement.patch_px);
-    const int source = measurement->ReadChoice("depth_source", {"depth_patch", "tracker_joint"});
-    if (source == 1) {
-      scenario.measurement.depth_source = rig::MeasurementConfig::DepthSource::kTrackerJoint;
+    rig::MeasurementConfig& m = scenario.measurement;
+    measurement->Read("patch_px", m.patch_px);
+    // Each choice's name, then its value at the same index.
+    using Source = rig::MeasurementConfig::DepthSource;
+    constexpr Source kSources[] = {Source::kDepthPatch, Source::kTrackerJoint,
+                                   Source::kPatchBandMedian};
+    const int source = measurement->ReadChoice(
+        "depth_source", {"depth_patch", "tracker_joint", "patch_band_median"});
+    if (source >= 0) m.depth_source = kSources[source];
+    using Reference = rig::MeasurementConfig::BandReference;
+    constexpr Reference kReferences[] = {Reference::kTrackerDepth, Reference::kDensestCluster};
+    const int reference =
+        measurement->ReadChoice("band_reference", {"tracker_depth", "densest_cluster"});
+    if (reference >= 0) m.band_reference = kReferences[reference];
+    measurement->Read("band_half_width_mm", m.band_half_width_mm);
+    if (auto offsets = measurement->Child("centre_offset_mm")) {
+      offsets->Read("hip", m.centre_offset_mm.hip);
+      offsets->Read("knee", m.centre_offset_mm.knee);
+      offsets->Read("ankle", m.centre_offset_mm.ankle);
+      offsets->Read("target", m.centre_offset_mm.target);
+      offsets->RejectUnknown();
     }
     measurement->RejectUnknown();
     measurement->Check(scenario.measurement.Problems());

@@ -59,7 +59,12 @@ network:
   link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 1.0}
 schedule: {slot_ms: 15, fusion_slots: 1}
 sync: {burst_count: 8, burst_interval_ms: 20, poll_interval_s: 1.0, window_size: 16}
-measurement: {patch_px: 20, depth_source: depth_patch}
+measurement:
+  patch_px: 20
+  depth_source: patch_band_median
+  band_reference: tracker_depth
+  band_half_width_mm: 150
+  centre_offset_mm: {hip: 100, knee: 70, ankle: 50, target: 5}
 scene:
   kind: walk
   walk:

@@ -279,6 +279,52 @@ TEST(ScenarioTest, TheMultiviewModelIsReadAndCheckedAtItsKey) {
             std::string::npos);
 }
 
+// The band median's keys are read into the measurement and checked at their key, with the
+// file's line; the choices are the enums'.
+TEST(ScenarioTest, TheBandMediansKeysAreReadAndCheckedAtTheirKey) {
+  const Scenario scenario = ParseScenario(
+      std::string(kRig) +
+          "measurement:\n  depth_source: patch_band_median\n  band_reference: densest_cluster\n"
+          "  band_half_width_mm: 120\n"
+          "  centre_offset_mm: {hip: 110, knee: 70, ankle: 45, target: 5}\n",
+      "test.yaml");
+  const rig::MeasurementConfig& m = scenario.measurement;
+  EXPECT_EQ(m.depth_source, rig::MeasurementConfig::DepthSource::kPatchBandMedian);
+  EXPECT_EQ(m.band_reference, rig::MeasurementConfig::BandReference::kDensestCluster);
+  EXPECT_DOUBLE_EQ(m.band_half_width_mm, 120.0);
+  EXPECT_DOUBLE_EQ(m.centre_offset_mm.hip, 110.0);
+  EXPECT_DOUBLE_EQ(m.centre_offset_mm.knee, 70.0);
+  EXPECT_DOUBLE_EQ(m.centre_offset_mm.ankle, 45.0);
+  EXPECT_DOUBLE_EQ(m.centre_offset_mm.target, 5.0);
+  EXPECT_EQ(ParseScenario(std::string(kRig) + "measurement: {band_reference: tracker_depth}\n",
+                          "test.yaml")
+                .measurement.band_reference,
+            rig::MeasurementConfig::BandReference::kTrackerDepth);
+  // Defaults: the paper's patch mean.
+  EXPECT_EQ(ParseScenario(kRig, "test.yaml").measurement.depth_source,
+            rig::MeasurementConfig::DepthSource::kDepthPatch);
+  // Problems, at the key's line.
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "measurement:\n  band_half_width_mm: 0\n"),
+            "test.yaml:7: 'measurement.band_half_width_mm': must be between 1 and 2000, got 0");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "measurement:\n  centre_offset_mm:\n    knee: -5\n"),
+            "test.yaml:8: 'measurement.centre_offset_mm.knee': must be between 0 and 500, got -5");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "measurement: {depth_source: robust}\n"),
+            "test.yaml:6: 'measurement.depth_source': must be one of: depth_patch, "
+            "tracker_joint, patch_band_median; got 'robust'");
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "measurement: {band_reference: median}\n"),
+            "test.yaml:6: 'measurement.band_reference': must be one of: tracker_depth, "
+            "densest_cluster; got 'median'");
+  EXPECT_NE(ErrorOf(std::string(kRig) + "measurement: {centre_offset_mm: {shoulder: 3}}\n")
+                .find("'measurement.centre_offset_mm.shoulder': unknown key"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "measurement: {centre_offset_mm: 80}\n")
+                .find("'measurement.centre_offset_mm': expected a mapping"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kRig) + "measurement: {band_half_width_mm: wide}\n")
+                .find("'measurement.band_half_width_mm': expected a number"),
+            std::string::npos);
+}
+
 // Each section's values are checked as the section is read: its problem is the one reported
 // even when a part of the file read later (here an unknown top-level key) has another.
 TEST(ScenarioTest, ASectionsProblemIsReportedBeforeLaterOnes) {
