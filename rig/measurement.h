@@ -42,16 +42,16 @@ struct MeasurementConfig {
   /// often the floor or the other leg: kTrackerDepth is the default.
   enum class BandReference { kTrackerDepth, kDensestCluster };
   BandReference band_reference = BandReference::kTrackerDepth;
-  /// w: the band's half width, mm. Chosen by measurement (docs/fusion.md): wide enough for the
-  /// body's surface between the tracker's centre and the nearest point of the pelvis, narrow
-  /// enough to exclude the floor and the other leg.
+  /// w: the band's half width, mm: about three times the tracker's jitter along the ray at
+  /// 3.5 m; 100 and 200 mm measured (docs/fusion.md): a narrower band loses more joints to an
+  /// empty band, a wider one keeps more of what is not the joint's surface.
   double band_half_width_mm = 150.0;
 
   /// R per joint kind: how far behind the surface the patch's band median sees the joint's
   /// centre lies along the ray, mm (kPatchBandMedian only; the paper's D and the tracker's z
-  /// are not changed). The joints' defaults are the mean range error of the band median
-  /// without them, measured on paper_walk, seed 1, and iterated to within 3 mm
-  /// (docs/fusion.md); they are near the mannequin's radii (thigh 74.8 mm at the knee, shank
+  /// are not changed). The joints' defaults cancel the band median's mean range error per
+  /// kind on paper_walk, seed 1 (R <- R - mean error, iterated until it was within 3 mm, since
+  /// R also moves the band; docs/fusion.md); they are near the mannequin's radii (thigh 74.8 mm at the knee, shank
   /// 51.0 mm at the ankle, the pelvis 102-150 mm about the hips; sim/mannequin.cc).
   struct CentreOffsetMm {
     double hip = 125.0;
