@@ -67,8 +67,7 @@ double PatchBandMedianDepthMm(const core::DepthImage& depth, int u_px, int v_px,
       !std::isfinite(half_width_mm) || half_width_mm < 0.0) {
     return 0.0;
   }
-  const bool tracker_reference =
-      reference == MeasurementConfig::BandReference::kTrackerDepth;
+  const bool tracker_reference = reference == MeasurementConfig::BandReference::kTrackerDepth;
   if (tracker_reference && !(std::isfinite(reference_mm) && reference_mm > 0.0)) return 0.0;
   // The patch's non-zero depths (the same clipped patch as PatchMeanDepthMm), sorted.
   const int half = patch_px / 2;
@@ -78,7 +77,8 @@ double PatchBandMedianDepthMm(const core::DepthImage& depth, int u_px, int v_px,
   const int v1 = std::min(depth.height_px - 1, v_px - half + patch_px - 1);
   std::vector<std::uint16_t> depths_mm;
   if (u1 >= u0 && v1 >= v0) {
-    depths_mm.reserve(static_cast<std::size_t>(u1 - u0 + 1) * static_cast<std::size_t>(v1 - v0 + 1));
+    depths_mm.reserve(static_cast<std::size_t>(u1 - u0 + 1) *
+                      static_cast<std::size_t>(v1 - v0 + 1));
   }
   for (int v = v0; v <= v1; ++v) {
     for (int u = u0; u <= u1; ++u) {
@@ -95,10 +95,10 @@ double PatchBandMedianDepthMm(const core::DepthImage& depth, int u_px, int v_px,
     // [z_t - w, z_t + w].
     const double low_mm = reference_mm - half_width_mm;
     const double high_mm = reference_mm + half_width_mm;
-    first = static_cast<std::size_t>(
-        std::find_if(depths_mm.begin(), depths_mm.end(),
-                     [low_mm](std::uint16_t d) { return d >= low_mm; }) -
-        depths_mm.begin());
+    first =
+        static_cast<std::size_t>(std::find_if(depths_mm.begin(), depths_mm.end(),
+                                              [low_mm](std::uint16_t d) { return d >= low_mm; }) -
+                                 depths_mm.begin());
     last = static_cast<std::size_t>(
         std::find_if(depths_mm.begin() + static_cast<std::ptrdiff_t>(first), depths_mm.end(),
                      [high_mm](std::uint16_t d) { return d > high_mm; }) -
@@ -123,7 +123,8 @@ double PatchBandMedianDepthMm(const core::DepthImage& depth, int u_px, int v_px,
   valid_px = static_cast<int>(count);
   const std::size_t middle = first + count / 2;
   if (count % 2 == 1) return static_cast<double>(depths_mm[middle]);
-  return 0.5 * (static_cast<double>(depths_mm[middle - 1]) + static_cast<double>(depths_mm[middle]));
+  return 0.5 *
+         (static_cast<double>(depths_mm[middle - 1]) + static_cast<double>(depths_mm[middle]));
 }
 
 double CentreOffsetMmOf(const MeasurementConfig::CentreOffsetMm& offsets, core::JointId joint) {
@@ -201,8 +202,8 @@ std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
       case MeasurementConfig::DepthSource::kPatchBandMedian: {
         // R / s: the centre's depth behind the surface on this ray. The tracker's centre z_t
         // puts the surface at z_t - R / s, where the band is centred.
-        const double offset_z_mm = CentreOffsetMmOf(config.centre_offset_mm, joint.joint) /
-                                   std::sqrt(1.0 + x * x + y * y);
+        const double offset_z_mm =
+            CentreOffsetMmOf(config.centre_offset_mm, joint.joint) / std::sqrt(1.0 + x * x + y * y);
         const double surface_mm = PatchBandMedianDepthMm(
             frame.depth, u, v, config.patch_px, config.band_reference,
             joint.p_CJ_m.z * 1e3 - offset_z_mm, config.band_half_width_mm, m.patch_valid_px);

@@ -51,8 +51,8 @@ struct MeasurementConfig {
   /// centre lies along the ray, mm (kPatchBandMedian only; the paper's D and the tracker's z
   /// are not changed). The joints' defaults cancel the band median's mean range error per
   /// kind on paper_walk, seed 1 (R <- R - mean error, iterated until it was within 3 mm, since
-  /// R also moves the band; docs/fusion.md); they are near the mannequin's radii (thigh 74.8 mm at the knee, shank
-  /// 51.0 mm at the ankle, the pelvis 102-150 mm about the hips; sim/mannequin.cc).
+  /// R also moves the band; docs/fusion.md); they are near the mannequin's radii (thigh 74.8 mm at
+  /// the knee, shank 51.0 mm at the ankle, the pelvis 102-150 mm about the hips; sim/mannequin.cc).
   struct CentreOffsetMm {
     double hip = 125.0;
     double knee = 81.0;

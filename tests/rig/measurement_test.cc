@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <string>
-#include <utility>
 #include <numbers>
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "rig/rig_geometry.h"
@@ -318,20 +318,20 @@ TEST(MeasurementTest, TheTwoReferencesDifferWhereTheyShould) {
   }
   Set(f, 109, 109, 0);
   int valid = 0;
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20,
-                                   MeasurementConfig::BandReference::kTrackerDepth, 3150.0, 150.0,
-                                   valid),
-            3100.0);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 100, 100, 20, MeasurementConfig::BandReference::kTrackerDepth,
+                             3150.0, 150.0, valid),
+      3100.0);
   EXPECT_EQ(valid, 99);
   EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20,
-                                   MeasurementConfig::BandReference::kDensestCluster, 3150.0,
-                                   150.0, valid),
+                                   MeasurementConfig::BandReference::kDensestCluster, 3150.0, 150.0,
+                                   valid),
             2500.0);
   EXPECT_EQ(valid, 300);
   // The densest cluster does not read the tracker's depth at all.
   EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 100, 100, 20,
-                                   MeasurementConfig::BandReference::kDensestCluster,
-                                   std::nan(""), 150.0, valid),
+                                   MeasurementConfig::BandReference::kDensestCluster, std::nan(""),
+                                   150.0, valid),
             2500.0);
 }
 
@@ -347,22 +347,22 @@ TEST(MeasurementTest, DensestClusterTiesGoToTheNearerAndEvenCountsAverage) {
     }
   }
   int valid = 0;
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 10, 10, 5,
-                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
-                                   valid),
-            3000.5);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 10, 10, 5, MeasurementConfig::BandReference::kDensestCluster,
+                             0.0, 100.0, valid),
+      3000.5);
   EXPECT_EQ(valid, 12);
   // Tracker band [3500, 3600]: the edge pixel is in it.
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 10, 10, 5,
-                                   MeasurementConfig::BandReference::kTrackerDepth, 3550.0, 50.0,
-                                   valid),
-            3600.0);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 10, 10, 5, MeasurementConfig::BandReference::kTrackerDepth,
+                             3550.0, 50.0, valid),
+      3600.0);
   EXPECT_EQ(valid, 12);
   // A band wide enough for both: the 24 depths' middle two are 3001 and 3600.
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 10, 10, 5,
-                                   MeasurementConfig::BandReference::kTrackerDepth, 3300.0, 400.0,
-                                   valid),
-            0.5 * (3001.0 + 3600.0));
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 10, 10, 5, MeasurementConfig::BandReference::kTrackerDepth,
+                             3300.0, 400.0, valid),
+      0.5 * (3001.0 + 3600.0));
   EXPECT_EQ(valid, 24);
 }
 
@@ -422,8 +422,7 @@ TEST(MeasurementTest, TheTrackersBandIsCentredOnTheSurfaceItsCentreImplies) {
   ASSERT_EQ(m[0].state, core::TrackingState::kTracked);
   EXPECT_EQ(m[0].patch_valid_px, 220);
   const double x = (100.0 - k.cx_px) / k.fx_px, y = (100.0 - k.cy_px) / k.fy_px;
-  EXPECT_NEAR(m[0].depth_m, (kLegMedianMm + 200.0 / std::sqrt(1.0 + x * x + y * y)) * 1e-3,
-              1e-12);
+  EXPECT_NEAR(m[0].depth_m, (kLegMedianMm + 200.0 / std::sqrt(1.0 + x * x + y * y)) * 1e-3, 1e-12);
   config.centre_offset_mm.knee = 0.0;
   const auto unshifted = MeasureJoints(f, k, config);
   ASSERT_EQ(unshifted.size(), 1u);
@@ -490,27 +489,27 @@ TEST(MeasurementTest, BandMedianSkipsZerosAndIsClippedAtTheBorders) {
   for (int v = 0; v <= 6; ++v) {
     for (int u = 0; u <= 6; ++u) Set(f, u, v, 1500);
   }
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 0, 0, 20,
-                                   MeasurementConfig::BandReference::kTrackerDepth, 2000.0, 100.0,
-                                   valid),
-            2000.0);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 0, 0, 20, MeasurementConfig::BandReference::kTrackerDepth,
+                             2000.0, 100.0, valid),
+      2000.0);
   EXPECT_EQ(valid, 51);
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 0, 0, 20,
-                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
-                                   valid),
-            2000.0);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 0, 0, 20, MeasurementConfig::BandReference::kDensestCluster,
+                             0.0, 100.0, valid),
+      2000.0);
   EXPECT_EQ(valid, 51);
   // Bottom-right corner (511, 423): 11 x 11 pixels.
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, 511, 423, 20,
-                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
-                                   valid),
-            2000.0);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, 511, 423, 20,
+                             MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0, valid),
+      2000.0);
   EXPECT_EQ(valid, 121);
   // Entirely off the image.
-  EXPECT_EQ(PatchBandMedianDepthMm(f.depth, -50, 10, 20,
-                                   MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0,
-                                   valid),
-            0.0);
+  EXPECT_EQ(
+      PatchBandMedianDepthMm(f.depth, -50, 10, 20,
+                             MeasurementConfig::BandReference::kDensestCluster, 0.0, 100.0, valid),
+      0.0);
   EXPECT_EQ(valid, 0);
   // A joint on the corner pixel through MeasureJoints.
   f.joints = {Joint(0.2, -0.3, 2.05)};
