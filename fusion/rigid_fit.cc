@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -112,8 +113,13 @@ Expected<PlaneFit> FitPlane(std::span<const Eigen::Vector3d> points,
 }
 
 Expected<RigidFit2D> FitRigid2D(std::span<const Eigen::Vector2d> from,
-                                std::span<const Eigen::Vector2d> to, const RansacConfig& config) {
+                                std::span<const Eigen::Vector2d> to, std::span<const int> groups,
+                                const RansacConfig& config) {
   if (from.size() != to.size() || from.size() < 2) return FusionError::kTooFewViews;
+  if (!groups.empty() && groups.size() != from.size()) return FusionError::kTooFewViews;
+  for (const int g : groups) {
+    if (g < 0 || g > 1000) return FusionError::kInvalidReading;
+  }
   for (std::size_t i = 0; i < from.size(); ++i) {
     if (!from[i].allFinite() || !to[i].allFinite()) return FusionError::kNonFiniteInput;
   }
@@ -159,43 +165,79 @@ Expected<RigidFit2D> FitRigid2D(std::span<const Eigen::Vector2d> from,
   }
   if (best_count < 2) return FusionError::kTooFewViews;
 
-  // Refit on the inliers by Umeyama's closed form, twice.
+  // Refit: iteratively reweighted least squares from the RANSAC motion. Each group's scale
+  // is robust (its residuals' median |r| / 1.1774, the median of a 2D Gaussian's |r| being
+  // 1.1774 sigma), each pair's weight Tukey's biweight of u = |r| / (c sigma), c = 4.685
+  // (95 % efficiency at the Gaussian), w = (1 - u^2)^2 / sigma^2 for u < 1, else 0. The
+  // weighted motion is Umeyama's solution in 2D: with the weighted means and the centred
+  // pairs a', b', the rotation maximising sum w b'^T R a' has angle
+  // atan2(sum w a' x b', sum w a' . b'), and t = mean(b) - R mean(a).
+  constexpr double kTukeyC = 4.685;
+  constexpr double kRayleighMedian = 1.1774;
+  int group_count = 1;
+  for (const int g : groups) group_count = std::max(group_count, g + 1);
+  const auto group_of = [&](std::size_t i) { return groups.empty() ? 0 : groups[i]; };
   RigidFit2D fit;
   fit.angle_rad = best_angle;
   fit.shift_m = best_shift;
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<int> inliers;
-    inliers_of(fit.angle_rad, fit.shift_m, &inliers);
-    if (inliers.size() < 2) break;
-    // Umeyama's solution in 2D: with the centred pairs a' = a - mean(a), b' = b - mean(b),
-    // the rotation maximising sum b'^T R a' has angle atan2(sum a' x b', sum a' . b'), and
-    // t = mean(b) - R mean(a).
+  std::vector<double> residual_m(from.size());
+  std::vector<double> weight(from.size());
+  for (int pass = 0; pass < 20; ++pass) {
+    const Eigen::Rotation2Dd rotation(fit.angle_rad);
+    std::vector<std::vector<double>> by_group(static_cast<std::size_t>(group_count));
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      residual_m[i] = (rotation * from[i] + fit.shift_m - to[i]).norm();
+      by_group[static_cast<std::size_t>(group_of(i))].push_back(residual_m[i]);
+    }
+    std::vector<double> sigma_m(static_cast<std::size_t>(group_count), 0.0);
+    for (std::size_t g = 0; g < by_group.size(); ++g) {
+      std::vector<double>& r = by_group[g];
+      if (r.empty()) continue;
+      std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+      sigma_m[g] = std::max(r[r.size() / 2] / kRayleighMedian, 1e-9);
+    }
+    double weight_sum = 0.0;
     Eigen::Vector2d mean_from = Eigen::Vector2d::Zero();
     Eigen::Vector2d mean_to = Eigen::Vector2d::Zero();
-    for (const int k : inliers) {
-      mean_from += from[static_cast<std::size_t>(k)];
-      mean_to += to[static_cast<std::size_t>(k)];
+    int used = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      const double sigma = sigma_m[static_cast<std::size_t>(group_of(i))];
+      const double u = residual_m[i] / (kTukeyC * sigma);
+      weight[i] = u < 1.0 ? std::pow(1.0 - u * u, 2) / (sigma * sigma) : 0.0;
+      if (weight[i] == 0.0) continue;
+      ++used;
+      weight_sum += weight[i];
+      mean_from += weight[i] * from[i];
+      mean_to += weight[i] * to[i];
     }
-    mean_from /= static_cast<double>(inliers.size());
-    mean_to /= static_cast<double>(inliers.size());
+    if (used < 2 || !(weight_sum > 0.0)) break;
+    mean_from /= weight_sum;
+    mean_to /= weight_sum;
     double sum_cross = 0.0;
     double sum_dot = 0.0;
-    for (const int k : inliers) {
-      const Eigen::Vector2d a = from[static_cast<std::size_t>(k)] - mean_from;
-      const Eigen::Vector2d b = to[static_cast<std::size_t>(k)] - mean_to;
-      sum_cross += a.x() * b.y() - a.y() * b.x();
-      sum_dot += a.dot(b);
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      if (weight[i] == 0.0) continue;
+      const Eigen::Vector2d a = from[i] - mean_from;
+      const Eigen::Vector2d b = to[i] - mean_to;
+      sum_cross += weight[i] * (a.x() * b.y() - a.y() * b.x());
+      sum_dot += weight[i] * a.dot(b);
     }
+    const double previous_angle = fit.angle_rad;
+    const Eigen::Vector2d previous_shift = fit.shift_m;
     fit.angle_rad = std::atan2(sum_cross, sum_dot);
     fit.shift_m = mean_to - Eigen::Rotation2Dd(fit.angle_rad) * mean_from;
-    fit.inliers = static_cast<int>(inliers.size());
-    const Eigen::Rotation2Dd rotation(fit.angle_rad);
+    // The pairs with weight and their rms residual (to the motion they gave).
+    const Eigen::Rotation2Dd refitted(fit.angle_rad);
     double sum_m2 = 0.0;
-    for (const int k : inliers) {
-      const auto index = static_cast<std::size_t>(k);
-      sum_m2 += (rotation * from[index] + fit.shift_m - to[index]).squaredNorm();
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      if (weight[i] > 0.0) sum_m2 += (refitted * from[i] + fit.shift_m - to[i]).squaredNorm();
     }
-    fit.rms_m = std::sqrt(sum_m2 / static_cast<double>(inliers.size()));
+    fit.inliers = used;
+    fit.rms_m = std::sqrt(sum_m2 / used);
+    if (std::abs(fit.angle_rad - previous_angle) < 1e-9 &&
+        (fit.shift_m - previous_shift).norm() < 1e-9) {
+      break;
+    }
   }
   if (!std::isfinite(fit.angle_rad) || !fit.shift_m.allFinite()) {
     return FusionError::kNonFiniteResult;

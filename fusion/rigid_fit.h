@@ -5,10 +5,13 @@
 // refit on the inliers:
 // - plane: the refit is the total least squares plane through the inliers: its normal is the
 //   eigenvector of the smallest eigenvalue of their scatter matrix, through their centroid;
-// - rigid 2D: the refit is Umeyama's closed form without scale (Umeyama 1991; in 2D the angle
-//   is atan2(sum a'_i x b'_i, sum a'_i . b'_i) of the centred pairs), which minimises
-//   sum_i |R a_i + t - b_i|^2 over rotations R and shifts t. (Eigen::umeyama computes the same
-//   through an SVD; GCC 12 warns falsely inside it for 2 x N matrices under -Werror.)
+// - rigid 2D: the refit is iteratively reweighted least squares: Tukey's biweight of each
+//   pair's residual over its group's robust scale (pairs of one group, e.g. one kind of joint,
+//   share a noise level), each step Umeyama's weighted closed form without scale (Umeyama
+//   1991; in 2D the angle is atan2(sum w a'_i x b'_i, sum w a'_i . b'_i) of the centred pairs),
+//   which minimises sum_i w_i |R a_i + t - b_i|^2 over rotations R and shifts t.
+//   (Eigen::umeyama computes the unweighted one through an SVD; GCC 12 warns falsely inside it
+//   for 2 x N matrices under -Werror.)
 // Deterministic: the samples are drawn from a generator seeded by the caller.
 #include <Eigen/Core>
 #include <cstdint>
@@ -47,10 +50,13 @@ struct RigidFit2D {
   double rms_m = 0.0;  ///< of the inliers' residuals |R a + t - b|
 };
 
-/// The rigid motion taking `from` onto `to` (pairs by index) with the most pairs within the
-/// inlier distance. Fails with kTooFewViews (fewer than 2 pairs, or sizes that differ, or
-/// fewer than 2 inliers), kNonFiniteInput.
+/// The rigid motion taking `from` onto `to` (pairs by index): RANSAC's motion with the most
+/// pairs within the inlier distance, refitted by IRLS; `groups` (empty: one group) gives each
+/// pair's noise group, 0-1000. `inliers` counts the pairs with a weight. Fails with
+/// kTooFewViews (fewer than 2 pairs, sizes that differ, fewer than 2 RANSAC inliers),
+/// kNonFiniteInput, kInvalidReading (a group outside 0-1000).
 Expected<RigidFit2D> FitRigid2D(std::span<const Eigen::Vector2d> from,
-                                std::span<const Eigen::Vector2d> to, const RansacConfig& config);
+                                std::span<const Eigen::Vector2d> to, std::span<const int> groups,
+                                const RansacConfig& config);
 
 }  // namespace trigait::fusion

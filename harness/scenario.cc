@@ -39,6 +39,7 @@ rig::RigGeometry Scenario::Geometry() const {
   rig::RigGeometry geometry;
   for (const SensorSetup& sensor : sensors) geometry.sensors.push_back(sensor.placement);
   geometry.point_side = point_side;
+  geometry.plane_tolerance_m = plane_tolerance_m;
   return geometry;
 }
 

@@ -10,6 +10,7 @@
 
 #include "netsim/network.h"
 #include "rig/client.h"
+#include "rig/geometry_check.h"
 #include "rig/rig_geometry.h"
 #include "rig/server.h"
 #include "sim/simulated_sensor.h"
@@ -68,6 +69,11 @@ struct Scenario {
 
   std::vector<SensorSetup> sensors;
   rig::PointSide point_side = rig::PointSide::kBelowPlane;
+  /// How far the calibrated sensors may be off one horizontal plane: 1 mm for taped positions,
+  /// rig::kCalibratedPlaneToleranceM with rig.calibration (measured heights).
+  double plane_tolerance_m = rig::kPlaneToleranceM;
+  /// rig.calibration: the calibration file the rig's poses come from ("" : the file's own).
+  std::string calibration_file;
 
   netsim::ClockConfig server_clock;
   core::Endpoint server_address{"127.0.0.1", 7600};

@@ -3,12 +3,15 @@
 // mounting errors, checks); every value a component uses is validated by that component's own
 // Problems() (core/config_check.h), asked here with the file's line, so that `trigait check`
 // and `trigait run` accept exactly the same values.
+#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 #include <utility>
 
 #include "harness/checks.h"
@@ -205,6 +208,63 @@ void ReadChecks(YamlMap& map, std::vector<Check>& checks) {
   }
 }
 
+// rig.calibration: the rig is told the poses in a `trigait calibrate` calibration.json
+// (sensors.NAME.{position_m, yaw_deg, pitch_deg, roll_deg}) instead of the file's; the
+// simulated sensors stay where they really are (the file's pose plus its mounting error), so
+// each mounting error becomes what is left between the truth and the calibration.
+void ApplyCalibrationFile(const std::string& path_text, int line, Scenario& scenario) {
+  const std::string& source = scenario.source_path;
+  // (The messages are streamed: GCC 12 warns falsely of -Wrestrict on chains of +.)
+  const auto fail = [&](std::initializer_list<std::string_view> parts) {
+    std::ostringstream message;
+    for (const std::string_view part : parts) message << part;
+    throw ScenarioError(source, line, "rig.calibration", message.str());
+  };
+  // A relative path is relative to the scenario file's folder.
+  std::filesystem::path path(path_text);
+  if (path.is_relative()) path = std::filesystem::path(source).parent_path() / path;
+  std::ifstream file(path);
+  if (!file) fail({"cannot open the calibration file '", path.string(), "'"});
+  const nlohmann::json json = nlohmann::json::parse(file, nullptr, false);
+  if (json.is_discarded() || !json.is_object() || !json.contains("sensors") ||
+      !json["sensors"].is_object()) {
+    fail({"'", path.string(), "' is not a calibration (JSON with a \"sensors\" object)"});
+  }
+  const auto number = [&](const nlohmann::json& entry, const std::string& sensor,
+                          const std::string& key) {
+    if (!entry.contains(key) || !entry[key].is_number() ||
+        !std::isfinite(entry[key].get<double>())) {
+      fail({"'", path.string(), "': sensors.", sensor, ".", key, " is not a number"});
+    }
+    return entry[key].get<double>();
+  };
+  for (SensorSetup& sensor : scenario.sensors) {
+    const std::string& name = sensor.placement.name;
+    if (!json["sensors"].contains(name)) {
+      fail({"'", path.string(), "' has no sensor '", name, "'"});
+    }
+    const nlohmann::json& entry = json["sensors"][name];
+    const nlohmann::json position = entry.value("position_m", nlohmann::json());
+    if (!position.is_array() || position.size() != 3 || !position[0].is_number() ||
+        !position[1].is_number() || !position[2].is_number()) {
+      fail({"'", path.string(), "': sensors.", name, ".position_m is not [x, y, z]"});
+    }
+    const core::SensorPlacement truth = sensor.TruePlacement();
+    sensor.placement.p_WC_m = {position[0].get<double>(), position[1].get<double>(),
+                               position[2].get<double>()};
+    sensor.placement.yaw_deg = number(entry, name, "yaw_deg");
+    sensor.placement.pitch_deg = number(entry, name, "pitch_deg");
+    sensor.placement.roll_deg = number(entry, name, "roll_deg");
+    sensor.mounting_error.position_m = truth.p_WC_m - sensor.placement.p_WC_m;
+    sensor.mounting_error.yaw_deg = truth.yaw_deg - sensor.placement.yaw_deg;
+    sensor.mounting_error.pitch_deg = truth.pitch_deg - sensor.placement.pitch_deg;
+    sensor.mounting_error.roll_deg = truth.roll_deg - sensor.placement.roll_deg;
+  }
+  // Measured heights are not taped ones: the rig may leave one horizontal plane.
+  scenario.plane_tolerance_m = rig::kCalibratedPlaneToleranceM;
+  scenario.calibration_file = path.string();
+}
+
 // The rig: its sensors and what they must share.
 void ReadRig(YamlMap& top, Scenario& scenario) {
   const std::string& source_name = top.file();
@@ -220,6 +280,11 @@ void ReadRig(YamlMap& top, Scenario& scenario) {
   for (std::size_t i = 0; i < sensor_list.size(); ++i) {
     YamlMap sensor(sensor_list[i], "rig.sensors[" + std::to_string(i) + "]", source_name);
     scenario.sensors.push_back(ReadSensor(sensor));
+  }
+  std::string calibration;
+  rig_map->Read("calibration", calibration);
+  if (!calibration.empty()) {
+    ApplyCalibrationFile(calibration, rig_map->Line(rig_map->node()["calibration"]), scenario);
   }
   rig_map->RejectUnknown();
   // One renderer serves every simulated sensor: their images must be the same size.

@@ -32,6 +32,23 @@ double Median(std::vector<double> values) {
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
+// The noise group of a joint: its kind (the tracker's errors differ by kind of joint).
+int JointKindOf(core::JointId joint) {
+  switch (joint) {
+    case core::JointId::kHipLeft:
+    case core::JointId::kHipRight:
+      return 0;
+    case core::JointId::kKneeLeft:
+    case core::JointId::kKneeRight:
+      return 1;
+    case core::JointId::kAnkleLeft:
+    case core::JointId::kAnkleRight:
+      return 2;
+    default:
+      return 3;
+  }
+}
+
 // `angle_deg` moved by whole turns to within 180 deg of `near_deg`.
 double NearestTurn(double angle_deg, double near_deg) {
   return angle_deg - 360.0 * std::round((angle_deg - near_deg) / 360.0);
@@ -240,8 +257,10 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
       level.yaw_deg = 0.0;
       const Eigen::Matrix3d R_level = Rotation(level);  // q = R(0, pitch, roll) p_C
       std::vector<Eigen::Vector2d> from, to;
+      std::vector<int> kinds;  // the noise groups: hips, knees, ankles, other points
       for (int j = 0; j < core::kJointCount; ++j) {
         const auto joint = static_cast<core::JointId>(j);
+        const int kind = JointKindOf(joint);
         for (const CalibrationCollector::Sample& mine : collected.samples(s, joint)) {
           Eigen::Vector3d target = Eigen::Vector3d::Zero();
           int seen = 0;
@@ -256,6 +275,7 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
           const Eigen::Vector3d q = R_level * mine.p_C_m;
           from.emplace_back(q.x(), q.y());
           to.emplace_back(target.x(), target.y());
+          kinds.push_back(kind);
         }
       }
       out.pairs = static_cast<int>(from.size());
@@ -270,7 +290,7 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
       ransac.inlier_distance_m = config.pair_inlier_mm * 1e-3;
       ransac.iterations = config.ransac_iterations;
       ransac.seed = config.seed + static_cast<std::uint64_t>(s);
-      const auto motion = fusion::FitRigid2D(from, to, ransac);
+      const auto motion = fusion::FitRigid2D(from, to, kinds, ransac);
       if (!motion || motion.value().inliers < config.min_pairs / 2) {
         throw std::runtime_error("calibration: sensor '" + out.placement.name +
                                  "': its joints and '" + ref_name +

@@ -36,10 +36,10 @@ std::string CheckGeometry(const RigGeometry& geometry) {
   // One horizontal plane.
   const double plane_z_m = sensors[0].p_WC_m.z;
   for (const core::SensorPlacement& sensor : sensors) {
-    if (std::abs(sensor.p_WC_m.z - plane_z_m) > kPlaneToleranceM) {
+    if (!(std::abs(sensor.p_WC_m.z - plane_z_m) <= geometry.plane_tolerance_m)) {
       error << "sensors '" << sensors[0].name << "' and '" << sensor.name
             << "' are not on one horizontal plane (heights " << plane_z_m << " m and "
-            << sensor.p_WC_m.z << " m; tolerance " << kPlaneToleranceM * 1000 << " mm)";
+            << sensor.p_WC_m.z << " m; tolerance " << geometry.plane_tolerance_m * 1000 << " mm)";
       return error.str();
     }
   }

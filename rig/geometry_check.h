@@ -10,6 +10,9 @@ namespace trigait::rig {
 inline constexpr double kMaxSensorSpacingM = 10.0;
 /// How far off one horizontal plane the sensors may be (the trilateration assumes z = 0 for all).
 inline constexpr double kPlaneToleranceM = 0.001;
+/// ... and for a rig whose heights come from a calibration (rig.calibration): the plane
+/// through k1, k2, k3 may then be tilted up to ~5 deg over a 5 m rig.
+inline constexpr double kCalibratedPlaneToleranceM = 0.5;
 
 /// Checks that a rig geometry can be trilaterated: at least three sensors with distinct names,
 /// finite positions, all on one horizontal plane, the first three not collinear, every pair

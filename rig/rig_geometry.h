@@ -20,6 +20,10 @@ enum class PointSide { kAbovePlane, kBelowPlane };
 struct RigGeometry {
   std::vector<core::SensorPlacement> sensors;
   PointSide point_side = PointSide::kBelowPlane;
+  /// How far the sensors may be off one horizontal plane, m (rig/geometry_check.h): 1 mm for
+  /// taped positions; a calibrated rig's heights are measured (the trilateration uses the plane
+  /// through k1, k2 and k3 in any case).
+  double plane_tolerance_m = 0.001;
 };
 
 }  // namespace trigait::rig
