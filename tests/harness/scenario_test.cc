@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -283,6 +284,71 @@ TEST(ScenarioTest, TheMultiviewModelIsReadAndCheckedAtItsKey) {
   EXPECT_EQ(ErrorOf(std::string(kRig) + "fusion:\n  multiview:\n    inferred_factor: 0.5\n"),
             "test.yaml:8: 'fusion.multiview.inferred_factor': must be between 1 and 100, got 0.5");
   EXPECT_NE(ErrorOf(std::string(kRig) + "fusion:\n  kalman: {}\n").find("'fusion.kalman'"),
+            std::string::npos);
+}
+
+// rig.calibration: the rig is told the file's poses; the simulated sensors stay where they
+// were (the mounting error becomes the rest), the plane may then be off by up to 0.5 m; a
+// missing file, sensor or field is an error at the key.
+TEST(ScenarioTest, ARigRunsWithACalibrationFile) {
+  const std::string dir = ::testing::TempDir();
+  const std::string path = dir + "/calibration_test.json";
+  {
+    std::ofstream file(path);
+    file << R"({"sensors": {
+      "k1": {"position_m": [0.0, 0.0, 1.35], "yaw_deg": 43.73, "pitch_deg": 0.0, "roll_deg": 0.0},
+      "k2": {"position_m": [4.62, 0.03, 1.40], "yaw_deg": 137.0, "pitch_deg": -1.0, "roll_deg": 0.5},
+      "k3": {"position_m": [2.3, 4.6, 1.35], "yaw_deg": 270.0, "pitch_deg": 0.0, "roll_deg": 0.0}}})";
+  }
+  const std::string with_error = R"(rig:
+  sensors:
+    - {name: k1, position_m: [0, 0, 1.35], yaw_deg: 43.73}
+    - {name: k2, position_m: [4.6, 0, 1.35], yaw_deg: 136.27, mounting_error: {position_m: [0.02, 0.0, 0.05], yaw_deg: 1.0}}
+    - {name: k3, position_m: [2.3, 4.6, 1.35], yaw_deg: 270}
+)";
+  const Scenario plain = ParseScenario(with_error, "test.yaml");
+  const Scenario calibrated =
+      ParseScenario(with_error, "test.yaml", {"rig.calibration=" + path});
+  EXPECT_EQ(calibrated.calibration_file, path);
+  const core::SensorPlacement told = calibrated.sensors[1].placement;
+  EXPECT_DOUBLE_EQ(told.p_WC_m.y, 0.03);
+  EXPECT_DOUBLE_EQ(told.p_WC_m.z, 1.40);
+  EXPECT_DOUBLE_EQ(told.yaw_deg, 137.0);
+  EXPECT_DOUBLE_EQ(told.pitch_deg, -1.0);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const core::SensorPlacement a = plain.sensors[i].TruePlacement();
+    const core::SensorPlacement b = calibrated.sensors[i].TruePlacement();
+    EXPECT_NEAR((a.p_WC_m - b.p_WC_m).Norm(), 0.0, 1e-12) << i;
+    EXPECT_NEAR(a.yaw_deg, b.yaw_deg, 1e-12) << i;
+    EXPECT_NEAR(a.pitch_deg, b.pitch_deg, 1e-12) << i;
+    EXPECT_NEAR(a.roll_deg, b.roll_deg, 1e-12) << i;
+  }
+  EXPECT_DOUBLE_EQ(calibrated.Geometry().plane_tolerance_m, rig::kCalibratedPlaneToleranceM);
+  EXPECT_DOUBLE_EQ(plain.Geometry().plane_tolerance_m, rig::kPlaneToleranceM);
+  // Errors name the key and what is wrong.
+  const auto error = [&](const std::string& json) {
+    const std::string bad = dir + "/calibration_bad.json";
+    std::ofstream(bad) << json;
+    try {
+      ParseScenario(with_error, "test.yaml", {"rig.calibration=" + bad});
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("{\"sensors\": {}}").find("'rig.calibration': '"), std::string::npos);
+  EXPECT_NE(error("{\"sensors\": {}}").find("has no sensor 'k1'"), std::string::npos);
+  EXPECT_NE(error("[1, 2").find("is not a calibration"), std::string::npos);
+  EXPECT_NE(error(R"({"sensors": {"k1": {"position_m": [0, 0], "yaw_deg": 1}}})")
+                .find("sensors.k1.position_m is not [x, y, z]"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"sensors": {"k1": {"position_m": [0, 0, 1], "yaw_deg": "x"}}})")
+                .find("sensors.k1.yaw_deg is not a number"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(with_error.substr(0, with_error.find("  sensors:")) +
+                    "  calibration: /nonexistent/calibration.json\n" +
+                    with_error.substr(with_error.find("  sensors:")))
+                .find("test.yaml:2: 'rig.calibration': cannot open the calibration file"),
             std::string::npos);
 }
 

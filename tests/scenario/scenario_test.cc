@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -125,6 +126,61 @@ TEST(ScenarioTest, TheSimulatedTrackerIsCalibrated) {
     EXPECT_GE(rmse_mm, 20.0) << sensor;
     EXPECT_LE(rmse_mm, 150.0) << sensor;
   }
+}
+
+// Calibration from the walk (issue 7's target): paper_walk with mounting errors of 100 mm and
+// 3 deg on k2 and k3 (k1 the reference): every sensor's position within 20 mm and its angle
+// within 0.5 deg of the truth (seed 1 measured: 15.2 and 4.7 mm, 0.11 deg; k1 1.4 mm from its
+// floor); the fragment names the file, and a rig told that calibration runs.
+TEST(ScenarioTest, CalibrateFindsMountingErrorsFromTheWalk) {
+  const std::string out = OutDir("calibrate");
+  const std::string errors =
+      " --set 'rig.sensors[1].mounting_error={position_m: [0.06, -0.08, 0.0], yaw_deg: 3.0}'"
+      " --set 'rig.sensors[2].mounting_error={position_m: [-0.08, 0.0, 0.06], pitch_deg: 2.2, "
+      "roll_deg: -2.2, yaw_deg: -1.2}'";
+  const CommandResult run =
+      RunTrigait("calibrate " + Scenario("paper_walk.yaml") + errors + " --out " + out);
+  ASSERT_EQ(run.exit_status, 0) << run.output;
+  const nlohmann::json calibration = ReadJson(out + "/calibration.json");
+  ASSERT_TRUE(calibration.contains("error")) << run.output;
+  EXPECT_EQ(calibration["reference"], "k1");
+  for (const char* sensor : {"k1", "k2", "k3"}) {
+    const nlohmann::json& error = calibration["error"][sensor];
+    EXPECT_LE(error["position_mm"].get<double>(), 20.0) << sensor << run.output;
+    EXPECT_LE(error["angle_deg"].get<double>(), 0.5) << sensor << run.output;
+    for (const char* key : {"yaw_deg", "pitch_deg", "roll_deg", "position_m"}) {
+      EXPECT_TRUE(calibration["sensors"][sensor].contains(key)) << sensor << " " << key;
+    }
+  }
+  // The scenario's own calibration was off by the mounting errors.
+  EXPECT_NEAR(calibration["given_error"]["k2"]["position_mm"].get<double>(), 100.0, 0.01);
+  EXPECT_NEAR(calibration["given_error"]["k2"]["angle_deg"].get<double>(), 3.0, 0.01);
+  std::ifstream fragment(out + "/calibration.yaml");
+  std::stringstream text;
+  text << fragment.rdbuf();
+  EXPECT_NE(text.str().find("calibration: /"), std::string::npos) << text.str();
+  // The rig with that calibration: a short run passes the multiview bound it fails without.
+  const std::string json_path = out + "/calibration.json";
+  const CommandResult with = RunTrigait("run " + Scenario("paper_walk.yaml") + errors +
+                                        " --duration 8 --set rig.calibration=" + json_path +
+                                        " --out " + out + "/with");
+  const CommandResult without = RunTrigait("run " + Scenario("paper_walk.yaml") + errors +
+                                           " --duration 8 --out " + out + "/without");
+  const nlohmann::json with_results = ReadJson(out + "/with/results.json");
+  const nlohmann::json without_results = ReadJson(out + "/without/results.json");
+  ASSERT_TRUE(with_results.contains("accuracy")) << with.output;
+  ASSERT_TRUE(without_results.contains("accuracy")) << without.output;
+  EXPECT_LT(with_results["accuracy"]["multiview"]["rmse_mm"].get<double>(), 70.0) << with.output;
+  EXPECT_GT(without_results["accuracy"]["multiview"]["rmse_mm"].get<double>(), 120.0)
+      << without.output;
+}
+
+// A reference that is no sensor is bad input (exit 2) before any run.
+TEST(ScenarioTest, CalibrateRefusesAnUnknownReference) {
+  const CommandResult run = RunTrigait("calibrate " + Scenario("paper_walk.yaml") +
+                                       " --duration 1 --reference k9 --out " + OutDir("cal_ref"));
+  EXPECT_EQ(run.exit_status, 2) << run.output;
+  EXPECT_NE(run.output.find("no sensor is named 'k9'"), std::string::npos) << run.output;
 }
 
 // --save-frames: every rendered frame of every sensor as a 16-bit depth PNG and a preview, as
