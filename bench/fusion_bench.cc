@@ -1,5 +1,7 @@
 // Fusion speed on one core: joint fusions per second of each method (issue 7's targets:
-// multiview at least 1 M/s, the paper's trilateration at least 10 M/s). Inputs are a ring of
+// multiview at least 1 M/s, the paper's trilateration at least 10 M/s); multiview also with
+// five views, and filtered (three view updates of the tracking filter and its answer, per joint
+// and cycle). Inputs are a ring of
 // precomputed noisy measurements of paper_walk's rig, so the loop measures the math alone.
 // Run: build/fusion_bench
 #include <benchmark/benchmark.h>
@@ -12,6 +14,7 @@
 #include "core/random.h"
 #include "fusion/least_squares.h"
 #include "fusion/multiview.h"
+#include "fusion/tracking_filter.h"
 #include "fusion/trilateration.h"
 
 namespace {
@@ -49,6 +52,55 @@ void BM_Multiview(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Multiview);
+
+// Five views: rig5_walk's two more sensors.
+void BM_Multiview5(benchmark::State& state) {
+  trigait::core::Rng rng(4);
+  const std::array<Eigen::Vector3d, 5> sensors = {kSensors[0], kSensors[1], kSensors[2],
+                                                  Eigen::Vector3d(-0.4, 3.0, 2.2),
+                                                  Eigen::Vector3d(4.0, 3.0, 2.2)};
+  std::vector<std::array<View, 5>> inputs(kRing);
+  for (auto& views : inputs) {
+    const Eigen::Vector3d truth = PointNumber(rng);
+    for (std::size_t i = 0; i < 5; ++i) {
+      views[i] = View{truth + Eigen::Vector3d(rng.Normal(0.0, 0.02), rng.Normal(0.0, 0.02),
+                                              rng.Normal(0.0, 0.02)),
+                      sensors[i], 0.02, 0.04};
+    }
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
+    benchmark::DoNotOptimize(fix);
+  }
+  state.counters["fusions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Multiview5);
+
+// filtered: per joint and 60 ms cycle, the three views (frames 11 ms apart) update the filter
+// in time order and it answers at their mean time; a point walking at 1.3 m/s.
+void BM_Filtered(benchmark::State& state) {
+  trigait::core::Rng rng(5);
+  std::vector<Eigen::Vector3d> noise(kRing * 3);
+  for (auto& n : noise) n = Eigen::Vector3d(rng.Normal(0, 0.03), rng.Normal(0, 0.03), rng.Normal(0, 0.03));
+  const Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity() * 0.03 * 0.03;
+  trigait::fusion::TrackingFilter filter;
+  double time_s = 0.0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    for (int view = 0; view < 3; ++view) {
+      const double t = time_s + 0.011 * view;
+      const Eigen::Vector3d p(0.3 + std::fmod(1.3 * t, 3.0), 2.0, 0.9);
+      benchmark::DoNotOptimize(filter.Update(t, p + noise[k++ % noise.size()], covariance));
+    }
+    benchmark::DoNotOptimize(filter.PositionAt(time_s + 0.011));
+    time_s += 0.06;
+  }
+  state.counters["fusions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Filtered);
 
 void BM_LeastSquares(benchmark::State& state) {
   trigait::core::Rng rng(2);
