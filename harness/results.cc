@@ -155,7 +155,8 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_stale", s.rejected_stale},
                        {"rejected_future", s.rejected_future},
                        {"fusion_failures", s.fusion_failures},
-                       {"estimates", s.estimates}};
+                       {"estimates", s.estimates},
+                       {"swaps_repaired", s.swaps_repaired}};
   // What the simulated network did with every datagram (nothing it drops is silent).
   if (output.has_network) {
     const netsim::Network::Stats& n = output.network_stats;

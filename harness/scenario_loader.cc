@@ -326,9 +326,12 @@ void ReadRigParameters(YamlMap& top, Scenario& scenario) {
       multiview->Read("across_mm_per_m", m.across_mm_per_m);
       multiview->Read("along_mm_per_m", m.along_mm_per_m);
       multiview->Read("inferred_factor", m.inferred_factor);
+      multiview->Read("border_px", m.border_px);
+      multiview->Read("border_factor", m.border_factor);
       multiview->Read("gate_z", m.gate_z);
       multiview->Read("min_views", m.min_views);
       multiview->Read("time_align", m.time_align);
+      multiview->Read("swap_repair", m.swap_repair);
       multiview->RejectUnknown();
     }
     if (auto filter = fusion->Child("filter")) {

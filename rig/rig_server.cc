@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -49,6 +50,56 @@ core::TimeNs MeanTime(const std::vector<core::TimeNs>& times) {
   return times.front() + sum / static_cast<core::TimeNs>(times.size());
 }
 
+// Whether `views` fused without gating pass the consistency gate at gate_z (fewer than two
+// views: no test, they pass); `chi2` receives their chi2 (0 then).
+bool Consistent(const std::vector<fusion::View>& views, double gate_z, double& chi2) {
+  chi2 = 0.0;
+  if (views.size() < 2) return true;
+  fusion::MultiviewConfig ungated;
+  ungated.gate_z = 100.0;
+  ungated.min_views = 1;
+  const auto fix = fusion::FuseViews(views, ungated);
+  if (!fix) return false;
+  chi2 = fix.value().chi2;
+  return chi2 <= fusion::ChiSquareGate(fix.value().dof, gate_z);
+}
+
+// Left/right swap repair for one pair of joints: a sensor that has both views, while at least
+// one other sensor has each, gets its two views exchanged when, as labelled, neither joint's
+// views pass the consistency gate (fusion/multiview.h) and, exchanged, both do, with a chi2
+// lower by more than the 3-dof 0.999 quantile (16.27): the swap explains its disagreement with
+// the others, and nothing less would. Sensors are tried in order, each against the views as
+// already repaired. Returns the number of sensors exchanged.
+int RepairSwaps(std::vector<fusion::View>& left, std::vector<core::TimeNs>& left_times,
+                const std::vector<int>& left_sensors, std::vector<fusion::View>& right,
+                std::vector<core::TimeNs>& right_times, const std::vector<int>& right_sensors,
+                double gate_z) {
+  constexpr double kSwapGainChi2 = 16.27;
+  if (left.size() < 2 || right.size() < 2) return 0;
+  int repaired = 0;
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    const auto at = std::find(right_sensors.begin(), right_sensors.end(), left_sensors[i]);
+    if (at == right_sensors.end()) continue;
+    const auto j = static_cast<std::size_t>(at - right_sensors.begin());
+    double left_chi2 = 0.0, right_chi2 = 0.0;
+    const bool labelled_left_ok = Consistent(left, gate_z, left_chi2);
+    const bool labelled_right_ok = Consistent(right, gate_z, right_chi2);
+    if (labelled_left_ok || labelled_right_ok) continue;
+    std::swap(left[i], right[j]);
+    double swapped_left_chi2 = 0.0, swapped_right_chi2 = 0.0;
+    const bool swapped_ok = Consistent(left, gate_z, swapped_left_chi2) &&
+                            Consistent(right, gate_z, swapped_right_chi2);
+    if (swapped_ok &&
+        swapped_left_chi2 + swapped_right_chi2 < left_chi2 + right_chi2 - kSwapGainChi2) {
+      std::swap(left_times[i], right_times[j]);
+      ++repaired;
+    } else {
+      std::swap(left[i], right[j]);  // back as labelled
+    }
+  }
+  return repaired;
+}
+
 }  // namespace
 
 core::ConfigProblems MultiviewModel::Problems() const {
@@ -56,6 +107,8 @@ core::ConfigProblems MultiviewModel::Problems() const {
   check.Range("across_mm_per_m", across_mm_per_m, 0.01, 1000.0)
       .Range("along_mm_per_m", along_mm_per_m, 0.01, 1000.0)
       .Range("inferred_factor", inferred_factor, 1.0, 100.0)
+      .Range("border_px", border_px, 0.0, 1000.0)
+      .Range("border_factor", border_factor, 1.0, 100.0)
       .Range("gate_z", gate_z, 0.0, 100.0)
       .IntRange("min_views", min_views, 1, 32);
   return check.problems();
@@ -223,6 +276,11 @@ void RigServer::Fuse(std::int64_t cycle) {
   if (auto it = pending_.find(cycle); it != pending_.end()) inputs = std::move(it->second);
   pending_.erase(pending_.begin(), pending_.upper_bound(cycle));
 
+  // Each joint's views for multiview (the tracker's joints), their capture times and sensors.
+  std::array<std::vector<fusion::View>, core::kJointCount> joint_views;
+  std::array<std::vector<core::TimeNs>, core::kJointCount> joint_view_times;
+  std::array<std::vector<int>, core::kJointCount> joint_view_sensors;
+  std::array<bool, core::kJointCount> joint_seen{};
   for (int joint_index = 0; joint_index < core::kJointCount; ++joint_index) {
     const auto joint = static_cast<core::JointId>(joint_index);
     // Each sensor's tracked reading of this joint (the wire guarantees at most one per joint).
@@ -235,6 +293,7 @@ void RigServer::Fuse(std::int64_t cycle) {
       }
     }
     if (tracked.empty()) continue;
+    joint_seen[static_cast<std::size_t>(joint_index)] = true;
 
     // Trilateration (Eq. 1-4) when k1, k2 and k3 all have it, mapped from T back to W.
     if (tracked.count(0) != 0 && tracked.count(1) != 0 && tracked.count(2) != 0) {
@@ -261,8 +320,8 @@ void RigServer::Fuse(std::int64_t cycle) {
     // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose, from
     // the paper's measurement and from the tracker's own joint; the latter are the views of
     // the multi-view fusion.
-    std::vector<fusion::View> views;
-    std::vector<core::TimeNs> view_times;
+    std::vector<fusion::View>& views = joint_views[static_cast<std::size_t>(joint_index)];
+    std::vector<core::TimeNs>& view_times = joint_view_times[static_cast<std::size_t>(joint_index)];
     for (const auto& [sensor, entry] : tracked) {
       const core::SensorPlacement& placement =
           config_.geometry.sensors[static_cast<std::size_t>(sensor)];
@@ -296,11 +355,20 @@ void RigServer::Fuse(std::int64_t cycle) {
       // The view's error model: sds growing with range, larger for an Inferred joint.
       const MultiviewModel& model = config_.multiview;
       const double range_m = (tracker_point.value() - p_WC).norm();
-      const double factor =
-          w.state == core::TrackingState::kInferred ? model.inferred_factor : 1.0;
+      double factor = w.state == core::TrackingState::kInferred ? model.inferred_factor : 1.0;
+      // Near the image's edge: the pixel through the lens, its distance to the nearest edge.
+      double u_px = 0.0;
+      double v_px = 0.0;
+      core::ProjectToPixel(placement.intrinsics,
+                           {std::tan(w.theta1_rad), -std::tan(w.theta2_rad), 1.0}, u_px, v_px);
+      const double edge_px =
+          std::min({u_px + 0.5, placement.intrinsics.width_px - 0.5 - u_px, v_px + 0.5,
+                    placement.intrinsics.height_px - 0.5 - v_px});
+      if (edge_px < model.border_px) factor *= model.border_factor;
       views.push_back({tracker_point.value(), p_WC, model.across_mm_per_m * 1e-3 * range_m * factor,
                        model.along_mm_per_m * 1e-3 * range_m * factor});
       view_times.push_back(entry.second);
+      joint_view_sensors[static_cast<std::size_t>(joint_index)].push_back(sensor);
     }
 
     // Range-only least squares over every sensor with a range (the paper's measurement:
@@ -337,6 +405,31 @@ void RigServer::Fuse(std::int64_t cycle) {
       }
     }
 
+  }
+
+  // Left/right swap repair (the tracker labels a side view's legs the wrong way round): per
+  // pair of joints, a sensor whose two views fit the others' better exchanged gets them
+  // exchanged (RepairSwaps).
+  if (config_.multiview.swap_repair) {
+    constexpr std::array<std::pair<core::JointId, core::JointId>, 3> kPairs = {
+        {{core::JointId::kHipLeft, core::JointId::kHipRight},
+         {core::JointId::kKneeLeft, core::JointId::kKneeRight},
+         {core::JointId::kAnkleLeft, core::JointId::kAnkleRight}}};
+    for (const auto& [left, right] : kPairs) {
+      const auto l = static_cast<std::size_t>(left);
+      const auto r = static_cast<std::size_t>(right);
+      stats_.swaps_repaired += static_cast<std::uint64_t>(
+          RepairSwaps(joint_views[l], joint_view_times[l], joint_view_sensors[l], joint_views[r],
+                      joint_view_times[r], joint_view_sensors[r], config_.multiview.gate_z));
+    }
+  }
+
+  for (int joint_index = 0; joint_index < core::kJointCount; ++joint_index) {
+    const auto joint = static_cast<core::JointId>(joint_index);
+    std::vector<fusion::View>& views = joint_views[static_cast<std::size_t>(joint_index)];
+    const std::vector<core::TimeNs>& view_times =
+        joint_view_times[static_cast<std::size_t>(joint_index)];
+    if (!joint_seen[static_cast<std::size_t>(joint_index)]) continue;
     // Time alignment: every view moved to the views' mean capture time along the joint's
     // velocity as tracked up to the previous cycle, p_i(t) = p_i + v (t - t_i) (causal: this
     // cycle's views have not entered the filter yet).

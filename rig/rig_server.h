@@ -64,6 +64,10 @@ struct MultiviewModel {
   double across_mm_per_m = 10.0;  ///< sd across the ray per metre of range
   double along_mm_per_m = 20.0;   ///< sd along the ray per metre of range
   double inferred_factor = 3.0;   ///< both sds x this for an Inferred joint
+  /// Both sds x border_factor for a joint whose pixel is within border_px of the image's edge
+  /// (a body the image cuts is tracked worse by the SDK) [E].
+  double border_px = 20.0;
+  double border_factor = 2.0;
   double gate_z = 3.09;           ///< the consistency gate (fusion::MultiviewConfig)
   int min_views = 2;              ///< fewer views: no multiview estimate
   /// Time alignment: each view is moved to the views' mean capture time along the joint's
@@ -71,8 +75,13 @@ struct MultiviewModel {
   /// the views are fused, so frames up to 33 ms apart are not fused as if simultaneous. Off, or
   /// with no track younger than the filter's max_gap_s, the views are fused as taken.
   bool time_align = true;
+  /// Left/right swap repair: a sensor whose left and right views of a pair of joints make both
+  /// joints fail the consistency gate, and pass it exchanged (with a chi2 lower by the 3-dof
+  /// 0.999 quantile), has them exchanged before the fusion (needs another sensor with each).
+  bool swap_repair = true;
 
-  /// Sds of 0.01-1000 mm/m, a factor of 1-100, a gate of 0-100, 1-32 views.
+  /// Sds of 0.01-1000 mm/m, factors of 1-100, a border of 0-1000 px, a gate of 0-100, 1-32
+  /// views.
   core::ConfigProblems Problems() const;
 };
 
@@ -127,6 +136,7 @@ class RigServer {
     std::uint64_t cycles_fused = 0;
     std::uint64_t trilaterations = 0;
     std::uint64_t estimates = 0;  ///< Estimates handed to on_estimate (every method).
+    std::uint64_t swaps_repaired = 0;  ///< Sensors' left/right views exchanged (multiview).
   };
   Stats stats() const { return stats_; }
   std::uint64_t rejected_total() const;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <malloc.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <variant>
@@ -448,6 +449,95 @@ TEST(RigServerTest, FiveSensorsFuseByEveryMethod) {
   for (const std::string& method : methods) EXPECT_EQ(per_method[method], 6) << method;
   EXPECT_EQ(f.server->stats().measurements_accepted, 5u);
   EXPECT_EQ(f.server->stats().fusion_failures, 0u);
+}
+
+// Swap repair: k2 labels the knees the wrong way round (exact tracker joints otherwise). Its
+// two views make both knees inconsistent and fit exchanged, so they are exchanged: one repair
+// per cycle, and every multiview knee exact with all three views. Off, nothing is exchanged
+// (the consensus drops k2's wrong views instead); with nothing swapped, nothing is repaired.
+TEST(RigServerTest, SwappedLegsAreRepaired) {
+  const auto run = [](bool swap_repair, bool swapped) {
+    MultiviewModel model;
+    model.swap_repair = swap_repair;
+    ServerFixture f({}, model);
+    const Schedule& s = f.server->schedule();
+    const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+    for (int i = 0; i < 3; ++i) {
+      f.RunUntilServer(s.SlotStart(cycle, i));
+      MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
+      for (WireJoint& w : m.joints) {
+        w.tracker_depth_m = w.depth_m;
+        if (swapped && i == 1 && w.joint == core::JointId::kKneeLeft) {
+          w.joint = core::JointId::kKneeRight;
+        } else if (swapped && i == 1 && w.joint == core::JointId::kKneeRight) {
+          w.joint = core::JointId::kKneeLeft;
+        }
+      }
+      f.Send(m);
+    }
+    f.RunUntilServer(s.FusionTime(cycle) + 1);
+    int exact_knees = 0;
+    for (const FusedEstimate& e : f.estimates) {
+      if (e.method != "multiview" ||
+          (e.joint != core::JointId::kKneeLeft && e.joint != core::JointId::kKneeRight)) {
+        continue;
+      }
+      for (const auto& [joint, p] : testing::KnownJoints()) {
+        if (joint == e.joint && (e.p_W_m - p).Norm() < 1e-9) ++exact_knees;
+      }
+    }
+    return std::make_pair(f.server->stats().swaps_repaired, exact_knees);
+  };
+  EXPECT_EQ(run(true, true), std::make_pair(std::uint64_t{1}, 2));
+  EXPECT_EQ(run(false, true).first, 0u);
+  EXPECT_EQ(run(true, false), std::make_pair(std::uint64_t{0}, 2));
+}
+
+// Border inflation: the sensor whose view of the left hip lies nearest its image's edge (the
+// test finds it) reports it 50 mm too deep. With border_px between its edge distance and the
+// others', only its view is inflated, by border_factor 4: the fused hip moves under a quarter
+// as far as without (its weight 1/16; measured: 0.089 of the shift).
+TEST(RigServerTest, ViewsAtTheImageBorderWeighLess) {
+  const RigGeometry rig = testing::PaperLikeGeometry();
+  const core::Vec3 hip = testing::KnownJoints()[0].second;
+  std::vector<double> edge_px;
+  for (const core::SensorPlacement& sensor : rig.sensors) {
+    double u = 0.0, v = 0.0;
+    core::ProjectToPixel(sensor.intrinsics, core::WorldToCamera(sensor, hip), u, v);
+    edge_px.push_back(std::min({u + 0.5, sensor.intrinsics.width_px - 0.5 - u, v + 0.5,
+                                sensor.intrinsics.height_px - 0.5 - v}));
+  }
+  const auto nearest = static_cast<int>(std::min_element(edge_px.begin(), edge_px.end()) -
+                                        edge_px.begin());
+  std::vector<double> sorted = edge_px;
+  std::sort(sorted.begin(), sorted.end());
+  ASSERT_GT(sorted[1] - sorted[0], 2.0);
+  const auto shift_m = [&](double factor) {
+    MultiviewModel model;
+    model.border_px = 0.5 * (sorted[0] + sorted[1]);
+    model.border_factor = factor;
+    ServerFixture f({}, model);
+    const Schedule& s = f.server->schedule();
+    const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+    for (int i = 0; i < 3; ++i) {
+      f.RunUntilServer(s.SlotStart(cycle, i));
+      MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
+      for (WireJoint& w : m.joints) {
+        w.tracker_depth_m = w.depth_m + (i == nearest && w.joint == core::JointId::kHipLeft ? 0.05 : 0.0);
+      }
+      f.Send(m);
+    }
+    f.RunUntilServer(s.FusionTime(cycle) + 1);
+    for (const FusedEstimate& e : f.estimates) {
+      if (e.method == "multiview" && e.joint == core::JointId::kHipLeft) return (e.p_W_m - hip).Norm();
+    }
+    return -1.0;
+  };
+  const double plain_m = shift_m(1.0);
+  const double inflated_m = shift_m(4.0);
+  ASSERT_GT(plain_m, 0.005);
+  EXPECT_LT(inflated_m, 0.25 * plain_m) << inflated_m << " " << plain_m;
+  EXPECT_GT(inflated_m, 0.0);
 }
 
 // Time alignment: a hip moving at a constant 1.2 m/s, seen by the three sensors in frames
