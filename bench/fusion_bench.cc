@@ -124,6 +124,25 @@ void BM_LeastSquares(benchmark::State& state) {
 }
 BENCHMARK(BM_LeastSquares);
 
+// single_<sensor> and tracker_<sensor>: the paper's Eq. 8 in its general form, one reading.
+void BM_SingleSensor(benchmark::State& state) {
+  trigait::core::Rng rng(6);
+  Eigen::Matrix3d R_WC;
+  R_WC << 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0;  // looking along +x, level
+  std::vector<trigait::fusion::SensorReading> inputs(kRing);
+  for (auto& reading : inputs) {
+    reading = {rng.Uniform(2.0, 4.0), rng.Uniform(-0.5, 0.5), rng.Uniform(-0.4, 0.4)};
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto p = trigait::fusion::SingleSensorPosition(inputs[k++ % kRing], R_WC, kSensors[0]);
+    benchmark::DoNotOptimize(p);
+  }
+  state.counters["fusions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SingleSensor);
+
 void BM_Trilateration(benchmark::State& state) {
   trigait::core::Rng rng(3);
   const auto frame = trigait::fusion::MakeTrilaterationFrame(

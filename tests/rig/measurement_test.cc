@@ -343,7 +343,7 @@ TEST(MeasurementTest, DensestClusterTiesGoToTheNearerAndEvenCountsAverage) {
   int n = 0;
   for (int v = 8; v <= 12; ++v) {
     for (int u = 8; u <= 12; ++u, ++n) {
-      Set(f, u, v, n < 12 ? static_cast<std::uint16_t>(3000 + n % 2) : (n < 24 ? 3600 : 0));
+      Set(f, u, v, static_cast<std::uint16_t>(n < 12 ? 3000 + n % 2 : (n < 24 ? 3600 : 0)));
     }
   }
   int valid = 0;
