@@ -175,6 +175,34 @@ TEST(ScenarioTest, CalibrateFindsMountingErrorsFromTheWalk) {
       << without.output;
 }
 
+// Issue 7's target "with a 4th sensor multiview is no worse than with three": paper_walk for
+// 20 s as shipped and with rig5_walk's k4 added by --set (measured: 52.6 and 46.9 mm overall;
+// per joint the worst is knee_left, 53.9 and 54.2 mm: bound 5 % per joint; over the full 62 s
+// 50.5 and 44.1 mm, every joint better).
+TEST(ScenarioTest, AFourthSensorMakesMultiviewNoWorse) {
+  const std::string k4 =
+      " --set 'rig.sensors[3]={name: k4, position_m: [-0.4, 3.0, 2.2], yaw_deg: 335.56, "
+      "pitch_deg: -28.0, device: {drift_ppm: 15.0, clock_offset_s: 2.9}}'";
+  const std::string three_out = OutDir("three_sensors");
+  const std::string four_out = OutDir("four_sensors");
+  const CommandResult three =
+      RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 20 --out " + three_out);
+  const CommandResult four =
+      RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 20" + k4 + " --out " + four_out);
+  const nlohmann::json a = ReadJson(three_out + "/results.json");
+  const nlohmann::json b = ReadJson(four_out + "/results.json");
+  ASSERT_TRUE(a.contains("accuracy")) << three.output;
+  ASSERT_TRUE(b.contains("accuracy")) << four.output;
+  ASSERT_TRUE(b["accuracy"].contains("tracker_k4")) << four.output;
+  EXPECT_LE(b["accuracy"]["multiview"]["rmse_mm"].get<double>(),
+            a["accuracy"]["multiview"]["rmse_mm"].get<double>());
+  for (const auto& [joint, figures] : a["accuracy"]["multiview"]["per_joint"].items()) {
+    EXPECT_LE(b["accuracy"]["multiview"]["per_joint"][joint]["rmse_mm"].get<double>(),
+              1.05 * figures["rmse_mm"].get<double>())
+        << joint;
+  }
+}
+
 // A reference that is no sensor is bad input (exit 2) before any run.
 TEST(ScenarioTest, CalibrateRefusesAnUnknownReference) {
   const CommandResult run = RunTrigait("calibrate " + Scenario("paper_walk.yaml") +
