@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 
 #include "harness/calibration_run.h"
@@ -87,6 +88,15 @@ void PrepareOutputDir(const std::string& dir) {
   }
 }
 
+// On a terminal, a run's progress on one line (nothing otherwise).
+std::function<void(double, double)> ProgressOnTerminal() {
+  if (isatty(STDERR_FILENO) == 0) return {};
+  return [](double simulated_s, double total_s) {
+    std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
+    if (simulated_s >= total_s) std::fprintf(stderr, "\n");
+  };
+}
+
 // `trigait run`: the whole rig against the simulated world and network.
 int Run(const std::string& scenario_path, const std::vector<std::string>& overrides,
         std::string out_dir, const trigait::harness::RunOptions& options) {
@@ -101,12 +111,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   control.stop_requested = &g_stop_requested;
   control.out_dir = out_dir;
   control.save_frames = options.save_frames;
-  if (isatty(STDERR_FILENO) != 0) {
-    control.on_progress = [](double simulated_s, double total_s) {
-      std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
-      if (simulated_s >= total_s) std::fprintf(stderr, "\n");
-    };
-  }
+  control.on_progress = ProgressOnTerminal();
   const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario, control);
   if (control.on_progress && output.interrupted) std::fprintf(stderr, "\n");
   nlohmann::json results = trigait::harness::BuildResults(output);
@@ -166,12 +171,7 @@ int Calibrate(const std::string& scenario_path, const std::vector<std::string>& 
   StopRunOnSignals();
   trigait::harness::RunControl control;
   control.stop_requested = &g_stop_requested;
-  if (isatty(STDERR_FILENO) != 0) {
-    control.on_progress = [](double simulated_s, double total_s) {
-      std::fprintf(stderr, "\rsimulated %.0f of %.0f s", simulated_s, total_s);
-      if (simulated_s >= total_s) std::fprintf(stderr, "\n");
-    };
-  }
+  control.on_progress = ProgressOnTerminal();
   trigait::harness::CalibrationOutput output;
   try {
     output = trigait::harness::RunCalibration(scenario, reference, control);
@@ -185,8 +185,8 @@ int Calibrate(const std::string& scenario_path, const std::vector<std::string>& 
   const std::string json_path = std::filesystem::absolute(out_dir + "/calibration.json").string();
   trigait::harness::WriteFileAtomically(json_path,
                                         trigait::harness::CalibrationJson(output).dump(2) + "\n");
-  trigait::harness::WriteFileAtomically(
-      out_dir + "/calibration.yaml", trigait::harness::CalibrationFragment(output, json_path));
+  trigait::harness::WriteFileAtomically(out_dir + "/calibration.yaml",
+                                        trigait::harness::CalibrationFragment(output, json_path));
   std::cout << trigait::harness::CalibrationTable(output);
   std::cout << "\ncalibration: " << json_path << "\nscenario fragment: " << out_dir
             << "/calibration.yaml (or --set rig.calibration=" << json_path << ")\n";

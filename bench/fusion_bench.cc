@@ -25,56 +25,58 @@ using trigait::fusion::View;
 constexpr std::size_t kRing = 1024;  // distinct inputs, cycled
 
 // paper_walk's sensors and points along its walking line, 0.1-1 m high.
-const std::array<Eigen::Vector3d, 3> kSensors = {Eigen::Vector3d(0.0, 0.0, 2.2),
-                                                 Eigen::Vector3d(3.6, 0.0, 2.2),
-                                                 Eigen::Vector3d(1.8, 4.6, 2.2)};
+const std::array<Eigen::Vector3d, 3> kSensors = {
+    Eigen::Vector3d(0.0, 0.0, 2.2), Eigen::Vector3d(3.6, 0.0, 2.2), Eigen::Vector3d(1.8, 4.6, 2.2)};
 Eigen::Vector3d PointNumber(trigait::core::Rng& rng) {
   return {rng.Uniform(0.3, 3.3), rng.Uniform(1.8, 2.2), rng.Uniform(0.1, 1.0)};
 }
 
-void BM_Multiview(benchmark::State& state) {
-  trigait::core::Rng rng(1);
-  std::vector<std::array<View, 3>> inputs(kRing);
-  for (auto& views : inputs) {
-    const Eigen::Vector3d truth = PointNumber(rng);
-    for (std::size_t i = 0; i < 3; ++i) {
-      views[i] = View{truth + Eigen::Vector3d(rng.Normal(0.0, 0.02), rng.Normal(0.0, 0.02),
-                                              rng.Normal(0.0, 0.02)),
-                      kSensors[i], 0.02, 0.04};
-    }
-  }
-  std::size_t k = 0;
-  for (auto _ : state) {
-    auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
-    benchmark::DoNotOptimize(fix);
-  }
+// The benchmark's rate: one fusion per iteration.
+void ReportFusionsPerSecond(benchmark::State& state) {
   state.counters["fusions/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Multiview);
 
-// Five views: rig5_walk's two more sensors.
-void BM_Multiview5(benchmark::State& state) {
-  trigait::core::Rng rng(4);
-  const std::array<Eigen::Vector3d, 5> sensors = {kSensors[0], kSensors[1], kSensors[2],
-                                                  Eigen::Vector3d(-0.4, 3.0, 2.2),
-                                                  Eigen::Vector3d(4.0, 3.0, 2.2)};
-  std::vector<std::array<View, 5>> inputs(kRing);
+// A ring of N noisy views (20 mm per axis) of points on the walking line from `sensors`.
+template <std::size_t N>
+std::vector<std::array<View, N>> ViewRing(std::uint64_t seed,
+                                          const std::array<Eigen::Vector3d, N>& sensors) {
+  trigait::core::Rng rng(seed);
+  std::vector<std::array<View, N>> inputs(kRing);
   for (auto& views : inputs) {
     const Eigen::Vector3d truth = PointNumber(rng);
-    for (std::size_t i = 0; i < 5; ++i) {
+    for (std::size_t i = 0; i < N; ++i) {
       views[i] = View{truth + Eigen::Vector3d(rng.Normal(0.0, 0.02), rng.Normal(0.0, 0.02),
                                               rng.Normal(0.0, 0.02)),
                       sensors[i], 0.02, 0.04};
     }
   }
+  return inputs;
+}
+
+void BM_Multiview(benchmark::State& state) {
+  const auto inputs = ViewRing(1, kSensors);
   std::size_t k = 0;
   for (auto _ : state) {
     auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
     benchmark::DoNotOptimize(fix);
   }
-  state.counters["fusions/s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  ReportFusionsPerSecond(state);
+}
+BENCHMARK(BM_Multiview);
+
+// Five views: rig5_walk's two more sensors.
+void BM_Multiview5(benchmark::State& state) {
+  const std::array<Eigen::Vector3d, 5> sensors = {kSensors[0], kSensors[1], kSensors[2],
+                                                  Eigen::Vector3d(-0.4, 3.0, 2.2),
+                                                  Eigen::Vector3d(4.0, 3.0, 2.2)};
+  const auto inputs = ViewRing(4, sensors);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
+    benchmark::DoNotOptimize(fix);
+  }
+  ReportFusionsPerSecond(state);
 }
 BENCHMARK(BM_Multiview5);
 
@@ -83,7 +85,8 @@ BENCHMARK(BM_Multiview5);
 void BM_Filtered(benchmark::State& state) {
   trigait::core::Rng rng(5);
   std::vector<Eigen::Vector3d> noise(kRing * 3);
-  for (auto& n : noise) n = Eigen::Vector3d(rng.Normal(0, 0.03), rng.Normal(0, 0.03), rng.Normal(0, 0.03));
+  for (auto& n : noise)
+    n = Eigen::Vector3d(rng.Normal(0, 0.03), rng.Normal(0, 0.03), rng.Normal(0, 0.03));
   const Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity() * 0.03 * 0.03;
   trigait::fusion::TrackingFilter filter;
   double time_s = 0.0;
@@ -97,8 +100,7 @@ void BM_Filtered(benchmark::State& state) {
     benchmark::DoNotOptimize(filter.PositionAt(time_s + 0.011));
     time_s += 0.06;
   }
-  state.counters["fusions/s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  ReportFusionsPerSecond(state);
 }
 BENCHMARK(BM_Filtered);
 
@@ -119,8 +121,7 @@ void BM_LeastSquares(benchmark::State& state) {
     auto fix = trigait::fusion::LeastSquaresRanges(inputs[r], starts[r]);
     benchmark::DoNotOptimize(fix);
   }
-  state.counters["fusions/s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  ReportFusionsPerSecond(state);
 }
 BENCHMARK(BM_LeastSquares);
 
@@ -138,16 +139,15 @@ void BM_SingleSensor(benchmark::State& state) {
     auto p = trigait::fusion::SingleSensorPosition(inputs[k++ % kRing], R_WC, kSensors[0]);
     benchmark::DoNotOptimize(p);
   }
-  state.counters["fusions/s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  ReportFusionsPerSecond(state);
 }
 BENCHMARK(BM_SingleSensor);
 
 void BM_Trilateration(benchmark::State& state) {
   trigait::core::Rng rng(3);
-  const auto frame = trigait::fusion::MakeTrilaterationFrame(
-      (kSensors[1] - kSensors[0]).norm(), (kSensors[2] - kSensors[0]).norm(),
-      (kSensors[2] - kSensors[1]).norm());
+  const auto frame = trigait::fusion::MakeTrilaterationFrame((kSensors[1] - kSensors[0]).norm(),
+                                                             (kSensors[2] - kSensors[0]).norm(),
+                                                             (kSensors[2] - kSensors[1]).norm());
   std::vector<std::array<double, 3>> inputs(kRing);
   for (auto& ranges : inputs) {
     const Eigen::Vector3d truth = PointNumber(rng);
@@ -161,8 +161,7 @@ void BM_Trilateration(benchmark::State& state) {
                                                 trigait::fusion::PlaneSide::kNegativeZ);
     benchmark::DoNotOptimize(p);
   }
-  state.counters["fusions/s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  ReportFusionsPerSecond(state);
 }
 BENCHMARK(BM_Trilateration);
 

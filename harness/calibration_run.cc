@@ -9,19 +9,12 @@
 #include <sstream>
 
 #include "harness/results.h"
+#include "rig/rig_geometry.h"
 
 namespace trigait::harness {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
-
-Eigen::Matrix3d Rotation(const core::SensorPlacement& placement) {
-  double R[9];
-  core::CameraRotation(placement, R);
-  Eigen::Matrix3d R_WC;
-  R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
-  return R_WC;
-}
 
 double Round(double value, int decimals) { return RoundForOutput(value, decimals); }
 
@@ -37,9 +30,9 @@ PoseError ComparePoses(const core::SensorPlacement& estimate, const core::Sensor
   error.position_m = estimate.p_WC_m - truth.p_WC_m;
   error.position_mm = error.position_m.Norm() * 1e3;
   // The angle of R_est^T R_true: acos((trace - 1) / 2).
-  const Eigen::Matrix3d relative = Rotation(estimate).transpose() * Rotation(truth);
-  error.angle_deg =
-      std::acos(std::clamp((relative.trace() - 1.0) / 2.0, -1.0, 1.0)) * kDegPerRad;
+  const Eigen::Matrix3d relative =
+      rig::CameraRotationMatrix(estimate).transpose() * rig::CameraRotationMatrix(truth);
+  error.angle_deg = std::acos(std::clamp((relative.trace() - 1.0) / 2.0, -1.0, 1.0)) * kDegPerRad;
   error.yaw_deg = AngleDifference(estimate.yaw_deg, truth.yaw_deg);
   error.pitch_deg = AngleDifference(estimate.pitch_deg, truth.pitch_deg);
   error.roll_deg = AngleDifference(estimate.roll_deg, truth.roll_deg);
@@ -56,15 +49,17 @@ CalibrationOutput RunCalibration(const Scenario& scenario, const std::string& re
   rig::CalibrationConfig config;
   config.seed = scenario.seed;
   if (!reference.empty()) {
-    const auto at = std::find_if(scenario.sensors.begin(), scenario.sensors.end(),
-                                 [&](const SensorSetup& s) { return s.placement.name == reference; });
+    const auto at =
+        std::find_if(scenario.sensors.begin(), scenario.sensors.end(),
+                     [&](const SensorSetup& s) { return s.placement.name == reference; });
     if (at == scenario.sensors.end()) {
       throw ScenarioError(scenario.source_path, 0, "--reference",
                           "no sensor is named '" + reference + "'");
     }
     config.reference_sensor = static_cast<int>(at - scenario.sensors.begin());
   }
-  output.reference = scenario.sensors[static_cast<std::size_t>(config.reference_sensor)].placement.name;
+  output.reference =
+      scenario.sensors[static_cast<std::size_t>(config.reference_sensor)].placement.name;
   for (const SensorSetup& sensor : scenario.sensors) {
     output.given.push_back(sensor.placement);
     output.truth.push_back(sensor.TruePlacement());

@@ -22,9 +22,9 @@ struct CalibrationOutput {
   double simulated_s = 0.0;
   double wall_s = 0.0;
   bool interrupted = false;
-  std::vector<rig::SensorCalibration> sensors;     ///< the estimates, in the scenario's order
-  std::vector<core::SensorPlacement> given;        ///< the scenario's calibration
-  std::vector<core::SensorPlacement> truth;        ///< the simulated sensors' true poses
+  std::vector<rig::SensorCalibration> sensors;  ///< the estimates, in the scenario's order
+  std::vector<core::SensorPlacement> given;     ///< the scenario's calibration
+  std::vector<core::SensorPlacement> truth;     ///< the simulated sensors' true poses
 };
 
 /// How far an estimated pose is from the true one.

@@ -16,15 +16,6 @@ constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 // A floor needs this many pixels to count (a 512 x 424 image at stride 4 has 13568).
 constexpr int kMinFloorInliers = 1000;
 
-// R_WC of a placement, as an Eigen matrix.
-Eigen::Matrix3d Rotation(const core::SensorPlacement& placement) {
-  double R[9];
-  core::CameraRotation(placement, R);
-  Eigen::Matrix3d R_WC;
-  R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
-  return R_WC;
-}
-
 // The median of `values` (not empty).
 double Median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
@@ -109,7 +100,7 @@ FloorEstimate FloorFromDepth(const core::DepthImage& depth, const core::CameraIn
     points.emplace_back(depths_m[i] * normalized[i].x, depths_m[i] * normalized[i].y, depths_m[i]);
   }
   // The world's up in the nominal camera frame: the third row of R_WC.
-  const Eigen::Vector3d nominal_up_C = Rotation(nominal).row(2).transpose();
+  const Eigen::Vector3d nominal_up_C = CameraRotationMatrix(nominal).row(2).transpose();
   fusion::RansacConfig ransac;
   ransac.inlier_distance_m = config.floor_inlier_mm * 1e-3;
   ransac.iterations = config.ransac_iterations;
@@ -143,9 +134,8 @@ void CalibrationCollector::AddMeasurement(const MeasurementMessage& message) {
     std::vector<Sample>& series = samples_[message.sensor_index][joint];
     // Kept in time order (datagrams may arrive out of order).
     const Sample sample{message.capture_time_ns, p_C};
-    const auto at = std::upper_bound(
-        series.begin(), series.end(), sample.time_ns,
-        [](core::TimeNs t, const Sample& s) { return t < s.time_ns; });
+    const auto at = std::upper_bound(series.begin(), series.end(), sample.time_ns,
+                                     [](core::TimeNs t, const Sample& s) { return t < s.time_ns; });
     series.insert(at, sample);
   }
 }
@@ -171,8 +161,8 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
   const int sensor_count = static_cast<int>(nominal.sensors.size());
   if (collected.sensor_count() != sensor_count) {
     throw std::invalid_argument("calibration: the collector has " +
-                                std::to_string(collected.sensor_count()) +
-                                " sensors, the rig " + std::to_string(sensor_count));
+                                std::to_string(collected.sensor_count()) + " sensors, the rig " +
+                                std::to_string(sensor_count));
   }
   if (config.reference_sensor >= sensor_count) {
     throw std::invalid_argument("calibration: reference sensor " +
@@ -237,7 +227,7 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
   };
   const auto world_pose = [&](int sensor, Eigen::Matrix3d& R_WC, Eigen::Vector3d& p_WC) {
     const core::SensorPlacement& p = result[static_cast<std::size_t>(sensor)].placement;
-    R_WC = Rotation(p);
+    R_WC = CameraRotationMatrix(p);
     p_WC = Eigen::Vector3d(p.p_WC_m.x, p.p_WC_m.y, p.p_WC_m.z);
   };
   constexpr int kPasses = 4;
@@ -252,10 +242,11 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
       }
       std::vector<Eigen::Matrix3d> R_others(others.size());
       std::vector<Eigen::Vector3d> p_others(others.size());
-      for (std::size_t k = 0; k < others.size(); ++k) world_pose(others[k], R_others[k], p_others[k]);
+      for (std::size_t k = 0; k < others.size(); ++k)
+        world_pose(others[k], R_others[k], p_others[k]);
       core::SensorPlacement level = out.placement;
       level.yaw_deg = 0.0;
-      const Eigen::Matrix3d R_level = Rotation(level);  // q = R(0, pitch, roll) p_C
+      const Eigen::Matrix3d R_level = CameraRotationMatrix(level);  // q = R(0, pitch, roll) p_C
       std::vector<Eigen::Vector2d> from, to;
       std::vector<int> kinds;  // the noise groups: hips, knees, ankles, other points
       for (int j = 0; j < core::kJointCount; ++j) {
@@ -298,9 +289,8 @@ std::vector<SensorCalibration> Calibrate(const CalibrationCollector& collected,
       }
       out.inliers = motion.value().inliers;
       out.rms_mm = motion.value().rms_m * 1e3;
-      out.placement.yaw_deg =
-          NearestTurn(motion.value().angle_rad * kDegPerRad,
-                      nominal.sensors[static_cast<std::size_t>(s)].yaw_deg);
+      out.placement.yaw_deg = NearestTurn(motion.value().angle_rad * kDegPerRad,
+                                          nominal.sensors[static_cast<std::size_t>(s)].yaw_deg);
       out.placement.p_WC_m.x = motion.value().shift_m.x();
       out.placement.p_WC_m.y = motion.value().shift_m.y();
     }

@@ -60,7 +60,8 @@ struct FloorEstimate {
 /// The floor in `depth` (pixels back-projected through `intrinsics`, undistorted), the plane
 /// nearest the up direction `nominal` predicts. Empty (std::nullopt-like: inliers 0) when no
 /// such plane has at least 1000 pixels.
-FloorEstimate FloorFromDepth(const core::DepthImage& depth, const core::CameraIntrinsics& intrinsics,
+FloorEstimate FloorFromDepth(const core::DepthImage& depth,
+                             const core::CameraIntrinsics& intrinsics,
                              const core::SensorPlacement& nominal, const CalibrationConfig& config);
 
 /// What the calibration collects while the rig runs: each sensor's floors and its tracked

@@ -17,6 +17,14 @@ core::Vec3 Cross(const core::Vec3& a, const core::Vec3& b) {
 
 }  // namespace
 
+Eigen::Matrix3d CameraRotationMatrix(const core::SensorPlacement& placement) {
+  double R[9];
+  core::CameraRotation(placement, R);
+  Eigen::Matrix3d R_WC;
+  R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
+  return R_WC;
+}
+
 double SensorDistance(const RigGeometry& geometry, int i, int j) {
   return (geometry.sensors.at(static_cast<std::size_t>(i)).p_WC_m -
           geometry.sensors.at(static_cast<std::size_t>(j)).p_WC_m)

@@ -4,6 +4,7 @@
 // paper's rig); each camera has a heading (yaw) and may be tilted (pitch, roll). The
 // trilateration uses ranges only, so tilt does not enter it; the single-sensor positions and
 // what each camera sees do.
+#include <Eigen/Core>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,9 @@ namespace trigait::rig {
 /// least 1 mm). (k3 may lie behind k1 along k1->k2: fusion's frame uses the signed x3.)
 /// Throws std::invalid_argument naming the sensors at fault.
 void ValidateRigGeometry(const RigGeometry& geometry);
+
+/// R_WC of a placement (core::CameraRotation) as an Eigen matrix, for the fusion math.
+Eigen::Matrix3d CameraRotationMatrix(const core::SensorPlacement& placement);
 
 /// Distance between sensors i and j of `geometry`, metres.
 double SensorDistance(const RigGeometry& geometry, int i, int j);

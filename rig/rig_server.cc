@@ -325,10 +325,7 @@ void RigServer::Fuse(std::int64_t cycle) {
     for (const auto& [sensor, entry] : tracked) {
       const core::SensorPlacement& placement =
           config_.geometry.sensors[static_cast<std::size_t>(sensor)];
-      double R[9];
-      core::CameraRotation(placement, R);
-      Eigen::Matrix3d R_WC;
-      R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
+      const Eigen::Matrix3d R_WC = CameraRotationMatrix(placement);
       const Eigen::Vector3d p_WC(placement.p_WC_m.x, placement.p_WC_m.y, placement.p_WC_m.z);
       auto emit_single = [&](const std::string& method, const fusion::SensorReading& reading) {
         const auto p_W = fusion::SingleSensorPosition(reading, R_WC, p_WC);
@@ -349,8 +346,8 @@ void RigServer::Fuse(std::int64_t cycle) {
       static_cast<void>(emit_single("single_" + placement.name, Reading(*entry.first)));
       const WireJoint& w = *entry.first;
       if (!(w.tracker_depth_m > 0.0)) continue;
-      const auto tracker_point = emit_single(
-          "tracker_" + placement.name, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
+      const auto tracker_point =
+          emit_single("tracker_" + placement.name, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
       if (!tracker_point) continue;
       // The view's error model: sds growing with range, larger for an Inferred joint.
       const MultiviewModel& model = config_.multiview;
@@ -361,9 +358,8 @@ void RigServer::Fuse(std::int64_t cycle) {
       double v_px = 0.0;
       core::ProjectToPixel(placement.intrinsics,
                            {std::tan(w.theta1_rad), -std::tan(w.theta2_rad), 1.0}, u_px, v_px);
-      const double edge_px =
-          std::min({u_px + 0.5, placement.intrinsics.width_px - 0.5 - u_px, v_px + 0.5,
-                    placement.intrinsics.height_px - 0.5 - v_px});
+      const double edge_px = std::min({u_px + 0.5, placement.intrinsics.width_px - 0.5 - u_px,
+                                       v_px + 0.5, placement.intrinsics.height_px - 0.5 - v_px});
       if (edge_px < model.border_px) factor *= model.border_factor;
       views.push_back({tracker_point.value(), p_WC, model.across_mm_per_m * 1e-3 * range_m * factor,
                        model.along_mm_per_m * 1e-3 * range_m * factor});
@@ -404,7 +400,6 @@ void RigServer::Fuse(std::int64_t cycle) {
         CountFailure("least_squares", joint, FailureName(fix));
       }
     }
-
   }
 
   // Left/right swap repair (the tracker labels a side view's legs the wrong way round): per

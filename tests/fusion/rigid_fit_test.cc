@@ -76,7 +76,8 @@ TEST(RigidFitTest, PlaneNearestTheExpectedNormal) {
 TEST(RigidFitTest, PlaneRefusesTooFewAndNonFinitePoints) {
   RansacConfig config;
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 0, 0}};
-  EXPECT_EQ(FitPlane(two, Eigen::Vector3d::UnitZ(), 0.5, config).error(), FusionError::kTooFewViews);
+  EXPECT_EQ(FitPlane(two, Eigen::Vector3d::UnitZ(), 0.5, config).error(),
+            FusionError::kTooFewViews);
   std::vector<Eigen::Vector3d> bad = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   bad[1].x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(FitPlane(bad, Eigen::Vector3d::UnitZ(), 0.5, config).error(),

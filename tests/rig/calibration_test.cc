@@ -14,14 +14,6 @@
 namespace trigait::rig {
 namespace {
 
-Eigen::Matrix3d RotationOf(const core::SensorPlacement& placement) {
-  double R[9];
-  core::CameraRotation(placement, R);
-  Eigen::Matrix3d R_WC;
-  R_WC << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
-  return R_WC;
-}
-
 core::SensorPlacement Placement(const std::string& name, Eigen::Vector3d p, double yaw_deg,
                                 double pitch_deg, double roll_deg) {
   core::SensorPlacement sensor;
@@ -36,8 +28,8 @@ core::SensorPlacement Placement(const std::string& name, Eigen::Vector3d p, doub
 // The depth image (uint16 mm, z_C) of the floor z = 0 seen from `sensor`: each pixel's ray
 // through the lens (cv::undistortPoints) to the floor; pixels above the horizon or beyond
 // 8 m have no return. Pixels in the box [u0, u1) x [v0, v1) see a body at 1.5 m instead.
-core::DepthImage FloorImage(const core::SensorPlacement& sensor, int u0 = 0, int u1 = 0,
-                            int v0 = 0, int v1 = 0) {
+core::DepthImage FloorImage(const core::SensorPlacement& sensor, int u0 = 0, int u1 = 0, int v0 = 0,
+                            int v1 = 0) {
   const core::CameraIntrinsics& k = sensor.intrinsics;
   core::DepthImage image;
   image.width_px = k.width_px;
@@ -52,7 +44,7 @@ core::DepthImage FloorImage(const core::SensorPlacement& sensor, int u0 = 0, int
   const cv::Matx<double, 1, 5> distortion(k.k1, k.k2, k.p1, k.p2, k.k3);
   cv::undistortPoints(pixels, normalized, camera, distortion, cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 50, 1e-12));
-  const Eigen::Matrix3d R_WC = RotationOf(sensor);
+  const Eigen::Matrix3d R_WC = CameraRotationMatrix(sensor);
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     const int u = static_cast<int>(pixels[i].x);
     const int v = static_cast<int>(pixels[i].y);
@@ -73,11 +65,9 @@ core::DepthImage FloorImage(const core::SensorPlacement& sensor, int u0 = 0, int
 // the image, within 0.02 deg and 1 mm (the mm rounding of the depth is the only noise).
 TEST(CalibrationTest, FloorGivesPitchRollAndHeight) {
   CalibrationConfig config;
-  for (const auto& [pitch, roll, height] :
-       std::vector<std::tuple<double, double, double>>{{-28.0, 0.0, 2.2}, {-20.0, 3.0, 1.6},
-                                                       {-35.0, -2.5, 2.8}}) {
-    const core::SensorPlacement sensor =
-        Placement("k", {1.0, 2.0, height}, 75.0, pitch, roll);
+  for (const auto& [pitch, roll, height] : std::vector<std::tuple<double, double, double>>{
+           {-28.0, 0.0, 2.2}, {-20.0, 3.0, 1.6}, {-35.0, -2.5, 2.8}}) {
+    const core::SensorPlacement sensor = Placement("k", {1.0, 2.0, height}, 75.0, pitch, roll);
     // The nominal pose the fit starts from is 5 deg off.
     const core::SensorPlacement nominal =
         Placement("k", {1.0, 2.0, height}, 75.0, pitch + 5.0, roll - 3.0);
@@ -126,7 +116,7 @@ void FeedWalk(const std::vector<core::SensorPlacement>& rig, CalibrationCollecto
     velocity.emplace_back(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), rng.Uniform(-0.02, 0.02));
   }
   for (std::size_t s = 0; s < rig.size(); ++s) {
-    const Eigen::Matrix3d R_WC = RotationOf(rig[s]);
+    const Eigen::Matrix3d R_WC = CameraRotationMatrix(rig[s]);
     const Eigen::Vector3d p_WC(rig[s].p_WC_m.x, rig[s].p_WC_m.y, rig[s].p_WC_m.z);
     const core::TimeNs phase_ns = static_cast<core::TimeNs>(s) * 13'000'000;
     for (core::TimeNs t = phase_ns; t < core::SecondsToNs(duration_s); t += 60'000'000) {

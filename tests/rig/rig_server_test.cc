@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 #include <variant>
 
@@ -82,6 +83,24 @@ MeasurementMessage ExactMessage(const RigGeometry& g, int sensor, std::int64_t c
     m.joints.push_back(ExactReading(g.sensors[static_cast<std::size_t>(sensor)], joint, p_W));
   }
   return m;
+}
+
+// One cycle of every sensor's exact readings with their tracker depths (the multiview inputs),
+// each message edited by `edit(sensor, joint)` before it is sent, then the fusion.
+void FuseOneExactTrackerCycle(ServerFixture& f,
+                              const std::function<void(int, WireJoint&)>& edit = {}) {
+  const Schedule& s = f.server->schedule();
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  for (int i = 0; i < s.client_count(); ++i) {
+    f.RunUntilServer(s.SlotStart(cycle, i));
+    MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
+    for (WireJoint& w : m.joints) {
+      w.tracker_depth_m = w.depth_m;
+      if (edit) edit(i, w);
+    }
+    f.Send(m);
+  }
+  f.RunUntilServer(s.FusionTime(cycle) + 1);
 }
 
 TEST(RigServerTest, AnswersSyncRequestsWithArrivalAndSendTimes) {
@@ -373,7 +392,8 @@ TEST(RigServerTest, KeepsNothingPerEstimateOverAMillionEstimates) {
   const std::size_t heap_at_end = mallinfo2().uordblks;
   EXPECT_LT(heap_at_end, heap_after_warm_up + 256 * 1024)
       << "the heap grew by " << (heap_at_end - heap_after_warm_up) << " bytes";
-  static_assert(kEstimatesPerCycle * kCycles > 1'000'000, "past the old cap of a million estimates");
+  static_assert(kEstimatesPerCycle * kCycles > 1'000'000,
+                "past the old cap of a million estimates");
   EXPECT_EQ(estimates, kEstimatesPerCycle * kCycles);
   EXPECT_EQ(receptions, 3u * kCycles);
   EXPECT_EQ(f.server->stats().estimates, estimates);
@@ -424,14 +444,7 @@ TEST(RigServerTest, FiveSensorsFuseByEveryMethod) {
   const Schedule& s = f.server->schedule();
   EXPECT_EQ(s.client_count(), 5);
   EXPECT_EQ(s.cycle_ns(), 90 * kNsPerMs);
-  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
-  for (int i = 0; i < 5; ++i) {
-    f.RunUntilServer(s.SlotStart(cycle, i));
-    MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
-    for (WireJoint& w : m.joints) w.tracker_depth_m = w.depth_m;
-    f.Send(m);
-  }
-  f.RunUntilServer(s.FusionTime(cycle) + 1);
+  FuseOneExactTrackerCycle(f);
   std::map<std::string, int> per_method;
   for (const FusedEstimate& e : f.estimates) {
     ++per_method[e.method];
@@ -442,9 +455,9 @@ TEST(RigServerTest, FiveSensorsFuseByEveryMethod) {
     EXPECT_LT((e.p_W_m - truth).Norm(), 1e-6) << e.method << " " << core::JointName(e.joint);
   }
   const std::vector<std::string> methods = {
-      "filtered",  "least_squares", "multiview",  "single_k1",  "single_k2",
-      "single_k3", "single_k4",     "single_k5",  "tracker_k1", "tracker_k2",
-      "tracker_k3", "tracker_k4",   "tracker_k5", "trilateration"};
+      "filtered",   "least_squares", "multiview",  "single_k1",    "single_k2",
+      "single_k3",  "single_k4",     "single_k5",  "tracker_k1",   "tracker_k2",
+      "tracker_k3", "tracker_k4",    "tracker_k5", "trilateration"};
   ASSERT_EQ(per_method.size(), methods.size());
   for (const std::string& method : methods) EXPECT_EQ(per_method[method], 6) << method;
   EXPECT_EQ(f.server->stats().measurements_accepted, 5u);
@@ -460,22 +473,13 @@ TEST(RigServerTest, SwappedLegsAreRepaired) {
     MultiviewModel model;
     model.swap_repair = swap_repair;
     ServerFixture f({}, model);
-    const Schedule& s = f.server->schedule();
-    const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
-    for (int i = 0; i < 3; ++i) {
-      f.RunUntilServer(s.SlotStart(cycle, i));
-      MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
-      for (WireJoint& w : m.joints) {
-        w.tracker_depth_m = w.depth_m;
-        if (swapped && i == 1 && w.joint == core::JointId::kKneeLeft) {
-          w.joint = core::JointId::kKneeRight;
-        } else if (swapped && i == 1 && w.joint == core::JointId::kKneeRight) {
-          w.joint = core::JointId::kKneeLeft;
-        }
+    FuseOneExactTrackerCycle(f, [swapped](int sensor, WireJoint& w) {
+      if (swapped && sensor == 1 && w.joint == core::JointId::kKneeLeft) {
+        w.joint = core::JointId::kKneeRight;
+      } else if (swapped && sensor == 1 && w.joint == core::JointId::kKneeRight) {
+        w.joint = core::JointId::kKneeLeft;
       }
-      f.Send(m);
-    }
-    f.RunUntilServer(s.FusionTime(cycle) + 1);
+    });
     int exact_knees = 0;
     for (const FusedEstimate& e : f.estimates) {
       if (e.method != "multiview" ||
@@ -507,8 +511,8 @@ TEST(RigServerTest, ViewsAtTheImageBorderWeighLess) {
     edge_px.push_back(std::min({u + 0.5, sensor.intrinsics.width_px - 0.5 - u, v + 0.5,
                                 sensor.intrinsics.height_px - 0.5 - v}));
   }
-  const auto nearest = static_cast<int>(std::min_element(edge_px.begin(), edge_px.end()) -
-                                        edge_px.begin());
+  const auto nearest =
+      static_cast<int>(std::min_element(edge_px.begin(), edge_px.end()) - edge_px.begin());
   std::vector<double> sorted = edge_px;
   std::sort(sorted.begin(), sorted.end());
   ASSERT_GT(sorted[1] - sorted[0], 2.0);
@@ -517,19 +521,12 @@ TEST(RigServerTest, ViewsAtTheImageBorderWeighLess) {
     model.border_px = 0.5 * (sorted[0] + sorted[1]);
     model.border_factor = factor;
     ServerFixture f({}, model);
-    const Schedule& s = f.server->schedule();
-    const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
-    for (int i = 0; i < 3; ++i) {
-      f.RunUntilServer(s.SlotStart(cycle, i));
-      MeasurementMessage m = ExactMessage(f.geometry, i, cycle, s.CaptureInstant(cycle));
-      for (WireJoint& w : m.joints) {
-        w.tracker_depth_m = w.depth_m + (i == nearest && w.joint == core::JointId::kHipLeft ? 0.05 : 0.0);
-      }
-      f.Send(m);
-    }
-    f.RunUntilServer(s.FusionTime(cycle) + 1);
+    FuseOneExactTrackerCycle(f, [nearest](int sensor, WireJoint& w) {
+      if (sensor == nearest && w.joint == core::JointId::kHipLeft) w.tracker_depth_m += 0.05;
+    });
     for (const FusedEstimate& e : f.estimates) {
-      if (e.method == "multiview" && e.joint == core::JointId::kHipLeft) return (e.p_W_m - hip).Norm();
+      if (e.method == "multiview" && e.joint == core::JointId::kHipLeft)
+        return (e.p_W_m - hip).Norm();
     }
     return -1.0;
   };
