@@ -39,6 +39,8 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(Threads REQUIRED)
 # OpenCV: the camera model's distortion (calib3d: undistortPoints), images (imgproc, imgcodecs).
 find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
+# Random123 (header-only, librandom123-dev): the counter-based generator of the depth noise.
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 
 # trigait_library(NAME FOLDER DEPS...): a static library of every .cc file in FOLDER (and
 # FOLDER/os for core).
@@ -63,6 +65,7 @@ function(trigait_library name)
 endfunction()
 
 trigait_library(trigait_core FOLDERS core core/os DEPS Threads::Threads)
+target_include_directories(trigait_core SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
 trigait_library(trigait_rig FOLDERS rig DEPS trigait_core trigait_fusion opencv_core opencv_calib3d)

@@ -146,7 +146,8 @@ void BM_DepthNoise(benchmark::State& state) {
   const auto sensor = state.range(0) == 0 ? Frontal() : PaperWalkK1();
   world.SetTime(1'000'000'000);
   renderer.Render(world, sensor, depth);
-  trigait::core::Rng rng(1);
+  const trigait::core::CounterRng draws(1, "bench depth frames");
+  std::uint64_t frame = 0;
   trigait::core::DepthImage image;
   const auto rays = trigait::sim::PixelRays::Of(sensor.intrinsics);
   trigait::sim::DepthNoiseConfig config;
@@ -156,7 +157,7 @@ void BM_DepthNoise(benchmark::State& state) {
   }
   if (state.range(1) == 2) config.edge_filter.enabled = false;
   for (auto _ : state) {
-    trigait::sim::MakeKinectDepth(depth, rays, config, rng, image);
+    trigait::sim::MakeKinectDepth(depth, rays, config, draws.ForItem(frame++), image);
     benchmark::DoNotOptimize(image.depth_mm.data());
   }
 }

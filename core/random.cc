@@ -1,5 +1,8 @@
 #include "core/random.h"
 
+#include <Random123/philox.h>
+
+#include <Random123/boxmuller.hpp>
 #include <cmath>
 
 namespace trigait::core {
@@ -15,6 +18,12 @@ std::uint64_t SplitMix64(std::uint64_t& state) {
 }
 
 std::uint64_t RotateLeft(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+// The stream key of (seed, name), as Rng::Derive seeds its generator.
+std::uint64_t StreamKey(std::uint64_t seed, std::string_view stream_name) {
+  std::uint64_t mixed = seed ^ RotateLeft(Fnv1a64(stream_name), 17);
+  return SplitMix64(mixed);
+}
 
 }  // namespace
 
@@ -68,6 +77,30 @@ double Rng::Normal01() {
   spare_normal_ = v * factor;
   has_spare_normal_ = true;
   return u * factor;
+}
+
+CounterRng::CounterRng(std::uint64_t seed, std::string_view stream_name)
+    : key_(StreamKey(seed, stream_name)) {}
+
+CounterRng CounterRng::ForItem(std::uint64_t item) const { return CounterRng(key_, item); }
+
+std::array<std::uint32_t, 4> CounterRng::Bits(std::uint32_t index, std::uint32_t lane) const {
+  // Counter (index, lane, item low, item high), key (stream key low, high).
+  const r123::Philox4x32::ctr_type counter = {
+      {index, lane, static_cast<std::uint32_t>(item_), static_cast<std::uint32_t>(item_ >> 32)}};
+  const r123::Philox4x32::key_type key = {
+      {static_cast<std::uint32_t>(key_), static_cast<std::uint32_t>(key_ >> 32)}};
+  const r123::Philox4x32::ctr_type words = r123::Philox4x32()(counter, key);
+  return {words[0], words[1], words[2], words[3]};
+}
+
+CounterRng::NormalAndUniform CounterRng::Draw(std::uint32_t index, std::uint32_t lane) const {
+  const std::array<std::uint32_t, 4> words = Bits(index, lane);
+  NormalAndUniform draw;
+  draw.normal = static_cast<double>(r123::boxmuller(words[0], words[1]).x);
+  // Open at both ends: (k + 0.5) / 2^32.
+  draw.uniform = (static_cast<double>(words[2]) + 0.5) * 0x1.0p-32;
+  return draw;
 }
 
 bool Rng::Bernoulli(double probability) {

@@ -2,6 +2,7 @@
 // Deterministic randomness. One seed per scenario; every random component takes its own named
 // stream derived from it (Rng::Derive), so adding a component never shifts another's numbers.
 // Standard-library distributions differ between implementations, so the samplers are here.
+#include <array>
 #include <cstdint>
 #include <string_view>
 
@@ -35,6 +36,37 @@ class Rng {
   std::uint64_t state_[4];
   bool has_spare_normal_ = false;
   double spare_normal_ = 0.0;
+};
+
+/// A counter-based generator: Random123's Philox4x32-10 (Salmon, Moraes, Dror, Shaw, "Parallel
+/// random numbers: as easy as 1, 2, 3", SC 2011; Debian's librandom123-dev). Draw `index` of item
+/// `item` of a stream is a pure function of (seed, stream name, item, index): a pixel's noise does
+/// not depend on which other pixels were drawn, in which order, or on which thread. Stateless,
+/// so safe to share between threads.
+class CounterRng {
+ public:
+  /// The items of the stream `stream_name` of the run seeded with `seed` (named as Rng::Derive).
+  CounterRng(std::uint64_t seed, std::string_view stream_name);
+  /// The draws of item `item` (e.g. a frame) of the same stream.
+  CounterRng ForItem(std::uint64_t item) const;
+  /// The generator with Philox key (key low word, key high word) = `key`: Bits(index, lane)
+  /// is Philox4x32-10 of the counter (index, lane, item low word, item high word).
+  static CounterRng FromKey(std::uint64_t key, std::uint64_t item) { return {key, item}; }
+
+  /// Four independent uniform 32-bit words: draw `index` of this item, on lane `lane`.
+  std::array<std::uint32_t, 4> Bits(std::uint32_t index, std::uint32_t lane = 0) const;
+  /// A standard normal (Box-Muller on words 0 and 1, Random123's boxmuller, float precision)
+  /// and a uniform in (0, 1) (word 2) of draw `index`: one Philox call.
+  struct NormalAndUniform {
+    double normal = 0.0;
+    double uniform = 0.0;
+  };
+  NormalAndUniform Draw(std::uint32_t index, std::uint32_t lane = 0) const;
+
+ private:
+  CounterRng(std::uint64_t key, std::uint64_t item) : key_(key), item_(item) {}
+  std::uint64_t key_ = 0;
+  std::uint64_t item_ = 0;
 };
 
 /// FNV-1a 64-bit hash of `text` (used to name random streams and to hash traces).

@@ -12,11 +12,37 @@
 
 namespace trigait::core {
 
+/// A rectangle of pixels, bounds included: columns u0..u1, rows v0..v1.
+struct PixelRect {
+  int u0 = 0, v0 = 0, u1 = -1, v1 = -1;
+
+  bool Empty() const { return u1 < u0 || v1 < v0; }
+  bool Contains(int u_px, int v_px) const {
+    return u_px >= u0 && u_px <= u1 && v_px >= v0 && v_px <= v1;
+  }
+  bool Contains(const PixelRect& other) const {
+    return other.Empty() || (Contains(other.u0, other.v0) && Contains(other.u1, other.v1));
+  }
+  /// This rectangle grown by `margin_px` on every side, then cut to a width x height image.
+  PixelRect Grown(int margin_px, int width_px, int height_px) const;
+  /// The smallest rectangle holding both.
+  PixelRect Union(const PixelRect& other) const;
+  /// The whole width x height image.
+  static PixelRect Whole(int width_px, int height_px) {
+    return {0, 0, width_px - 1, height_px - 1};
+  }
+};
+
 /// One depth image, row-major, row 0 at the top, uint16 millimetres, 0 = no return.
+/// A real sensor delivers every pixel. A driver told that its client reads only some pixels
+/// (SensorDriver::SetDepthDemand) may deliver only those: then `windows` lists the pixels it
+/// produced (every pixel outside them is 0), or the image is empty (0 x 0) when the client
+/// reads none. Empty `windows` with a non-empty image: every pixel was produced.
 struct DepthImage {
   int width_px = 0;
   int height_px = 0;
   std::vector<std::uint16_t> depth_mm;
+  std::vector<PixelRect> windows;
 
   std::uint16_t At(int u_px, int v_px) const {
     return depth_mm[static_cast<std::size_t>(v_px) * static_cast<std::size_t>(width_px) +

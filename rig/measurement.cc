@@ -158,6 +158,17 @@ core::ConfigProblems MeasurementConfig::Problems() const {
   return check.problems();
 }
 
+core::DepthDemand DepthDemandOf(const MeasurementConfig& config) {
+  core::DepthDemand demand;
+  if (config.depth_source == MeasurementConfig::DepthSource::kTrackerJoint) {
+    demand.kind = core::DepthDemand::Kind::kNone;
+  } else {
+    demand.kind = core::DepthDemand::Kind::kAroundJoints;
+    demand.window_px = config.patch_px;
+  }
+  return demand;
+}
+
 std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
                                             const core::CameraIntrinsics& k,
                                             const MeasurementConfig& config) {
@@ -171,11 +182,11 @@ std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
     JointMeasurement m;
     m.joint = joint.joint;
     m.state = joint.state;
-    // The angles need a finite pixel position on (or within half a pixel of) the image.
+    // The angles need a finite pixel position on (or within half a pixel of) the image (the
+    // camera's: a frame whose client reads no pixel carries no image).
     const bool pixel_ok = std::isfinite(joint.u_px) && std::isfinite(joint.v_px) &&
-                          joint.u_px > -0.5 && joint.v_px > -0.5 &&
-                          joint.u_px < frame.depth.width_px - 0.5 &&
-                          joint.v_px < frame.depth.height_px - 0.5;
+                          joint.u_px > -0.5 && joint.v_px > -0.5 && joint.u_px < k.width_px - 0.5 &&
+                          joint.v_px < k.height_px - 0.5;
     if (m.state == core::TrackingState::kNotTracked || !pixel_ok) {
       m.state = core::TrackingState::kNotTracked;
       result.push_back(m);

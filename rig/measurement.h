@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/joint.h"
+#include "core/sensor_driver.h"
 #include "core/sensor_frame.h"
 
 namespace trigait::rig {
@@ -94,6 +95,10 @@ struct JointMeasurement {
 std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
                                             const core::CameraIntrinsics& k,
                                             const MeasurementConfig& config);
+
+/// The pixels MeasureJoints reads of a frame's depth image: none for kTrackerJoint, else the
+/// patch around each joint (the driver seam's DepthDemand).
+core::DepthDemand DepthDemandOf(const MeasurementConfig& config);
 
 /// The median of the non-zero pixels of the patch (as PatchMeanDepthMm) whose depth lies
 /// within [reference - half_width, reference + half_width], millimetres; the reference is

@@ -41,7 +41,10 @@ RigClient::RigClient(ClientConfig config, core::EventLoop& loop, core::Transport
       transport_(transport),
       driver_(driver),
       schedule_(config_.schedule, config_.client_count),
-      sync_(config_.sync) {}
+      sync_(config_.sync) {
+  // The driver may leave out the pixels the measurement never reads.
+  driver_.SetDepthDemand(DepthDemandOf(config_.measurement));
+}
 
 RigClient::~RigClient() {
   if (running_) Stop();

@@ -37,8 +37,8 @@ void AddFootFloorMultipath(const MultipathConfig& config, const std::vector<core
     // +- the radius at the ankle's depth, with the lens's stretch allowed for (x 1.5).
     double u_c = 0.0, v_c = 0.0;
     core::ProjectToPixel(sensor.intrinsics, ankle_C, u_c, v_c);
-    const double half_px =
-        1.5 * sensor.intrinsics.fx_px * config.radius_m / std::max(ankle_C.z - config.radius_m, 0.1);
+    const double half_px = 1.5 * sensor.intrinsics.fx_px * config.radius_m /
+                           std::max(ankle_C.z - config.radius_m, 0.1);
     const int u0 = std::max(0, static_cast<int>(std::floor(u_c - half_px)));
     const int u1 = std::min(w - 1, static_cast<int>(std::ceil(u_c + half_px)));
     const int v0 = std::max(0, static_cast<int>(std::floor(v_c - half_px)));
@@ -89,14 +89,16 @@ int Interference::ActiveBeats(double t_s) const {
   return active;
 }
 
-void Interference::Apply(double t_s, core::Rng& rng, core::DepthImage& depth) const {
+void Interference::Apply(double t_s, const core::CounterRng& draws, core::DepthImage& depth) const {
   const int beats = ActiveBeats(t_s);
   if (beats == 0) return;
   const double bias_mm = beats * config_.bias_mm;
   const double noise_mm = std::sqrt(static_cast<double>(beats)) * config_.extra_noise_mm;
-  for (std::uint16_t& mm : depth.depth_mm) {
+  for (std::size_t i = 0; i < depth.depth_mm.size(); ++i) {
+    std::uint16_t& mm = depth.depth_mm[i];
     if (mm == 0) continue;
-    const double disturbed = mm + bias_mm + noise_mm * rng.Normal01();
+    const double disturbed =
+        mm + bias_mm + noise_mm * draws.Draw(static_cast<std::uint32_t>(i)).normal;
     mm = static_cast<std::uint16_t>(std::clamp(disturbed + 0.5, 1.0, 65535.0));
   }
 }

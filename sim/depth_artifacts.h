@@ -63,8 +63,9 @@ class Interference {
 
   /// The interfering beats disturbing a frame captured at `t_s` (0 when off).
   int ActiveBeats(double t_s) const;
-  /// Applies the disturbance of a frame captured at `t_s` to `depth` (valid pixels only).
-  void Apply(double t_s, core::Rng& rng, core::DepthImage& depth) const;
+  /// Applies the disturbance of a frame captured at `t_s` to `depth` (valid pixels only; pixel
+  /// i's extra noise is `draws`.Draw(i), so it does not depend on which pixels the frame has).
+  void Apply(double t_s, const core::CounterRng& draws, core::DepthImage& depth) const;
 
  private:
   InterferenceConfig config_;

@@ -116,9 +116,10 @@ inline double IncidenceRad(const PixelRays& rays, const Neighbours& n, double z,
 }
 
 // Step 1: the depth a pixel of true depth z > 0 reports when its footprint straddles an edge
-// (the formula in the header); z itself away from edges. Draws one uniform per edge pixel.
+// (the formula in the header); z itself away from edges. `uniform` in (0, 1) is the pixel's
+// draw of its share.
 inline double SeenDepth(const FlyingPixelConfig& flying, const Neighbours& n, double z,
-                        core::Rng& rng) {
+                        double uniform) {
   // The steps to the neighbours with a surface (branch-free: most pixels are no edge).
   const double step_right = n.right > 0.0 ? std::abs(n.right - z) : 0.0;
   const double step_left = n.left > 0.0 ? std::abs(n.left - z) : 0.0;
@@ -132,7 +133,7 @@ inline double SeenDepth(const FlyingPixelConfig& flying, const Neighbours& n, do
                        : step_left == step ? n.left
                        : step_down == step ? n.down
                                            : n.up;
-  const double share = flying.max_other_share * rng.Uniform01();
+  const double share = flying.max_other_share * uniform;
   const double w_self = (1.0 - share) / (z * z);
   const double w_other = share / (other * other);
   return (w_self * z + w_other * other) / (w_self + w_other);
@@ -155,8 +156,8 @@ double EstimateIncidenceRad(const std::vector<float>& depth_m, const PixelRays& 
                             int v) {
   const int w = rays.width_px;
   const int h = rays.height_px;
-  const std::size_t count = static_cast<std::size_t>(std::max(w, 0)) *
-                            static_cast<std::size_t>(std::max(h, 0));
+  const std::size_t count =
+      static_cast<std::size_t>(std::max(w, 0)) * static_cast<std::size_t>(std::max(h, 0));
   if (depth_m.size() != count || rays.x_over_z.size() != count || u < 0 || v < 0 || u >= w ||
       v >= h) {
     return 0.0;
@@ -168,32 +169,29 @@ double EstimateIncidenceRad(const std::vector<float>& depth_m, const PixelRays& 
   return IncidenceRad(rays, Neighbours(depth_m.data(), w, h, index, u, v), z, index);
 }
 
-void MakeKinectDepth(const std::vector<float>& depth_m, const PixelRays& rays,
-                     const DepthNoiseConfig& config, core::Rng& rng, core::DepthImage& out) {
-  CheckSize(depth_m.size(), rays);
-  core::ThrowIfInvalid("depth noise", config.Problems());
+namespace {
+
+// Steps 1 and 2 for the pixels of `region` (within the image), into `out` (sized already).
+void SeenAndNoisy(const float* depth, const PixelRays& rays, const DepthNoiseConfig& config,
+                  const core::CounterRng& draws, const core::PixelRect& region,
+                  core::DepthImage& out) {
   const int w = rays.width_px;
   const int h = rays.height_px;
-  out.width_px = w;
-  out.height_px = h;
-  out.depth_mm.resize(depth_m.size());
   const double max_theta = config.max_incidence_deg * std::numbers::pi / 180.0;
-  const float* depth = depth_m.data();
-
-  // Row-major, one random stream: a normal per valid pixel, and a uniform per edge pixel
-  // before it when flying pixels are on. (Two threads for the two halves of the image measured
-  // slower here: 4.05x against 4.4x real time for paper_walk on the 2-core machine.)
-  std::size_t index = 0;
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u, ++index) {
+  for (int v = region.v0; v <= region.v1; ++v) {
+    std::size_t index = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
+                        static_cast<std::size_t>(region.u0);
+    for (int u = region.u0; u <= region.u1; ++u, ++index) {
       const double z_true = depth[index];
       if (!(z_true > 0.0)) {
         out.depth_mm[index] = 0;
         continue;
       }
+      // One Philox call per pixel: its normal (noise) and its uniform (flying share).
+      const core::CounterRng::NormalAndUniform draw = draws.Draw(static_cast<std::uint32_t>(index));
       const Neighbours neighbours(depth, w, h, index, u, v);
       const double z = config.flying_pixels.enabled
-                           ? SeenDepth(config.flying_pixels, neighbours, z_true, rng)
+                           ? SeenDepth(config.flying_pixels, neighbours, z_true, draw.uniform)
                            : z_true;
       // Validity on the depth before noise.
       if (!(z >= config.min_range_m && z <= config.max_range_m)) {
@@ -202,70 +200,149 @@ void MakeKinectDepth(const std::vector<float>& depth_m, const PixelRays& rays,
       }
       double mm = 1000.0 * z;
       if (config.enabled) {
-        const double theta =
-            std::min(IncidenceRad(rays, neighbours, z_true, index), max_theta);
-        mm += AxialNoiseSigmaMm(z, theta) * rng.Normal01();
+        const double theta = std::min(IncidenceRad(rays, neighbours, z_true, index), max_theta);
+        mm += AxialNoiseSigmaMm(z, theta) * draw.normal;
       }
       // Round half up, at least 1 mm (0 means "no return"): truncating the clamped positive
       // value is floor(mm + 0.5), without floor's cost.
       out.depth_mm[index] = static_cast<std::uint16_t>(std::clamp(mm + 0.5, 1.0, 65535.0));
     }
   }
+}
+
+}  // namespace
+
+void MakeKinectDepth(const std::vector<float>& depth_m, const PixelRays& rays,
+                     const DepthNoiseConfig& config, const core::CounterRng& draws,
+                     core::DepthImage& out) {
+  CheckSize(depth_m.size(), rays);
+  core::ThrowIfInvalid("depth noise", config.Problems());
+  out.width_px = rays.width_px;
+  out.height_px = rays.height_px;
+  out.depth_mm.resize(depth_m.size());
+  out.windows.clear();
+  SeenAndNoisy(depth_m.data(), rays, config, draws,
+               core::PixelRect::Whole(rays.width_px, rays.height_px), out);
   if (config.edge_filter.enabled) FilterEdgePixels(config.edge_filter, out);
 }
 
+void MakeKinectDepthIn(const std::vector<core::PixelRect>& windows,
+                       const std::vector<float>& depth_m, const PixelRays& rays,
+                       const DepthNoiseConfig& config, const core::CounterRng& draws,
+                       core::DepthImage& out) {
+  CheckSize(depth_m.size(), rays);
+  core::ThrowIfInvalid("depth noise", config.Problems());
+  const int w = rays.width_px;
+  const int h = rays.height_px;
+  // The windows within the image; none: no image.
+  std::vector<core::PixelRect> inside;
+  for (const core::PixelRect& window : windows) {
+    const core::PixelRect cut = window.Grown(0, w, h);
+    if (!cut.Empty()) inside.push_back(cut);
+  }
+  out.windows = inside;
+  if (inside.empty()) {
+    out.width_px = out.height_px = 0;
+    out.depth_mm.clear();
+    return;
+  }
+  out.width_px = w;
+  out.height_px = h;
+  out.depth_mm.assign(depth_m.size(), 0);
+  // The noisy depth of each window and the ring around it that the edge filter reads (a pixel
+  // in two windows gets the same value twice), the filter's decisions on the windows alone,
+  // then the ring cleared where no window holds it.
+  for (const core::PixelRect& window : inside) {
+    SeenAndNoisy(depth_m.data(), rays, config, draws, window.Grown(1, w, h), out);
+  }
+  if (config.edge_filter.enabled) FilterEdgePixels(config.edge_filter, out, inside);
+  auto in_a_window = [&inside](int u, int v) {
+    return std::any_of(inside.begin(), inside.end(),
+                       [u, v](const core::PixelRect& window) { return window.Contains(u, v); });
+  };
+  for (const core::PixelRect& window : inside) {
+    const core::PixelRect ring = window.Grown(1, w, h);
+    for (int v = ring.v0; v <= ring.v1; ++v) {
+      for (int u = ring.u0; u <= ring.u1; ++u) {
+        if (window.Contains(u, v) || in_a_window(u, v)) continue;
+        out.depth_mm[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
+                     static_cast<std::size_t>(u)] = 0;
+      }
+    }
+  }
+}
+
 void FilterEdgePixels(const EdgeFilterConfig& config, core::DepthImage& depth) {
+  FilterEdgePixels(config, depth, {core::PixelRect::Whole(depth.width_px, depth.height_px)});
+}
+
+void FilterEdgePixels(const EdgeFilterConfig& config, core::DepthImage& depth,
+                      const std::vector<core::PixelRect>& regions) {
   const int w = depth.width_px;
   const int h = depth.height_px;
   if (w < 3 || h < 3) return;  // every pixel on the border
-  // The 3x3 maximum and the 3x3 minimum over pixels with depth (OpenCV's SIMD morphology):
-  // only where they differ by more than max_delta_mm can the rule trip (max(|d - min|,
-  // |d - max|) <= max - min), so the exact rule runs on those few pixels alone.
-  const cv::Mat image(h, w, CV_16UC1, depth.depth_mm.data());
-  cv::Mat with_depth_or_top;
-  image.copyTo(with_depth_or_top);
-  with_depth_or_top.setTo(cv::Scalar(65535), image == 0);
-  cv::Mat max3, min3;
-  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
-  cv::dilate(image, max3, kernel);
-  cv::erode(with_depth_or_top, min3, kernel);
-
   // The amplitude sum of a pixel of depth d mm: ab_sum_at_1m / z^2 (0 without depth).
   const double ab_scale = config.ab_sum_at_1m * 1e6;
   auto amplitude = [ab_scale](std::uint16_t d_mm) {
     return d_mm == 0 ? 0.0 : ab_scale / (static_cast<double>(d_mm) * d_mm);
   };
+  const cv::Mat image(h, w, CV_16UC1, depth.depth_mm.data());
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
   std::vector<std::size_t> dropped;
-  for (int v = 1; v + 1 < h; ++v) {
-    const std::uint16_t* row = image.ptr<std::uint16_t>(v);
-    const std::uint16_t* row_max = max3.ptr<std::uint16_t>(v);
-    const std::uint16_t* row_min = min3.ptr<std::uint16_t>(v);
-    for (int u = 1; u + 1 < w; ++u) {
-      const double d = row[u];
-      if (d == 0.0 || row_max[u] - static_cast<double>(row_min[u]) <= config.max_delta_mm) {
-        continue;
-      }
-      // libfreenect2's rule on this pixel's neighbourhood.
-      const double abs_min_diff = std::abs(d - row_min[u]);
-      const double abs_max_diff = std::abs(d - row_max[u]);
-      if (!(abs_min_diff > config.close_delta_mm && abs_max_diff > config.far_delta_mm &&
-            std::max(abs_min_diff, abs_max_diff) > config.max_delta_mm &&
-            0.5 * (abs_min_diff + abs_max_diff) > config.avg_delta_mm)) {
-        continue;
-      }
-      double ab_sum = 0.0, ab_squared_sum = 0.0;
-      for (int dv = -1; dv <= 1; ++dv) {
-        const std::uint16_t* near_row = image.ptr<std::uint16_t>(v + dv);
-        for (int du = -1; du <= 1; ++du) {
-          const double ab = amplitude(near_row[u + du]);
-          ab_sum += ab;
-          ab_squared_sum += ab * ab;
+  for (const core::PixelRect& requested : regions) {
+    // The decided pixels: the region less the image's border row and column.
+    const core::PixelRect region = requested.Grown(0, w, h);
+    const int u_first = std::max(region.u0, 1), u_last = std::min(region.u1, w - 2);
+    const int v_first = std::max(region.v0, 1), v_last = std::min(region.v1, h - 2);
+    if (u_first > u_last || v_first > v_last) continue;
+    // The 3x3 maximum and the 3x3 minimum over pixels with depth (OpenCV's SIMD morphology) on
+    // the region and its 1-pixel ring: only where they differ by more than max_delta_mm can
+    // the rule trip (max(|d - min|, |d - max|) <= max - min), so the exact rule runs on those
+    // few pixels alone.
+    const core::PixelRect read = region.Grown(1, w, h);
+    const cv::Rect roi(read.u0, read.v0, read.u1 - read.u0 + 1, read.v1 - read.v0 + 1);
+    const cv::Mat window = image(roi);
+    cv::Mat with_depth_or_top;
+    window.copyTo(with_depth_or_top);
+    with_depth_or_top.setTo(cv::Scalar(65535), window == 0);
+    cv::Mat max3, min3;
+    // BORDER_ISOLATED: the ring's own neighbours outside the ROI are not read (the ring's
+    // results are not used).
+    cv::dilate(window, max3, kernel, cv::Point(-1, -1), 1,
+               cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(0));
+    cv::erode(with_depth_or_top, min3, kernel, cv::Point(-1, -1), 1,
+              cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(65535));
+    for (int v = v_first; v <= v_last; ++v) {
+      const std::uint16_t* row = image.ptr<std::uint16_t>(v);
+      const std::uint16_t* row_max = max3.ptr<std::uint16_t>(v - read.v0);
+      const std::uint16_t* row_min = min3.ptr<std::uint16_t>(v - read.v0);
+      for (int u = u_first; u <= u_last; ++u) {
+        const double d = row[u];
+        const double local_max = row_max[u - read.u0];
+        const double local_min = row_min[u - read.u0];
+        if (d == 0.0 || local_max - local_min <= config.max_delta_mm) continue;
+        // libfreenect2's rule on this pixel's neighbourhood.
+        const double abs_min_diff = std::abs(d - local_min);
+        const double abs_max_diff = std::abs(d - local_max);
+        if (!(abs_min_diff > config.close_delta_mm && abs_max_diff > config.far_delta_mm &&
+              std::max(abs_min_diff, abs_max_diff) > config.max_delta_mm &&
+              0.5 * (abs_min_diff + abs_max_diff) > config.avg_delta_mm)) {
+          continue;
         }
-      }
-      const double ab_sd = std::sqrt(std::max(9.0 * ab_squared_sum - ab_sum * ab_sum, 0.0)) / 9.0;
-      if (ab_sd / std::max(ab_sum / 9.0, config.ab_avg_min) >= config.ab_std_dev_threshold) {
-        dropped.push_back(static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
-                          static_cast<std::size_t>(u));
+        double ab_sum = 0.0, ab_squared_sum = 0.0;
+        for (int dv = -1; dv <= 1; ++dv) {
+          const std::uint16_t* near_row = image.ptr<std::uint16_t>(v + dv);
+          for (int du = -1; du <= 1; ++du) {
+            const double ab = amplitude(near_row[u + du]);
+            ab_sum += ab;
+            ab_squared_sum += ab * ab;
+          }
+        }
+        const double ab_sd = std::sqrt(std::max(9.0 * ab_squared_sum - ab_sum * ab_sum, 0.0)) / 9.0;
+        if (ab_sd / std::max(ab_sum / 9.0, config.ab_avg_min) >= config.ab_std_dev_threshold) {
+          dropped.push_back(static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
+                            static_cast<std::size_t>(u));
+        }
       }
     }
   }

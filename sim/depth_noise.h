@@ -53,13 +53,13 @@ struct FlyingPixelConfig {
 /// [V]) and this model's amplitude scale [E].
 struct EdgeFilterConfig {
   bool enabled = true;
-  double close_delta_mm = 50.0;      ///< edge_close_delta_threshold
-  double far_delta_mm = 30.0;        ///< edge_far_delta_threshold
-  double max_delta_mm = 100.0;       ///< edge_max_delta_threshold
-  double avg_delta_mm = 0.0;         ///< edge_avg_delta_threshold
+  double close_delta_mm = 50.0;        ///< edge_close_delta_threshold
+  double far_delta_mm = 30.0;          ///< edge_far_delta_threshold
+  double max_delta_mm = 100.0;         ///< edge_max_delta_threshold
+  double avg_delta_mm = 0.0;           ///< edge_avg_delta_threshold
   double ab_std_dev_threshold = 0.05;  ///< edge_ab_std_dev_threshold
   double ab_avg_min = 50.0;            ///< edge_ab_avg_min_value
-  double ab_sum_at_1m = 1200.0;  ///< [E] the amplitude sum of a surface 1 m away
+  double ab_sum_at_1m = 1200.0;        ///< [E] the amplitude sum of a surface 1 m away
 
   /// Thresholds of 0-10000 mm, an amplitude threshold of 0-10, amplitudes of 0-1e6.
   core::ConfigProblems Problems() const;
@@ -94,12 +94,27 @@ double EstimateIncidenceRad(const std::vector<float>& depth_m, const PixelRays& 
 
 /// Converts a rendered depth image (size from `rays`, the image's pixel rays) into Kinect
 /// output, steps 1-3 above: 0 where the depth is outside [min_range_m, max_range_m] (or 0), else
-/// round(1000 z + noise) mm, at least 1; then the edge filter. Throws std::invalid_argument if
-/// depth_m's size does not match `rays` or the config is bad.
+/// round(1000 z + noise) mm, at least 1; then the edge filter. Pixel i's draws are
+/// `draws`.Draw(i) (the frame's item of a CounterRng: the noise of a pixel does not depend on
+/// which pixels are made). Throws std::invalid_argument if depth_m's size does not match `rays`
+/// or the config is bad.
 void MakeKinectDepth(const std::vector<float>& depth_m, const PixelRays& rays,
-                     const DepthNoiseConfig& config, core::Rng& rng, core::DepthImage& out);
+                     const DepthNoiseConfig& config, const core::CounterRng& draws,
+                     core::DepthImage& out);
+
+/// The same for the pixels of `windows` alone (out.windows): each gets exactly the value
+/// MakeKinectDepth gives it, every other pixel is 0. depth_m must hold the true depth within
+/// the windows grown by 2 pixels (the noise reads a pixel's neighbours, the edge filter the
+/// neighbours' noisy depths). No window: an empty (0 x 0) image.
+void MakeKinectDepthIn(const std::vector<core::PixelRect>& windows,
+                       const std::vector<float>& depth_m, const PixelRays& rays,
+                       const DepthNoiseConfig& config, const core::CounterRng& draws,
+                       core::DepthImage& out);
 
 /// libfreenect2's flying-pixel filter (step 3) on `depth` in place.
 void FilterEdgePixels(const EdgeFilterConfig& config, core::DepthImage& depth);
+/// The same, deciding the pixels of `regions` alone (their 3x3 neighbourhoods are read).
+void FilterEdgePixels(const EdgeFilterConfig& config, core::DepthImage& depth,
+                      const std::vector<core::PixelRect>& regions);
 
 }  // namespace trigait::sim

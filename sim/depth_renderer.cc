@@ -271,6 +271,11 @@ DepthRenderer::~DepthRenderer() {
 
 void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
                            std::vector<float>& depth_m) {
+  Render(world, sensor, depth_m, core::PixelRect::Whole(width_px_, height_px_));
+}
+
+void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
+                           std::vector<float>& depth_m, const core::PixelRect& requested) {
   const core::CameraIntrinsics& k = sensor.intrinsics;
   if (k.width_px != width_px_ || k.height_px != height_px_) {
     throw std::invalid_argument("sensor " + sensor.name + " has a " + std::to_string(k.width_px) +
@@ -313,6 +318,15 @@ void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
   }
   view[15] = 1.0;
 
+  // Only the region's pixels: a scissor (GL rows count from the bottom).
+  const core::PixelRect region = requested.Grown(0, width_px_, height_px_);
+  const std::size_t width = static_cast<std::size_t>(width_px_);
+  const std::size_t height = static_cast<std::size_t>(height_px_);
+  if (depth_m.size() != width * height) depth_m.assign(width * height, 0.0f);
+  if (region.Empty()) return;
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(region.u0, height_px_ - 1 - region.v1, region.u1 - region.u0 + 1,
+            region.v1 - region.v0 + 1);
   glClear(GL_DEPTH_BUFFER_BIT);
   const mjModel* model = world.model();
   const mjData* data = world.data();
@@ -371,11 +385,9 @@ void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
     }
   }
   glFinish();
+  glDisable(GL_SCISSOR_TEST);
 
   // Window depth d in [0, 1] to metric z: z = n f / (f - d (f - n)); rows flipped to top-down.
-  const std::size_t width = static_cast<std::size_t>(width_px_);
-  const std::size_t height = static_cast<std::size_t>(height_px_);
-  depth_m.resize(width * height);
   const void* raw = nullptr;
   double raw_max = 1.0;
   bool top_down = false;
@@ -395,10 +407,13 @@ void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
   const double inv_max = 1.0 / raw_max;
   const double a = n * f;
   const double b = f - n;
-  for (std::size_t row = 0; row < height; ++row) {
+  const auto u0 = static_cast<std::size_t>(region.u0);
+  const auto u1 = static_cast<std::size_t>(region.u1);
+  for (auto row = static_cast<std::size_t>(region.v0); row <= static_cast<std::size_t>(region.v1);
+       ++row) {
     const std::size_t source_row = top_down ? row : height - 1 - row;
     float* out = depth_m.data() + row * width;
-    for (std::size_t u = 0; u < width; ++u) {
+    for (std::size_t u = u0; u <= u1; ++u) {
       const std::size_t index = source_row * width + u;
       const double d = raw != nullptr ? impl.RawDepth(raw, index) * inv_max
                                       : static_cast<double>(impl.read_back[index]);

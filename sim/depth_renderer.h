@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/sensor_frame.h"
 #include "sim/world.h"
 
 namespace trigait::sim {
@@ -47,6 +48,11 @@ class DepthRenderer {
   /// where nothing is hit or outside [near, far]. The sensor's intrinsics must have this
   /// renderer's size (else std::invalid_argument). `depth_m` is resized to width * height.
   void Render(World& world, const core::SensorPlacement& sensor, std::vector<float>& depth_m);
+  /// The same within `region` alone (cut to the image; a scissor, so the rasterizer works only
+  /// there): the pixels of `region` get exactly the values Render gives them, the others of
+  /// `depth_m` (resized to width * height if it is not) are left as they were.
+  void Render(World& world, const core::SensorPlacement& sensor, std::vector<float>& depth_m,
+              const core::PixelRect& region);
 
   int width_px() const { return width_px_; }
   int height_px() const { return height_px_; }

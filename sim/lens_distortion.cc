@@ -40,8 +40,7 @@ PixelRays PixelRays::Of(const core::CameraIntrinsics& k) {
   }
   std::vector<cv::Point2d> undistorted;
   cv::undistortPoints(
-      pixels, undistorted,
-      cv::Matx33d(k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0),
+      pixels, undistorted, cv::Matx33d(k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0),
       cv::Matx<double, 1, 5>(k.k1, k.k2, k.p1, k.p2, k.k3), cv::noArray(), cv::noArray(),
       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   for (std::size_t i = 0; i < count; ++i) {
@@ -87,6 +86,35 @@ LensDistortion::LensDistortion(const core::CameraIntrinsics& lens, const PixelRa
 
 void LensDistortion::Apply(const std::vector<float>& pinhole_m,
                            std::vector<float>& distorted_m) const {
+  Apply(pinhole_m, distorted_m, core::PixelRect::Whole(lens_.width_px, lens_.height_px));
+}
+
+core::PixelRect LensDistortion::SourceRect(const core::PixelRect& requested) const {
+  const int w = lens_.width_px;
+  const int h = lens_.height_px;
+  const core::PixelRect region = requested.Grown(0, w, h);
+  if (region.Empty()) return region;
+  // The nearest pinhole pixel of each distorted one is its map position rounded (cv::remap's
+  // INTER_NEAREST); a pixel to spare on each side for the rounding of equal halves.
+  float u_min = static_cast<float>(w), v_min = static_cast<float>(h), u_max = -1.0f, v_max = -1.0f;
+  for (int v = region.v0; v <= region.v1; ++v) {
+    const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
+    for (int u = region.u0; u <= region.u1; ++u) {
+      const std::size_t i = row + static_cast<std::size_t>(u);
+      u_min = std::min(u_min, map_u_px_[i]);
+      u_max = std::max(u_max, map_u_px_[i]);
+      v_min = std::min(v_min, map_v_px_[i]);
+      v_max = std::max(v_max, map_v_px_[i]);
+    }
+  }
+  const core::PixelRect source{
+      static_cast<int>(std::floor(u_min)), static_cast<int>(std::floor(v_min)),
+      static_cast<int>(std::ceil(u_max)), static_cast<int>(std::ceil(v_max))};
+  return source.Grown(1, w, h);
+}
+
+void LensDistortion::Apply(const std::vector<float>& pinhole_m, std::vector<float>& distorted_m,
+                           const core::PixelRect& requested) const {
   const int w = lens_.width_px;
   const int h = lens_.height_px;
   const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
@@ -94,12 +122,16 @@ void LensDistortion::Apply(const std::vector<float>& pinhole_m,
     throw std::invalid_argument("lens: the pinhole image has " + std::to_string(pinhole_m.size()) +
                                 " pixels, the lens " + std::to_string(pixels));
   }
-  distorted_m.resize(pixels);
-  // cv::Mat views of the buffers (no copies); nearest neighbour, 0 outside the pinhole image.
+  if (distorted_m.size() != pixels) distorted_m.assign(pixels, 0.0f);
+  const core::PixelRect region = requested.Grown(0, w, h);
+  if (region.Empty()) return;
+  // cv::Mat views of the buffers (no copies), the region's rows and columns of the target and
+  // the maps (which hold absolute pinhole positions); nearest neighbour, 0 outside the image.
+  const cv::Rect roi(region.u0, region.v0, region.u1 - region.u0 + 1, region.v1 - region.v0 + 1);
   const cv::Mat source(h, w, CV_32FC1, const_cast<float*>(pinhole_m.data()));
-  cv::Mat target(h, w, CV_32FC1, distorted_m.data());
-  const cv::Mat map_u(h, w, CV_32FC1, const_cast<float*>(map_u_px_.data()));
-  const cv::Mat map_v(h, w, CV_32FC1, const_cast<float*>(map_v_px_.data()));
+  cv::Mat target = cv::Mat(h, w, CV_32FC1, distorted_m.data())(roi);
+  const cv::Mat map_u = cv::Mat(h, w, CV_32FC1, const_cast<float*>(map_u_px_.data()))(roi);
+  const cv::Mat map_v = cv::Mat(h, w, CV_32FC1, const_cast<float*>(map_v_px_.data()))(roi);
   cv::remap(source, target, map_u, map_v, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
 }
 

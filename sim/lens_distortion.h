@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/sensor_frame.h"
 
 namespace trigait::sim {
 
@@ -41,6 +42,13 @@ class LensDistortion {
 
   /// The distorted image from the pinhole one (both row-major, the lens's size; 0 = nothing).
   void Apply(const std::vector<float>& pinhole_m, std::vector<float>& distorted_m) const;
+  /// The same for the pixels of `region` of the distorted image alone (the others of
+  /// `distorted_m`, resized to the lens's size if it is not, are left as they were): it reads
+  /// the pinhole image within SourceRect(region) only.
+  void Apply(const std::vector<float>& pinhole_m, std::vector<float>& distorted_m,
+             const core::PixelRect& region) const;
+  /// The pinhole pixels that the distorted pixels of `region` take their depth from.
+  core::PixelRect SourceRect(const core::PixelRect& region) const;
 
  private:
   core::CameraIntrinsics lens_;

@@ -35,7 +35,9 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
       tracker_errors_(std::move(tracker_errors)),
       true_clock_(true_clock),
       host_clock_(host_clock),
-      seed_(seed) {
+      seed_(seed),
+      depth_draws_(seed, "depth frames"),
+      interference_draws_(seed, "interference frames") {
   const std::string who = "sensor " + placement_.name + ": ";
   core::ThrowIfInvalid("sensor " + placement_.name, timing.Problems());
   core::ThrowIfInvalid("sensor " + placement_.name + ": depth noise", noise.Problems());
@@ -46,6 +48,7 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
   }
   render_placement_ = placement_;
   rays_ = PixelRays::Of(placement_.intrinsics);
+  depth_m_.assign(rays_.x_over_z.size(), 0.0f);
   if (placement_.intrinsics.HasDistortion()) {
     lens_.emplace(placement_.intrinsics, rays_);
     render_placement_.intrinsics = lens_->render_intrinsics();
@@ -92,27 +95,102 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   for (const core::SensorFrame& frame : cache_) {
     if (frame.sequence == sequence) return frame;
   }
+  core::SensorFrame frame = MakeFrame(sequence);
+  // The host clock's reading at true time t_k + latency.
+  frame.host_receive_time_ns =
+      host_now_ns - (true_now_ns - (FrameTrueTime(sequence) + latency_ns_));
+  ++frames_rendered_;
+  if (frame_observer_) frame_observer_(frame);
+  cache_.push_back(std::move(frame));
+  if (cache_.size() > kCachedFrames) cache_.pop_front();
+  return cache_.back();
+}
+
+void SimulatedSensor::RenderRegion(const core::PixelRect& region) {
+  if (lens_) {
+    renderer_.Render(world_, render_placement_, pinhole_m_, lens_->SourceRect(region));
+    lens_->Apply(pinhole_m_, depth_m_, region);
+  } else {
+    renderer_.Render(world_, placement_, depth_m_, region);
+  }
+}
+
+core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
   const core::TimeNs t_k = FrameTrueTime(sequence);
   core::SensorFrame frame;
   frame.sequence = sequence;
   frame.device_timestamp_ticks = DeviceTimestampTicks(sequence);
-  // The host clock's reading at true time t_k + latency.
-  frame.host_receive_time_ns = host_now_ns - (true_now_ns - (t_k + latency_ns_));
 
-  // Pose the shared world, render, add the Kinect's depth format and noise, track.
+  // Pose the shared world; the true points.
   world_.SetTime(t_k);
-  if (lens_) {
-    renderer_.Render(world_, render_placement_, pinhole_m_);
-    lens_->Apply(pinhole_m_, depth_m_);
-  } else {
-    renderer_.Render(world_, placement_, depth_m_);
-  }
-  core::Rng rng = core::Rng::Derive(seed_, "depth frame " + std::to_string(sequence));
-  MakeKinectDepth(depth_m_, rays_, noise_, rng, frame.depth);
   std::vector<TruePoint> points;
   for (core::JointId joint : world_.tracked_points()) {
     points.push_back({joint, world_.TruePoint(joint)});
   }
+  const int w = placement_.intrinsics.width_px;
+  const int h = placement_.intrinsics.height_px;
+  const core::PixelRect whole = core::PixelRect::Whole(w, h);
+
+  // Which pixels somebody reads: every one (an observer, or a client that reads them all), the
+  // windows around the reported joints, or none; the occlusion tracker reads the true depth
+  // at the true joints' pixels.
+  const bool whole_frame = frame_observer_ || demand_.kind == core::DepthDemand::Kind::kAll;
+  const bool windows = !whole_frame && demand_.kind == core::DepthDemand::Kind::kAroundJoints;
+  const bool occlusion = tracker_.mode == TrackerConfig::Mode::kOcclusion;
+  // The window around pixel (u, v): the demand's patch centred at its rounded position, a pixel
+  // to spare on each side for either rounding of a half.
+  const int half_px = demand_.window_px / 2 + 1;
+  auto window_at = [&](double u_px, double v_px, int extra_px) {
+    const int u = static_cast<int>(std::floor(u_px + 0.5));
+    const int v = static_cast<int>(std::floor(v_px + 0.5));
+    const int half = (windows ? half_px : 0) + extra_px;
+    return core::PixelRect{u - half, v - half, u + half, v + half}.Grown(0, w, h);
+  };
+
+  // The true depth: all of it, or first around the true joints (with room for the reported
+  // joints' windows: the tracker's errors move them), and no render when nobody reads any.
+  core::PixelRect rendered;
+  if (whole_frame) {
+    rendered = whole;
+  } else if (windows || occlusion) {
+    constexpr int kRoomForTrackerErrorsPx = 24;
+    for (const TruePoint& point : points) {
+      const core::Vec3 p_C = core::WorldToCamera(placement_, point.p_W_m);
+      if (!(p_C.z > 0.0)) continue;
+      double u = 0.0, v = 0.0;
+      core::ProjectToPixel(placement_.intrinsics, p_C, u, v);
+      if (!placement_.intrinsics.ContainsPixel(u, v)) continue;
+      rendered = rendered.Union(window_at(u, v, 2 + (windows ? kRoomForTrackerErrorsPx : 0)));
+    }
+  }
+  if (!rendered.Empty()) {
+    RenderRegion(rendered);
+  } else {
+    ++frames_without_render_;
+  }
+
+  // The tracker and its errors.
+  frame.joints = TrackPoints(points, placement_, depth_m_, tracker_);
+  tracker_errors_.Apply(sequence, points, placement_, frame.joints);
+
+  // The Kinect's depth format and noise on the pixels read.
+  const core::CounterRng draws = depth_draws_.ForItem(sequence);
+  if (whole_frame) {
+    MakeKinectDepth(depth_m_, rays_, noise_, draws, frame.depth);
+  } else if (windows) {
+    std::vector<core::PixelRect> joint_windows;
+    core::PixelRect needed;
+    for (const core::TrackedJoint& joint : frame.joints) {
+      if (!placement_.intrinsics.ContainsPixel(joint.u_px, joint.v_px)) continue;
+      joint_windows.push_back(window_at(joint.u_px, joint.v_px, 0));
+      needed = needed.Union(joint_windows.back().Grown(2, w, h));
+    }
+    // Rarely the errors move a joint farther than the room left: render what is missing.
+    if (!rendered.Contains(needed)) RenderRegion(needed.Union(rendered));
+    MakeKinectDepthIn(joint_windows, depth_m_, rays_, noise_, draws, frame.depth);
+  }
+  if (frame.depth.depth_mm.empty()) return frame;
+
   // The optional artefacts: multipath at the feet, the other Kinects' interference.
   if (noise_.multipath.enabled) {
     std::vector<core::Vec3> ankles_W;
@@ -125,18 +203,9 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   }
   const double t_s = core::NsToSeconds(t_k);
   if (interference_.ActiveBeats(t_s) > 0) {
-    core::Rng beat_rng =
-        core::Rng::Derive(seed_, "interference frame " + std::to_string(sequence));
-    interference_.Apply(t_s, beat_rng, frame.depth);
+    interference_.Apply(t_s, interference_draws_.ForItem(sequence), frame.depth);
   }
-  frame.joints = TrackPoints(points, placement_, depth_m_, tracker_);
-  tracker_errors_.Apply(sequence, points, placement_, frame.joints);
-  ++frames_rendered_;
-  if (frame_observer_) frame_observer_(frame);
-
-  cache_.push_back(std::move(frame));
-  if (cache_.size() > kCachedFrames) cache_.pop_front();
-  return cache_.back();
+  return frame;
 }
 
 std::string SimulatedSensor::Describe() const {

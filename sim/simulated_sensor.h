@@ -62,6 +62,10 @@ class SimulatedSensor : public core::SensorDriver {
   // core::SensorDriver:
   const core::CameraIntrinsics& intrinsics() const override { return placement_.intrinsics; }
   std::optional<core::SensorFrame> NewestFrameReceivedBy(core::TimeNs host_time_ns) override;
+  /// The frames carry the pixels the client reads (DepthImage's contract): all of them, the
+  /// windows around the reported joints, or none, and those exactly as a whole frame has them.
+  /// A frame observer (SetFrameObserver) gets whole frames whatever the demand.
+  void SetDepthDemand(const core::DepthDemand& demand) override { demand_ = demand; }
   std::string Describe() const override;
 
   /// The interference of the other sensors whose views overlap this one's (none by default;
@@ -72,8 +76,10 @@ class SimulatedSensor : public core::SensorDriver {
   using FrameObserver = std::function<void(const core::SensorFrame&)>;
   void SetFrameObserver(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
-  /// How many frames were rendered (lazy rendering: frames nobody asked for are not).
+  /// How many frames were made (lazily: frames nobody asked for are not).
   std::uint64_t frames_rendered() const { return frames_rendered_; }
+  /// How many of them needed no rendering at all (no consumer of pixels: the render-free mode).
+  std::uint64_t frames_without_render() const { return frames_without_render_; }
   /// True capture time of frame `sequence` (for ground truth).
   core::TimeNs FrameTrueTime(std::uint64_t sequence) const;
   /// The device timestamp of frame `sequence`, 0.125 ms ticks, wrapping at 2^32.
@@ -83,6 +89,11 @@ class SimulatedSensor : public core::SensorDriver {
  private:
   const core::SensorFrame& Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
                                  core::TimeNs host_now_ns);
+  // The depth image, the joints and the device timestamp of frame `sequence` (all but the host
+  // receive time): a function of the sequence alone.
+  core::SensorFrame MakeFrame(std::uint64_t sequence);
+  // Renders the true depth of `region` (distorted image pixels) into depth_m_.
+  void RenderRegion(const core::PixelRect& region);
 
   World& world_;
   DepthRenderer& renderer_;
@@ -104,7 +115,11 @@ class SimulatedSensor : public core::SensorDriver {
   std::optional<LensDistortion> lens_;
   core::SensorPlacement render_placement_;  // the placement with the pinhole render intrinsics
   std::vector<float> pinhole_m_;            // scratch: the pinhole rendering
+  core::CounterRng depth_draws_;            // the depth noise's draws, an item per frame
+  core::CounterRng interference_draws_;     // the interference's extra noise, likewise
+  core::DepthDemand demand_;                // what the client reads (all until told)
   std::uint64_t frames_rendered_ = 0;
+  std::uint64_t frames_without_render_ = 0;
   FrameObserver frame_observer_;
   Interference interference_;
 };

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -152,6 +153,72 @@ TEST(RngTest, NormalIsThePolarMethodOnUniform01) {
   EXPECT_DOUBLE_EQ(first, u * std::sqrt(-2.0 * std::log(s) / s));
   EXPECT_DOUBLE_EQ(second, v * std::sqrt(-2.0 * std::log(s) / s));
   EXPECT_EQ(rng.NextU64(), shadow.NextU64());
+}
+
+}  // namespace
+}  // namespace trigait::core
+
+namespace trigait::core {
+namespace {
+
+// A draw is a function of (seed, stream, item, index, lane) alone: the same in any order, and
+// different when any of them differs.
+TEST(CounterRngTest, DrawsArePureFunctionsOfTheirCounter) {
+  const CounterRng stream(7, "frames");
+  const CounterRng frame = stream.ForItem(12);
+  const auto forward = frame.Bits(5);
+  for (std::uint32_t i = 0; i < 100; ++i) frame.Bits(i);  // other draws in between
+  EXPECT_EQ(frame.Bits(5), forward);
+  EXPECT_EQ(CounterRng(7, "frames").ForItem(12).Bits(5), forward);
+  EXPECT_NE(frame.Bits(6), forward);
+  EXPECT_NE(frame.Bits(5, 1), forward);
+  EXPECT_NE(stream.ForItem(13).Bits(5), forward);
+  EXPECT_NE(stream.ForItem(12ULL + (1ULL << 32)).Bits(5), forward);  // the item's high word
+  EXPECT_NE(CounterRng(8, "frames").ForItem(12).Bits(5), forward);
+  EXPECT_NE(CounterRng(7, "other").ForItem(12).Bits(5), forward);
+  EXPECT_EQ(frame.Draw(5).normal, CounterRng(7, "frames").ForItem(12).Draw(5).normal);
+}
+
+// Random123's known answers for Philox4x32-10 (its tests/kat_vectors: counter, key ->
+// output), through Bits' packing of (index, lane, item) and the key.
+TEST(CounterRngTest, PhiloxMatchesRandom123sKnownAnswers) {
+  using Words = std::array<std::uint32_t, 4>;
+  EXPECT_EQ(CounterRng::FromKey(0, 0).Bits(0, 0),
+            (Words{0x6627e8d5, 0xe169c58d, 0xbc57ac4c, 0x9b00dbd8}));
+  EXPECT_EQ(CounterRng::FromKey(~0ULL, ~0ULL).Bits(0xffffffff, 0xffffffff),
+            (Words{0x408f276d, 0x41c83b0e, 0xa20bc7c6, 0x6d5451fd}));
+  EXPECT_EQ(CounterRng::FromKey(0x299f31d0a4093822ULL, 0x0370734413198a2eULL)
+                .Bits(0x243f6a88, 0x85a308d3),
+            (Words{0xd16cfe09, 0x94fdcceb, 0x5001e420, 0x24126ea1}));
+}
+
+// Over 200,000 draws of one item: the normal's mean, variance, kurtosis and 3-sigma tail, and
+// the uniform's range and mean, at the bounds of RngTest.NormalMeanAndStddev (5 standard
+// errors); the normal and the uniform of one draw are uncorrelated (|r| < 5 / sqrt(n)).
+TEST(CounterRngTest, NormalAndUniformStatistics) {
+  const CounterRng frame = CounterRng(2024, "stats").ForItem(3);
+  const int n = 200000;
+  double sum = 0.0, sum_sq = 0.0, sum_4 = 0.0, u_sum = 0.0, cross = 0.0;
+  int beyond_3_sigma = 0;
+  for (int i = 0; i < n; ++i) {
+    const CounterRng::NormalAndUniform draw = frame.Draw(static_cast<std::uint32_t>(i));
+    ASSERT_TRUE(std::isfinite(draw.normal));
+    ASSERT_GT(draw.uniform, 0.0);
+    ASSERT_LT(draw.uniform, 1.0);
+    sum += draw.normal;
+    sum_sq += draw.normal * draw.normal;
+    sum_4 += draw.normal * draw.normal * draw.normal * draw.normal;
+    u_sum += draw.uniform;
+    cross += draw.normal * (draw.uniform - 0.5);
+    if (std::abs(draw.normal) > 3.0) ++beyond_3_sigma;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 5.0 / std::sqrt(n));
+  EXPECT_NEAR(sum_sq / n, 1.0, 5 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(sum_4 / n, 3.0, 5 * std::sqrt(96.0 / n));
+  EXPECT_NEAR(beyond_3_sigma, 540, 5 * 23);
+  // Uniform mean 0.5, sd 1 / sqrt(12).
+  EXPECT_NEAR(u_sum / n, 0.5, 5 * std::sqrt(1.0 / 12.0 / n));
+  EXPECT_NEAR(cross / n / std::sqrt(1.0 / 12.0), 0.0, 5.0 / std::sqrt(n));
 }
 
 }  // namespace

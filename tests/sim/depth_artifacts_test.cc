@@ -109,8 +109,8 @@ TEST(DepthArtifactsTest, InterferenceBeatsAtItsDutyAndPullsAway) {
   image.height_px = 50;
   image.depth_mm.assign(3000, 2000);
   image.depth_mm[7] = 0;
-  core::Rng rng(4);
-  one.Apply(1.5, rng, image);
+  const core::CounterRng draws = core::CounterRng(4, "test interference").ForItem(0);
+  one.Apply(1.5, draws, image);
   double sum = 0.0;
   for (std::size_t i = 0; i < image.depth_mm.size(); ++i) {
     if (i != 7) sum += image.depth_mm[i];
@@ -118,7 +118,7 @@ TEST(DepthArtifactsTest, InterferenceBeatsAtItsDutyAndPullsAway) {
   EXPECT_NEAR(sum / 2999.0, 2000.0 + config.bias_mm, 1.0);
   EXPECT_EQ(image.depth_mm[7], 0);
   core::DepthImage quiet = image;
-  one.Apply(1.0, rng, quiet);
+  one.Apply(1.0, draws, quiet);
   EXPECT_EQ(quiet.depth_mm, image.depth_mm);
 }
 

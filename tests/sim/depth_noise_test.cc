@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -11,6 +12,17 @@
 
 namespace trigait::sim {
 namespace {
+
+// The draws of successive frames of one counter-based stream, as the simulated sensor's.
+class FrameDraws {
+ public:
+  explicit FrameDraws(std::uint64_t seed) : stream_(seed, "test frames") {}
+  core::CounterRng Next() { return stream_.ForItem(next_++); }
+
+ private:
+  core::CounterRng stream_;
+  std::uint64_t next_ = 0;
+};
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -136,14 +148,14 @@ TEST(DepthNoiseTest, IncidenceOutsideTheImageOrOfAWrongSizedImageIsZero) {
 TEST(DepthNoiseTest, TemporalStdOnFrontalPlanes) {
   const core::CameraIntrinsics k = SmallCamera(20);
   const double table[][2] = {{1.0, 1.30}, {2.0, 1.70}, {3.0, 2.70}, {4.5, 5.32}};
-  core::Rng rng(42);
+  FrameDraws rng(42);
   for (const auto& [z, sigma] : table) {
     const auto depth = Plane(k, z, 0.0);
     std::vector<double> sum(depth.size()), sum2(depth.size());
     constexpr int kFrames = 400;
     core::DepthImage image;
     for (int f = 0; f < kFrames; ++f) {
-      MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), rng, image);
+      MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image);
       for (std::size_t i = 0; i < depth.size(); ++i) {
         const double d = image.depth_mm[i] - 1000.0 * z;
         sum[i] += d;
@@ -165,14 +177,14 @@ TEST(DepthNoiseTest, TemporalStdOnFrontalPlanes) {
 // Bound: 20000 frames, relative standard error 0.5 %; checked within 3 %.
 TEST(DepthNoiseTest, TemporalStdOnSlantedPlanes) {
   const core::CameraIntrinsics k = SmallCamera(9);
-  core::Rng rng(7);
+  FrameDraws rng(7);
   for (const auto& [theta_deg, sigma] : {std::pair{60.0, 4.78}, std::pair{75.0, 15.69}}) {
     const auto depth = Plane(k, 3.0, theta_deg * kDeg);
     double sum = 0.0, sum2 = 0.0;
     constexpr int kFrames = 20000;
     core::DepthImage image;
     for (int f = 0; f < kFrames; ++f) {
-      MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), rng, image);
+      MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image);
       const double d = image.depth_mm[40] - 3000.0;
       sum += d;
       sum2 += d * d;
@@ -186,26 +198,26 @@ TEST(DepthNoiseTest, TemporalStdOnSlantedPlanes) {
 
 TEST(DepthNoiseTest, OutsideRangeIsExactlyZero) {
   const core::CameraIntrinsics k = SmallCamera(10);
-  core::Rng rng(1);
+  FrameDraws rng(1);
   core::DepthImage image;
   // (Every loop below checks a full image: the size is asserted first.)
   for (double z : {0.3, 0.4999, 4.5001, 6.0}) {
-    MakeKinectDepth(Plane(k, z, 0.0), PixelRays::Of(k), AxialNoiseOnly(), rng, image);
+    MakeKinectDepth(Plane(k, z, 0.0), PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image);
     ASSERT_EQ(image.depth_mm.size(), 100u);
     for (std::uint16_t mm : image.depth_mm) EXPECT_EQ(mm, 0) << z;
   }
-  MakeKinectDepth(std::vector<float>(100, 0.0f), PixelRays::Of(k), AxialNoiseOnly(), rng, image);
+  MakeKinectDepth(std::vector<float>(100, 0.0f), PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 100u);
   for (std::uint16_t mm : image.depth_mm) EXPECT_EQ(mm, 0);
   // In range without noise: exact rounding.
   DepthNoiseConfig off = AxialNoiseOnly();
   off.enabled = false;
-  MakeKinectDepth(Plane(k, 2.3456, 0.0), PixelRays::Of(k), off, rng, image);
+  MakeKinectDepth(Plane(k, 2.3456, 0.0), PixelRays::Of(k), off, rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 100u);
   for (std::uint16_t mm : image.depth_mm) EXPECT_EQ(mm, 2346);
   // A plane at exactly 4.5 m is valid, noisy: sigma 5.32 mm, bound 6 sigma = 32 mm (P < 2e-9
   // per pixel).
-  MakeKinectDepth(Plane(k, 4.5, 0.0), PixelRays::Of(k), AxialNoiseOnly(), rng, image);
+  MakeKinectDepth(Plane(k, 4.5, 0.0), PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 100u);
   for (std::uint16_t mm : image.depth_mm) EXPECT_NEAR(mm, 4500, 32);
 }
@@ -242,12 +254,12 @@ BoundaryImage MakeBoundaryImage(const core::CameraIntrinsics& k) {
 TEST(DepthNoiseTest, RangeEndsAreInclusiveOnTheTrueDepth) {
   const core::CameraIntrinsics k = SmallCamera(16);
   const BoundaryImage boundary = MakeBoundaryImage(k);
-  core::Rng rng(3);
+  FrameDraws rng(3);
   core::DepthImage image;
   // Without noise: exactly the expected millimetres.
   DepthNoiseConfig off = AxialNoiseOnly();
   off.enabled = false;
-  MakeKinectDepth(boundary.depth, PixelRays::Of(k), off, rng, image);
+  MakeKinectDepth(boundary.depth, PixelRays::Of(k), off, rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 256u);
   for (std::size_t u = 0; u < boundary.expected_mm.size(); ++u) {
     EXPECT_EQ(image.depth_mm[u], boundary.expected_mm[u]) << "pixel " << u;
@@ -259,7 +271,7 @@ TEST(DepthNoiseTest, RangeEndsAreInclusiveOnTheTrueDepth) {
   // one has a return near its depth (sigma <= 5.3 mm at theta 0, but the row's jumps are
   // steep slopes: bound only "not 0").
   for (int frame = 0; frame < 20; ++frame) {
-    MakeKinectDepth(boundary.depth, PixelRays::Of(k), AxialNoiseOnly(), rng, image);
+    MakeKinectDepth(boundary.depth, PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image);
     ASSERT_EQ(image.depth_mm.size(), 256u);
     for (std::size_t u = 0; u < boundary.expected_mm.size(); ++u) {
       EXPECT_EQ(image.depth_mm[u] == 0, boundary.expected_mm[u] == 0) << "pixel " << u;
@@ -275,7 +287,7 @@ TEST(DepthNoiseTest, RangeEndsAreInclusiveOnTheTrueDepth) {
   depth[2] = 2.0f;
   depth[3] = std::nextafter(2.0f, 3.0f);
   depth[4] = 0.5f;  // valid by default, not here
-  MakeKinectDepth(depth, PixelRays::Of(k), narrow, rng, image);
+  MakeKinectDepth(depth, PixelRays::Of(k), narrow, rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 256u);
   EXPECT_EQ(image.depth_mm[0], 1000);
   EXPECT_EQ(image.depth_mm[1], 0);
@@ -302,9 +314,9 @@ TEST(DepthNoiseTest, NoiseOffRoundsHalvesUp) {
   for (std::size_t i = 0; i < cases.size(); ++i) depth[i] = cases[i].first;
   DepthNoiseConfig off = AxialNoiseOnly();
   off.enabled = false;
-  core::Rng rng(1);
+  FrameDraws rng(1);
   core::DepthImage image;
-  MakeKinectDepth(depth, PixelRays::Of(k), off, rng, image);
+  MakeKinectDepth(depth, PixelRays::Of(k), off, rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 256u);
   EXPECT_EQ(image.width_px, 16);
   EXPECT_EQ(image.height_px, 16);
@@ -314,19 +326,16 @@ TEST(DepthNoiseTest, NoiseOffRoundsHalvesUp) {
   EXPECT_EQ(image.depth_mm[200], 2000);
 }
 
-// The normal draw MakeKinectDepth uses for pixel number `index` of an image whose pixels are
-// all valid: one Normal01 per valid pixel, row-major.
+// The normal draw MakeKinectDepth uses for pixel number `index` of the first frame of
+// FrameDraws(seed): pixel i's draw of the frame's counter-based stream.
 double NthNormal(std::uint64_t seed, int index) {
-  core::Rng rng(seed);
-  double n = 0.0;
-  for (int i = 0; i <= index; ++i) n = rng.Normal01();
-  return n;
+  return FrameDraws(seed).Next().Draw(static_cast<std::uint32_t>(index)).normal;
 }
 
 TEST(DepthNoiseTest, IncidenceIsCappedAtMaxIncidenceDeg) {
   // Planes through 1 m at the principal point (7, 7) of a 16 x 16 image, tilted 70, 82 and 87
-  // deg; every pixel is in range, so the principal point takes the 120th normal draw
-  // (7 * 16 + 7 = 119 before it). Beyond the 80 deg cap both steep planes get exactly
+  // deg; the principal point is pixel 7 * 16 + 7 = 119, its normal draw the 119th of the
+  // frame's counter-based stream. Beyond the 80 deg cap both steep planes get exactly
   // sigma(1 m, 80 deg) = 7.70 mm; the 70 deg plane sigma(1 m, 70 deg) = 2.53 mm.
   const core::CameraIntrinsics k = SmallCamera(16);
   constexpr std::uint64_t kSeed = 5;
@@ -338,9 +347,9 @@ TEST(DepthNoiseTest, IncidenceIsCappedAtMaxIncidenceDeg) {
     EXPECT_EQ(depth[7 * 16 + 7], 1.0f);
     DepthNoiseConfig config = AxialNoiseOnly();
     config.max_incidence_deg = cap_deg;
-    core::Rng rng(kSeed);
+    FrameDraws rng(kSeed);
     core::DepthImage image;
-    MakeKinectDepth(depth, PixelRays::Of(k), config, rng, image);
+    MakeKinectDepth(depth, PixelRays::Of(k), config, rng.Next(), image);
     return static_cast<double>(image.At(7, 7));
   };
   const double at_cap_mm = 1000.0 + AxialNoiseSigmaMm(1.0, 80.0 * kDeg) * n;
@@ -356,7 +365,7 @@ TEST(DepthNoiseTest, IncidenceIsCappedAtMaxIncidenceDeg) {
 
 TEST(DepthNoiseTest, NoiseNeverTurnsAValidPixelIntoNoReturnOrWraps) {
   const core::CameraIntrinsics k = SmallCamera(16);
-  core::Rng rng(9);
+  FrameDraws rng(9);
   core::DepthImage image;
   // A pixel at 0.6 m next to one at 4.4 m (everything else empty, one vertical neighbour at
   // 0.6 m): an incidence near 90 deg, capped at 89 deg, sigma(0.6 m, 89 deg) = 370 mm. A
@@ -370,7 +379,7 @@ TEST(DepthNoiseTest, NoiseNeverTurnsAValidPixelIntoNoReturnOrWraps) {
   config.max_incidence_deg = 89.0;
   int clamped_low = 0;
   for (int frame = 0; frame < 400; ++frame) {
-    MakeKinectDepth(steep, PixelRays::Of(k), config, rng, image);
+    MakeKinectDepth(steep, PixelRays::Of(k), config, rng.Next(), image);
     ASSERT_EQ(image.depth_mm.size(), 256u);
     EXPECT_GE(image.At(7, 7), 1);
     clamped_low += image.At(7, 7) == 1;
@@ -381,7 +390,7 @@ TEST(DepthNoiseTest, NoiseNeverTurnsAValidPixelIntoNoReturnOrWraps) {
   // within 6 sigma below (57500) and at most 65535.
   DepthNoiseConfig far = AxialNoiseOnly();
   far.max_range_m = 64.99;
-  MakeKinectDepth(std::vector<float>(256, 64.9f), PixelRays::Of(k), far, rng, image);
+  MakeKinectDepth(std::vector<float>(256, 64.9f), PixelRays::Of(k), far, rng.Next(), image);
   ASSERT_EQ(image.depth_mm.size(), 256u);
   int clamped_high = 0;
   for (const std::uint16_t mm : image.depth_mm) {
@@ -396,23 +405,23 @@ TEST(DepthNoiseTest, Determinism) {
   const core::CameraIntrinsics k = SmallCamera(16);
   const auto depth = Plane(k, 2.5, 30 * kDeg);
   core::DepthImage a, b, c;
-  core::Rng r1(99), r2(99), r3(100);
-  MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), r1, a);
-  MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), r2, b);
-  MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), r3, c);
+  FrameDraws r1(99), r2(99), r3(100);
+  MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), r1.Next(), a);
+  MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), r2.Next(), b);
+  MakeKinectDepth(depth, PixelRays::Of(k), AxialNoiseOnly(), r3.Next(), c);
   EXPECT_EQ(a.depth_mm, b.depth_mm);
   EXPECT_NE(a.depth_mm, c.depth_mm);
 }
 
 TEST(DepthNoiseTest, RejectsBadInput) {
   const core::CameraIntrinsics k = SmallCamera(4);
-  core::Rng rng(1);
+  FrameDraws rng(1);
   core::DepthImage image;
-  EXPECT_THROW(MakeKinectDepth(std::vector<float>(15, 1.0f), PixelRays::Of(k), AxialNoiseOnly(), rng, image),
+  EXPECT_THROW(MakeKinectDepth(std::vector<float>(15, 1.0f), PixelRays::Of(k), AxialNoiseOnly(), rng.Next(), image),
                std::invalid_argument);
   DepthNoiseConfig bad = AxialNoiseOnly();
   bad.max_range_m = 0.1;
-  EXPECT_THROW(MakeKinectDepth(std::vector<float>(16, 1.0f), PixelRays::Of(k), bad, rng, image),
+  EXPECT_THROW(MakeKinectDepth(std::vector<float>(16, 1.0f), PixelRays::Of(k), bad, rng.Next(), image),
                std::invalid_argument);
 }
 
@@ -497,13 +506,13 @@ TEST(DepthNoiseTest, FlyingPixelsMixTheTwoSurfacesBesideAnEdge) {
   config.enabled = false;
   config.flying_pixels.enabled = true;
   const PixelRays rays = PixelRays::Of(k);
-  core::Rng rng(3);
+  FrameDraws rng(3);
   core::DepthImage image;
   double share_sum = 0.0;
   int shares = 0;
   int moved_near = 0, moved_far = 0;
   for (int frame = 0; frame < 100; ++frame) {
-    MakeKinectDepth(depth, rays, config, rng, image);
+    MakeKinectDepth(depth, rays, config, rng.Next(), image);
     for (int v = 0; v < 20; ++v) {
       for (int u = 0; u < 20; ++u) {
         const double mm = image.At(u, v);
@@ -530,7 +539,7 @@ TEST(DepthNoiseTest, FlyingPixelsMixTheTwoSurfacesBesideAnEdge) {
   EXPECT_GT(moved_far, 1900);
   // A step under edge_jump_mm is no edge.
   config.flying_pixels.edge_jump_mm = 1500.0;
-  MakeKinectDepth(depth, rays, config, rng, image);
+  MakeKinectDepth(depth, rays, config, rng.Next(), image);
   EXPECT_EQ(image.At(9, 5), 2000);
   EXPECT_EQ(image.At(10, 5), 3000);
 }
@@ -636,11 +645,11 @@ TEST(DepthNoiseTest, TheFilterRemovesThePixelsFloatingBetweenTheSurfaces) {
   const auto depth = Step(k, 2.0, 3.0);
   const PixelRays rays = PixelRays::Of(k);
   auto floating = [&](const DepthNoiseConfig& config) {
-    core::Rng rng(5);
+    FrameDraws rng(5);
     core::DepthImage image;
     int count = 0;
     for (int frame = 0; frame < 50; ++frame) {
-      MakeKinectDepth(depth, rays, config, rng, image);
+      MakeKinectDepth(depth, rays, config, rng.Next(), image);
       for (const std::uint16_t mm : image.depth_mm) {
         if (mm > 2100 && mm < 2900) ++count;
       }
@@ -654,6 +663,40 @@ TEST(DepthNoiseTest, TheFilterRemovesThePixelsFloatingBetweenTheSurfaces) {
   const int without_filter = floating(unfiltered);
   EXPECT_GT(without_filter, 1200);
   EXPECT_LT(floating(DepthNoiseConfig{}), 0.2 * without_filter);
+}
+
+// Windows (at the border, overlapping, inside) get exactly the whole image's values, with every
+// effect on; the rest is 0; no window gives an empty image.
+TEST(DepthNoiseTest, WindowsGetTheWholeImagesValues) {
+  const core::CameraIntrinsics k = SmallCamera(20);
+  const auto depth = Step(k, 2.0, 3.0);
+  const PixelRays rays = PixelRays::Of(k);
+  const core::CounterRng draws = core::CounterRng(3, "test").ForItem(1);
+  core::DepthImage whole, part;
+  MakeKinectDepth(depth, rays, DepthNoiseConfig{}, draws, whole);
+  const std::vector<core::PixelRect> windows = {
+      {-3, -3, 4, 4}, {8, 2, 12, 9}, {10, 6, 15, 12}, {18, 15, 25, 25}};
+  MakeKinectDepthIn(windows, depth, rays, DepthNoiseConfig{}, draws, part);
+  ASSERT_EQ(part.depth_mm.size(), whole.depth_mm.size());
+  ASSERT_EQ(part.windows.size(), 4u);
+  EXPECT_EQ(part.windows[0].u0, 0);   // cut to the image
+  EXPECT_EQ(part.windows[3].u1, 19);
+  int edge_pixels_changed = 0;
+  for (int v = 0; v < 20; ++v) {
+    for (int u = 0; u < 20; ++u) {
+      const bool inside = std::any_of(windows.begin(), windows.end(),
+                                      [&](const core::PixelRect& w) { return w.Contains(u, v); });
+      ASSERT_EQ(part.At(u, v), inside ? whole.At(u, v) : 0) << u << "," << v;
+      edge_pixels_changed += inside && (u == 9 || u == 10) && whole.At(u, v) != 2000 &&
+                             whole.At(u, v) != 3000;
+    }
+  }
+  EXPECT_GT(edge_pixels_changed, 0);  // the windows hold flying or filtered pixels
+  MakeKinectDepthIn({}, depth, rays, DepthNoiseConfig{}, draws, part);
+  EXPECT_EQ(part.width_px, 0);
+  EXPECT_TRUE(part.depth_mm.empty());
+  MakeKinectDepthIn({{30, 30, 40, 40}}, depth, rays, DepthNoiseConfig{}, draws, part);
+  EXPECT_TRUE(part.depth_mm.empty());  // off the image
 }
 
 // The flying pixels' and the filter's problems are named under their section.

@@ -109,5 +109,46 @@ TEST(DepthRendererTest, MannequinSurfaceIsInFrontOfItsJoints) {
   EXPECT_GT(surface, knee.z - 0.15);
 }
 
+// A region renders exactly the whole image's pixels there (the scissor masks, it does not move
+// a triangle) and leaves every other pixel as it was; a region off the image renders nothing.
+TEST(DepthRendererTest, ARegionGetsTheWholeImagesPixelsAndNothingElse) {
+  World world(SceneConfig{});
+  DepthRenderer renderer(world, 512, 424);
+  core::SensorPlacement sensor;
+  sensor.p_WC_m = {0.0, 0.0, 2.2};
+  sensor.yaw_deg = 48.0;
+  sensor.pitch_deg = -28.0;
+  world.SetTime(3 * core::kNsPerS);
+  std::vector<float> whole;
+  renderer.Render(world, sensor, whole);
+  for (const core::PixelRect region :
+       {core::PixelRect{200, 150, 330, 400}, core::PixelRect{-20, 380, 40, 430},
+        core::PixelRect{500, 410, 600, 500}}) {
+    std::vector<float> part(whole.size(), -1.0f);
+    renderer.Render(world, sensor, part, region);
+    int inside = 0, with_depth = 0;
+    for (int v = 0; v < 424; ++v) {
+      for (int u = 0; u < 512; ++u) {
+        if (region.Contains(u, v)) {
+          ASSERT_EQ(At(part, u, v), At(whole, u, v)) << u << "," << v;
+          ++inside;
+          with_depth += At(part, u, v) > 0.0f;
+        } else {
+          ASSERT_EQ(At(part, u, v), -1.0f) << u << "," << v;
+        }
+      }
+    }
+    EXPECT_GT(inside, 100);
+    EXPECT_GT(with_depth, 100);  // the floor and the body, not an empty buffer
+  }
+  std::vector<float> untouched(whole.size(), -1.0f);
+  renderer.Render(world, sensor, untouched, core::PixelRect{600, 0, 700, 10});
+  EXPECT_EQ(untouched, std::vector<float>(whole.size(), -1.0f));
+  // The whole image again after a region: the same as the first time.
+  std::vector<float> again;
+  renderer.Render(world, sensor, again);
+  EXPECT_EQ(again, whole);
+}
+
 }  // namespace
 }  // namespace trigait::sim

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -283,6 +286,131 @@ TEST(SimulatedSensorTest, WalkingMannequinJoints) {
       placement,
       world.TruePointAt(core::JointId::kKneeLeft, sensor.FrameTrueTime(frame->sequence)));
   EXPECT_NEAR((p - frame->joints[2].p_CJ_m).Norm(), 0.0, 1e-12);
+}
+
+// A walking mannequin seen by paper_walk's k1 (tilted, the factory lens), frames 30-89.
+struct WalkRig {
+  World world{SceneConfig{}};
+  DepthRenderer renderer{world, 512, 424};
+  FakeClock true_clock, host_clock;
+  core::SensorPlacement placement = [] {
+    core::SensorPlacement sensor;
+    sensor.name = "k1";
+    sensor.p_WC_m = {0.0, 0.0, 2.2};
+    sensor.yaw_deg = 48.0;
+    sensor.pitch_deg = -28.0;
+    sensor.intrinsics.k1 = 0.0905;  // a lens, so that the windows go through the remap
+    sensor.intrinsics.k2 = -0.272;
+    sensor.intrinsics.k3 = 0.0979;
+    return sensor;
+  }();
+  SimulatedSensor Make(TrackerConfig tracker = TrackerConfig{}) {
+    DepthNoiseConfig noise;
+    noise.interference.enabled = true;  // every frame disturbed: its draws are per pixel too
+    noise.interference.duty = 1.0;
+    noise.multipath.enabled = true;
+    SimulatedSensor sensor(world, renderer, placement, SensorTimingConfig{}, noise, tracker,
+                           true_clock, host_clock, 5,
+                           TrackerErrorModel(TrackerErrorConfig{}, 1, 5));
+    sensor.SetInterference(Interference(noise.interference, {0.0}));
+    return sensor;
+  }
+  std::optional<core::SensorFrame> At(SimulatedSensor& sensor, std::uint64_t frame) {
+    true_clock.now_ns = host_clock.now_ns = sensor.FrameTrueTime(frame);
+    return sensor.NewestFrameReceivedBy(host_clock.now_ns);
+  }
+};
+
+// The depth demand: with windows, every window pixel is exactly the whole frame's (noise,
+// flying pixels, the edge filter, multipath, interference) and every other pixel 0; the joints
+// are the same. With none (and the ideal tracker, which reads no depth), no image and no render.
+TEST(SimulatedSensorTest, AFrameCarriesThePixelsItsClientReadsExactlyAsAWholeFrameHasThem) {
+  WalkRig rig;
+  SimulatedSensor whole = rig.Make();
+  SimulatedSensor windowed = rig.Make();
+  windowed.SetDepthDemand({core::DepthDemand::Kind::kAroundJoints, 20});
+  int windows_checked = 0;
+  for (std::uint64_t k = 30; k < 90; k += 3) {
+    const auto a = rig.At(whole, k);
+    const auto b = rig.At(windowed, k);
+    ASSERT_TRUE(a && b);
+    ASSERT_EQ(a->joints.size(), b->joints.size());
+    for (std::size_t j = 0; j < a->joints.size(); ++j) {
+      EXPECT_EQ(a->joints[j].u_px, b->joints[j].u_px);
+      EXPECT_EQ(a->joints[j].state, b->joints[j].state);
+    }
+    EXPECT_TRUE(a->depth.windows.empty());
+    if (b->joints.empty()) continue;
+    ASSERT_EQ(b->depth.depth_mm.size(), a->depth.depth_mm.size());
+    // Each joint's 20 x 20 patch (rounded centre, -10..+9) lies in a window.
+    for (const core::TrackedJoint& joint : b->joints) {
+      const int u = static_cast<int>(std::lround(joint.u_px));
+      const int v = static_cast<int>(std::lround(joint.v_px));
+      if (u < 0 || v < 0 || u >= 512 || v >= 424) continue;
+      const core::PixelRect patch =
+          core::PixelRect{u - 10, v - 10, u + 9, v + 9}.Grown(0, 512, 424);
+      EXPECT_TRUE(std::any_of(b->depth.windows.begin(), b->depth.windows.end(),
+                              [&](const core::PixelRect& w) { return w.Contains(patch); }));
+    }
+    for (int v = 0; v < 424; ++v) {
+      for (int u = 0; u < 512; ++u) {
+        const bool in_window =
+            std::any_of(b->depth.windows.begin(), b->depth.windows.end(),
+                        [&](const core::PixelRect& w) { return w.Contains(u, v); });
+        ASSERT_EQ(b->depth.At(u, v), in_window ? a->depth.At(u, v) : 0)
+            << "frame " << k << " pixel " << u << "," << v;
+      }
+    }
+    windows_checked += static_cast<int>(b->depth.windows.size());
+  }
+  EXPECT_GE(windows_checked, 5 * 6);  // at least 5 frames with the body in view
+
+  // No pixels read: no render with the ideal tracker; the occlusion tracker renders around the
+  // true joints alone and gives the whole frame's states.
+  TrackerConfig ideal;
+  ideal.mode = TrackerConfig::Mode::kIdeal;
+  SimulatedSensor render_free = rig.Make(ideal);
+  render_free.SetDepthDemand({core::DepthDemand::Kind::kNone, 0});
+  SimulatedSensor ideal_whole = rig.Make(ideal);
+  SimulatedSensor occlusion_only = rig.Make();
+  occlusion_only.SetDepthDemand({core::DepthDemand::Kind::kNone, 0});
+  for (std::uint64_t k = 30; k < 60; k += 3) {
+    const auto free_frame = rig.At(render_free, k);
+    const auto ideal_frame = rig.At(ideal_whole, k);
+    const auto occluded = rig.At(occlusion_only, k);
+    const auto reference = rig.At(whole, k);
+    ASSERT_TRUE(free_frame && ideal_frame && occluded && reference);
+    EXPECT_EQ(free_frame->depth.width_px, 0);
+    EXPECT_TRUE(free_frame->depth.depth_mm.empty());
+    EXPECT_EQ(occluded->depth.width_px, 0);
+    ASSERT_EQ(free_frame->joints.size(), ideal_frame->joints.size());
+    for (std::size_t j = 0; j < free_frame->joints.size(); ++j) {
+      EXPECT_EQ(free_frame->joints[j].p_CJ_m.x, ideal_frame->joints[j].p_CJ_m.x);
+      EXPECT_EQ(free_frame->joints[j].state, ideal_frame->joints[j].state);
+    }
+    ASSERT_EQ(occluded->joints.size(), reference->joints.size());
+    for (std::size_t j = 0; j < occluded->joints.size(); ++j) {
+      EXPECT_EQ(occluded->joints[j].state, reference->joints[j].state);
+      EXPECT_EQ(occluded->joints[j].p_CJ_m.z, reference->joints[j].p_CJ_m.z);
+    }
+  }
+  EXPECT_EQ(render_free.frames_without_render(), render_free.frames_rendered());
+  EXPECT_EQ(ideal_whole.frames_without_render(), 0u);
+  EXPECT_EQ(occlusion_only.frames_without_render(), 0u);
+  // An observer wants whole frames, whatever the client reads.
+  SimulatedSensor observed = rig.Make();
+  observed.SetDepthDemand({core::DepthDemand::Kind::kNone, 0});
+  int observed_frames = 0;
+  observed.SetFrameObserver([&](const core::SensorFrame& frame) {
+    EXPECT_EQ(frame.depth.width_px, 512);
+    EXPECT_TRUE(frame.depth.windows.empty());
+    ++observed_frames;
+  });
+  const auto observed_frame = rig.At(observed, 45);
+  const auto reference_frame = rig.At(whole, 45);
+  ASSERT_TRUE(observed_frame && reference_frame);
+  EXPECT_EQ(observed_frame->depth.depth_mm, reference_frame->depth.depth_mm);
+  EXPECT_EQ(observed_frames, 1);
 }
 
 // The frame timing's configuration problems, named as the struct's fields (the scenario file
