@@ -104,6 +104,13 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
       trigait::harness::LoadScenario(scenario_path, overrides), options);
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
   PrepareOutputDir(out_dir);
+  // No rows: an earlier run's CSV files in the folder would pass for this run's.
+  if (options.figures_only) {
+    for (const trigait::harness::RunFile file : trigait::harness::kAllRunFiles) {
+      std::error_code ignored;
+      std::filesystem::remove(out_dir + "/" + trigait::harness::RunFileName(file), ignored);
+    }
+  }
 
   // Ctrl-C ends the run with what it has; on a terminal, the progress on one line.
   StopRunOnSignals();
@@ -111,6 +118,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   control.stop_requested = &g_stop_requested;
   control.out_dir = out_dir;
   control.save_frames = options.save_frames;
+  control.write_rows = !options.figures_only;
   control.on_progress = ProgressOnTerminal();
   const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario, control);
   if (control.on_progress && output.interrupted) std::fprintf(stderr, "\n");
@@ -123,7 +131,8 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   std::cout << trigait::harness::GeometryPreviewWarnings(output.geometry_preview);
   std::cout << trigait::harness::SummaryTable(results, outcomes);
   std::cout << "\nresults: " << out_dir
-            << "/results.json, trajectories.csv, timing.csv, sync.csv\n";
+            << (options.figures_only ? "/results.json (--figures-only: no CSV files)\n"
+                                     : "/results.json, trajectories.csv, timing.csv, sync.csv\n");
   if (output.saved_frames) {
     std::cout << "frames: " << out_dir << "/frames/<sensor>/ (" << output.frames_saved
               << " frames)\n";
@@ -225,6 +234,10 @@ int main(int argc, char** argv) {
   run->add_flag("--save-frames", save_frames,
                 "Write every rendered frame to DIR/frames/<sensor>/<frame index>.png (16-bit "
                 "depth, mm) and <frame index>_preview.png (colour-mapped)");
+  bool figures_only = false;
+  run->add_flag("--figures-only", figures_only,
+                "Write results.json alone, without the rows of trajectories.csv, timing.csv and "
+                "sync.csv (the same figures; for long runs and sweeps)");
   add_set_option(run);
 
   // trigait calibrate SCENARIO [--out DIR] [--seed N] [--duration S] [--reference NAME]
@@ -289,6 +302,7 @@ int main(int argc, char** argv) {
       if (*seed_option) options.seed = seed;
       if (*duration_option) options.duration_s = duration_s;
       options.save_frames = save_frames;
+      options.figures_only = figures_only;
       return Run(scenario_path, overrides, out_dir, options);
     }
     if (*calibrate) {

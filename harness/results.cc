@@ -85,7 +85,8 @@ json FilesJson(const RunMetrics& metrics) {
     const auto made = metrics.rows.find(file);
     const auto lost = metrics.lost_rows.find(file);
     json entry = {{"rows", made == metrics.rows.end() ? 0 : made->second},
-                  {"lost", lost == metrics.lost_rows.end() ? 0 : lost->second}};
+                  {"lost", lost == metrics.lost_rows.end() ? 0 : lost->second},
+                  {"written", metrics.rows_written}};
     if (const auto error = metrics.write_errors.find(file); error != metrics.write_errors.end()) {
       entry["error"] = error->second;
     }

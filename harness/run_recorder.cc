@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
+#include <string_view>
 
 namespace trigait::harness {
 namespace {
@@ -24,6 +26,40 @@ const char* Header(RunFile file) {
   }
   return "";
 }
+
+// One CSV row, built with std::to_chars (fixed decimals: the digits printf's %.Nf gives, at a
+// fifth of its cost, which was most of a render-free run).
+class Row {
+ public:
+  Row& Fixed(double value, int decimals) {
+    const auto result = std::to_chars(next(), end(), value, std::chars_format::fixed, decimals);
+    size_ = result.ec == std::errc() ? static_cast<std::size_t>(result.ptr - buffer_) : size_;
+    return *this;
+  }
+  Row& Unsigned(unsigned long long value) {
+    const auto result = std::to_chars(next(), end(), value);
+    size_ = result.ec == std::errc() ? static_cast<std::size_t>(result.ptr - buffer_) : size_;
+    return *this;
+  }
+  Row& Text(std::string_view text) {
+    const std::size_t length = std::min(text.size(), sizeof buffer_ - size_);
+    std::memcpy(next(), text.data(), length);
+    size_ += length;
+    return *this;
+  }
+  Row& Char(char c) {
+    if (size_ < sizeof buffer_) buffer_[size_++] = c;
+    return *this;
+  }
+  const char* data() const { return buffer_; }
+  std::size_t size() const { return size_; }
+
+ private:
+  char* next() { return buffer_ + size_; }
+  char* end() { return buffer_ + sizeof buffer_; }
+  char buffer_[320];
+  std::size_t size_ = 0;
+};
 
 }  // namespace
 
@@ -74,6 +110,7 @@ RunRecorder::RunRecorder(std::vector<std::string> sensor_names,
     metrics_.lost_rows[file] = 0;
   }
   if (out_dir.empty()) return;
+  metrics_.rows_written = true;
 
   // The files, each written under a temporary name until Finish(); unbuffered by the C
   // library, buffered here (WriteRow).
@@ -103,6 +140,11 @@ RunRecorder::~RunRecorder() {
 void RunRecorder::MarkLost(RunFile file, const std::string& reason, std::int64_t rows) {
   metrics_.lost_rows[file] += rows;
   if (!metrics_.write_errors.count(file)) metrics_.write_errors[file] = reason;
+}
+
+bool RunRecorder::Writes(RunFile file) const {
+  const auto open = files_.find(file);
+  return open != files_.end() && !open->second.failed;
 }
 
 void RunRecorder::WriteRow(RunFile file, const char* row, std::size_t length) {
@@ -149,21 +191,27 @@ void RunRecorder::AddEstimate(const rig::FusedEstimate& estimate, const core::Ve
     accuracy.all.Add(p_est, p_true);
     accuracy.per_joint[estimate.joint].Add(p_est, p_true);
   }
-  // The row: time on the server's clock, the estimate and its truth (empty when unknown).
-  char row[320];
-  int length = std::snprintf(
-      row, sizeof row, "%.6f,%s,%s,%.3f,%.3f,%.3f", core::NsToSeconds(estimate.time_ns),
-      std::string(core::JointName(estimate.joint)).c_str(), estimate.method.c_str(),
-      estimate.p_W_m.x * 1000.0, estimate.p_W_m.y * 1000.0, estimate.p_W_m.z * 1000.0);
-  length = std::min(length, static_cast<int>(sizeof row) - 1);
-  if (truth_W_m != nullptr) {
-    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length),
-                            ",%.3f,%.3f,%.3f\n", truth_W_m->x * 1000.0, truth_W_m->y * 1000.0,
-                            truth_W_m->z * 1000.0);
-  } else {
-    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",,,\n");
+  // The row: time on the server's clock, the estimate and its truth (empty when unknown);
+  // counted, not formatted, when there is no file (or it failed).
+  if (!Writes(RunFile::kTrajectories)) {
+    WriteRow(RunFile::kTrajectories, nullptr, 0);
+    return;
   }
-  WriteRow(RunFile::kTrajectories, row, std::min(static_cast<std::size_t>(length), sizeof row - 1));
+  Row row;
+  row.Fixed(core::NsToSeconds(estimate.time_ns), 6).Char(',').Text(core::JointName(estimate.joint));
+  row.Char(',').Text(estimate.method);
+  for (const double mm : {estimate.p_W_m.x, estimate.p_W_m.y, estimate.p_W_m.z}) {
+    row.Char(',').Fixed(mm * 1000.0, 3);
+  }
+  if (truth_W_m != nullptr) {
+    for (const double mm : {truth_W_m->x, truth_W_m->y, truth_W_m->z}) {
+      row.Char(',').Fixed(mm * 1000.0, 3);
+    }
+  } else {
+    row.Text(",,,");
+  }
+  row.Char('\n');
+  WriteRow(RunFile::kTrajectories, row.data(), row.size());
 }
 
 void RunRecorder::AddReception(const rig::ReceptionRecord& record) {
@@ -179,18 +227,19 @@ void RunRecorder::AddReception(const rig::ReceptionRecord& record) {
     metrics_.timing_per_sensor[static_cast<std::size_t>(sensor)].Add(record.error_ms);
   }
   // The row; a client's first datagram has no interval to measure.
-  char row[256];
-  int length = 0;
-  if (record.has_interval) {
-    length = std::snprintf(row, sizeof row, "%s,%llu,%.4f,%.4f,%.6f\n", record.sensor.c_str(),
-                           static_cast<unsigned long long>(record.sequence), record.interval_ms,
-                           record.error_ms, core::NsToSeconds(record.receive_time_ns));
-  } else {
-    length = std::snprintf(row, sizeof row, "%s,%llu,,,%.6f\n", record.sensor.c_str(),
-                           static_cast<unsigned long long>(record.sequence),
-                           core::NsToSeconds(record.receive_time_ns));
+  if (!Writes(RunFile::kTiming)) {
+    WriteRow(RunFile::kTiming, nullptr, 0);
+    return;
   }
-  WriteRow(RunFile::kTiming, row, std::min(static_cast<std::size_t>(length), sizeof row - 1));
+  Row row;
+  row.Text(record.sensor).Char(',').Unsigned(record.sequence).Char(',');
+  if (record.has_interval) {
+    row.Fixed(record.interval_ms, 4).Char(',').Fixed(record.error_ms, 4).Char(',');
+  } else {
+    row.Text(",,");
+  }
+  row.Fixed(core::NsToSeconds(record.receive_time_ns), 6).Char('\n');
+  WriteRow(RunFile::kTiming, row.data(), row.size());
 }
 
 void RunRecorder::AddSyncSample(int sensor_index, double true_time_s, double error_ms) {
@@ -203,11 +252,14 @@ void RunRecorder::AddSyncSample(int sensor_index, double true_time_s, double err
   metrics_.sync.abs_error_ms.Add(std::abs(error_ms));
   metrics_.sync_per_sensor[static_cast<std::size_t>(sensor_index)].abs_error_ms.Add(
       std::abs(error_ms));
-  char row[160];
-  const int length =
-      std::snprintf(row, sizeof row, "%.6f,%s,%.6f\n", true_time_s,
-                    sensor_names_[static_cast<std::size_t>(sensor_index)].c_str(), error_ms);
-  WriteRow(RunFile::kSync, row, std::min(static_cast<std::size_t>(length), sizeof row - 1));
+  if (!Writes(RunFile::kSync)) {
+    WriteRow(RunFile::kSync, nullptr, 0);
+    return;
+  }
+  Row row;
+  row.Fixed(true_time_s, 6).Char(',').Text(sensor_names_[static_cast<std::size_t>(sensor_index)]);
+  row.Char(',').Fixed(error_ms, 6).Char('\n');
+  WriteRow(RunFile::kSync, row.data(), row.size());
 }
 
 void RunRecorder::Finish() {

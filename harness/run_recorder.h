@@ -65,6 +65,8 @@ struct RunMetrics {
   /// Over every client's sync samples, and per client (scenario order).
   SyncFigures sync;
   std::vector<SyncFigures> sync_per_sensor;
+  /// Whether the rows went to files at all (no folder: the figures alone).
+  bool rows_written = false;
   /// Rows made, by file (whether or not they could be written).
   std::map<RunFile, std::int64_t> rows;
   /// Rows that could not be written (the disk was full, ...), by file; and why, once per file.
@@ -112,7 +114,10 @@ class RunRecorder {
     std::string buffer;
     std::int64_t buffered_rows = 0;
   };
-  // Writes one row (with its newline) to `file`, or counts it lost.
+  // A row of `file` is written (its file is open and has not failed).
+  bool Writes(RunFile file) const;
+  // Writes one row (with its newline) to `file`, or counts it lost (or only counts it, when
+  // there are no files).
   void WriteRow(RunFile file, const char* row, std::size_t length);
   // Writes `open`'s buffer, or counts its rows lost.
   void WriteBuffer(RunFile file, OpenFile& open);

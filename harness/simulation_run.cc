@@ -113,7 +113,8 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
   rig::RigServer server(scenario.ServerConfig({kServerHostName, scenario.server_address.port}),
                         server_host.loop(),
                         server_host.OpenTransport(scenario.server_address.port));
-  RunRecorder recorder(output.sensor_names, output.tracked_joints, control.out_dir);
+  RunRecorder recorder(output.sensor_names, output.tracked_joints,
+                       control.write_rows ? control.out_dir : std::string());
   server.on_estimate = [&](const rig::FusedEstimate& estimate) {
     const core::TimeNs true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);
     const core::Vec3 truth_W_m = world.TruePointAt(estimate.joint, true_time_ns);

@@ -28,6 +28,7 @@ struct RunOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> duration_s;
   bool save_frames = false;  ///< --save-frames: every rendered frame as images (frame_writer.h)
+  bool figures_only = false;  ///< --figures-only: results.json alone (RunControl::write_rows)
 };
 
 /// Applies the overrides of `options` to `scenario`.
@@ -114,6 +115,10 @@ struct RunControl {
   std::string out_dir;
   /// Every rendered frame as images under out_dir/frames (harness/frame_writer.h).
   bool save_frames = false;
+  /// The rows go to out_dir's CSV files; false: the figures alone (results.json's `files`
+  /// then say `written: false`), for long render-free runs and sweeps, whose hour of rows
+  /// (3.5 million trajectory rows, 1.8 GB) no disk takes at 10,000x real time.
+  bool write_rows = true;
   /// Called with every measurement the server accepted (optional; `trigait calibrate`).
   std::function<void(const rig::MeasurementMessage&)> on_measurement;
   /// Called with every frame a simulated sensor rendered, by sensor index (optional).
