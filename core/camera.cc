@@ -29,7 +29,8 @@ ConfigProblems CameraIntrinsics::Problems() const {
     const double r_max = 1.5 * std::hypot(corner_x, corner_y);
     bool monotonic = true;
     for (int i = 0; i <= 200; ++i) {
-      const double r2 = std::pow(r_max * i / 200.0, 2);
+      const double r = r_max * i / 200.0;
+      const double r2 = r * r;
       if (!(1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2 + 7.0 * k3 * r2 * r2 * r2 > 0.0)) {
         monotonic = false;
       }
@@ -46,6 +47,36 @@ void DistortNormalized(const CameraIntrinsics& k, double x, double y, double& x_
   const double radial = 1.0 + k.k1 * r2 + k.k2 * r2 * r2 + k.k3 * r2 * r2 * r2;
   x_d = x * radial + 2.0 * k.p1 * x * y + k.p2 * (r2 + 2.0 * x * x);
   y_d = y * radial + k.p1 * (r2 + 2.0 * y * y) + 2.0 * k.p2 * x * y;
+}
+
+void UndistortNormalized(const CameraIntrinsics& k, double x_d, double y_d, double& x,
+                         double& y) {
+  x = x_d;
+  y = y_d;
+  if (!k.HasDistortion()) return;
+  // Newton on F(x, y) = D(x, y) - (x_d, y_d), D = DistortNormalized: with r2 = x^2 + y^2,
+  // radial = 1 + k1 r2 + k2 r2^2 + k3 r2^3 and s = d radial / d r2 = k1 + 2 k2 r2 + 3 k3 r2^2,
+  //   dx_d/dx = radial + 2 s x^2 + 2 p1 y + 6 p2 x,   dx_d/dy = 2 s x y + 2 p1 x + 2 p2 y,
+  //   dy_d/dx = 2 s x y + 2 p1 x + 2 p2 y,             dy_d/dy = radial + 2 s y^2 + 6 p1 y + 2 p2 x.
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + k.k1 * r2 + k.k2 * r2 * r2 + k.k3 * r2 * r2 * r2;
+    const double s = k.k1 + 2.0 * k.k2 * r2 + 3.0 * k.k3 * r2 * r2;
+    double fx = 0.0, fy = 0.0;
+    DistortNormalized(k, x, y, fx, fy);
+    fx -= x_d;
+    fy -= y_d;
+    const double a = radial + 2.0 * s * x * x + 2.0 * k.p1 * y + 6.0 * k.p2 * x;
+    const double b = 2.0 * s * x * y + 2.0 * k.p1 * x + 2.0 * k.p2 * y;
+    const double d = radial + 2.0 * s * y * y + 6.0 * k.p1 * y + 2.0 * k.p2 * x;
+    const double determinant = a * d - b * b;
+    if (!(std::abs(determinant) > 1e-300)) return;
+    const double step_x = (d * fx - b * fy) / determinant;
+    const double step_y = (a * fy - b * fx) / determinant;
+    x -= step_x;
+    y -= step_y;
+    if (std::abs(step_x) + std::abs(step_y) < 1e-15) return;
+  }
 }
 
 void ProjectToPixel(const CameraIntrinsics& k, const Vec3& p_C_m, double& u_px, double& v_px) {

@@ -63,6 +63,14 @@ void DistortNormalized(const CameraIntrinsics& k, double x, double y, double& x_
 /// distortion: u = fx x_d + cx, v = fy y_d + cy.
 void ProjectToPixel(const CameraIntrinsics& k, const Vec3& p_C_m, double& u_px, double& v_px);
 
+/// The inverse of DistortNormalized: the undistorted (x, y) whose distortion is (x_d, y_d), by
+/// Newton's method on the model's analytic Jacobian, to 1e-14 (what cv::undistortPoints gives
+/// iterated to 1e-12, at a hundredth of its cost for one point: the rig's measurement undoes
+/// the lens for every joint of every frame). For intrinsics that pass Problems() (the radial
+/// map is monotonic over the image) and points on or near the image; a pinhole returns
+/// (x_d, y_d).
+void UndistortNormalized(const CameraIntrinsics& k, double x_d, double y_d, double& x, double& y);
+
 /// One sensor's placement and camera.
 struct SensorPlacement {
   /// The sensor's name in scenarios and results ("k1").

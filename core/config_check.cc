@@ -12,38 +12,38 @@ std::string FormatNumber(double value) {
   return text;
 }
 
-ConfigCheck& ConfigCheck::Range(const std::string& field, double value, double low, double high) {
+ConfigCheck& ConfigCheck::Range(std::string_view field, double value, double low, double high) {
   if (!std::isfinite(value) || value < low || value > high) {
-    problems_.push_back({field, "must be between " + FormatNumber(low) + " and " +
+    problems_.push_back({std::string(field), "must be between " + FormatNumber(low) + " and " +
                                     FormatNumber(high) + ", got " + FormatNumber(value)});
   }
   return *this;
 }
 
-ConfigCheck& ConfigCheck::IntRange(const std::string& field, long long value, long long low,
+ConfigCheck& ConfigCheck::IntRange(std::string_view field, long long value, long long low,
                                    long long high) {
   if (value < low || value > high) {
-    problems_.push_back({field, "must be an integer between " + std::to_string(low) + " and " +
+    problems_.push_back({std::string(field), "must be an integer between " + std::to_string(low) + " and " +
                                     std::to_string(high) + ", got " + std::to_string(value)});
   }
   return *this;
 }
 
-ConfigCheck& ConfigCheck::Require(bool ok, const std::string& field, const std::string& message) {
-  if (!ok) problems_.push_back({field, message});
+ConfigCheck& ConfigCheck::Require(bool ok, std::string_view field, std::string_view message) {
+  if (!ok) problems_.push_back({std::string(field), std::string(message)});
   return *this;
 }
 
-ConfigCheck& ConfigCheck::Nested(const std::string& prefix, const ConfigProblems& nested) {
+ConfigCheck& ConfigCheck::Nested(std::string_view prefix, const ConfigProblems& nested) {
   for (const ConfigProblem& problem : nested) {
-    problems_.push_back({prefix + "." + problem.field, problem.message});
+    problems_.push_back({std::string(prefix) + "." + problem.field, problem.message});
   }
   return *this;
 }
 
-void ThrowIfInvalid(const std::string& component, const ConfigProblems& problems) {
+void ThrowIfInvalid(std::string_view component, const ConfigProblems& problems) {
   if (problems.empty()) return;
-  throw std::invalid_argument(component + ": '" + problems.front().field + "' " +
+  throw std::invalid_argument(std::string(component) + ": '" + problems.front().field + "' " +
                               problems.front().message);
 }
 

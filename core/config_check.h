@@ -4,6 +4,7 @@
 // scenario loader asks the same function, so a value `trigait check` accepts is one the run
 // accepts, and a value the run refuses is refused at load with the file's line.
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace trigait::core {
@@ -23,13 +24,15 @@ using ConfigProblems = std::vector<ConfigProblem>;
 class ConfigCheck {
  public:
   /// `value` must be finite and within [low, high]: "must be between L and H, got V".
-  ConfigCheck& Range(const std::string& field, double value, double low, double high);
+  /// (Field names and messages are views: a check that passes allocates nothing, as components
+  /// check their inputs on every call.)
+  ConfigCheck& Range(std::string_view field, double value, double low, double high);
   /// `value` must be within [low, high]: "must be an integer between L and H, got V".
-  ConfigCheck& IntRange(const std::string& field, long long value, long long low, long long high);
+  ConfigCheck& IntRange(std::string_view field, long long value, long long low, long long high);
   /// Adds `message` for `field` unless `ok`.
-  ConfigCheck& Require(bool ok, const std::string& field, const std::string& message);
+  ConfigCheck& Require(bool ok, std::string_view field, std::string_view message);
   /// Adds the problems of a nested configuration, each field prefixed with "prefix.".
-  ConfigCheck& Nested(const std::string& prefix, const ConfigProblems& nested);
+  ConfigCheck& Nested(std::string_view prefix, const ConfigProblems& nested);
 
   const ConfigProblems& problems() const { return problems_; }
 
@@ -39,7 +42,7 @@ class ConfigCheck {
 
 /// Throws std::invalid_argument("<component>: '<field>' <message>") for the first problem;
 /// returns if there is none.
-void ThrowIfInvalid(const std::string& component, const ConfigProblems& problems);
+void ThrowIfInvalid(std::string_view component, const ConfigProblems& problems);
 
 /// A number as messages print it: up to 10 significant digits, no trailing zeros ("0.3",
 /// "3600", "1e+06").

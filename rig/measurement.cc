@@ -2,30 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
 
 namespace trigait::rig {
-namespace {
-
-// The undistorted normalized coordinates of pixel (u, v) (cv::undistortPoints with the
-// Brown-Conrady coefficients in OpenCV's order k1, k2, p1, p2, k3).
-void UndistortPixel(const core::CameraIntrinsics& k, double u_px, double v_px, double& x,
-                    double& y) {
-  const cv::Matx33d camera(k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0);
-  const cv::Matx<double, 1, 5> distortion(k.k1, k.k2, k.p1, k.p2, k.k3);
-  const std::vector<cv::Point2d> distorted{{u_px, v_px}};
-  std::vector<cv::Point2d> undistorted;
-  cv::undistortPoints(
-      distorted, undistorted, camera, distortion, cv::noArray(), cv::noArray(),
-      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
-  x = undistorted[0].x;
-  y = undistorted[0].y;
-}
-
-}  // namespace
 
 double PatchMeanDepthMm(const core::DepthImage& depth, int u_px, int v_px, int patch_px,
                         int& valid_px) {
@@ -193,11 +173,11 @@ std::vector<JointMeasurement> MeasureJoints(const core::SensorFrame& frame,
       continue;
     }
     // theta_1 = atan(x), theta_2 = atan(-y) for the pixel's undistorted normalized
-    // coordinates (x, y): (u - cx) / fx and (v - cy) / fy for a pinhole camera, else
-    // OpenCV's undistortPoints, iterated to 1e-12 (its default stops after 5 iterations).
-    double x = (joint.u_px - k.cx_px) / k.fx_px;
-    double y = (joint.v_px - k.cy_px) / k.fy_px;
-    if (k.HasDistortion()) UndistortPixel(k, joint.u_px, joint.v_px, x, y);
+    // coordinates (x, y): (u - cx) / fx and (v - cy) / fy for a pinhole camera, through the
+    // lens's inverse otherwise (core::UndistortNormalized).
+    double x = 0.0, y = 0.0;
+    core::UndistortNormalized(k, (joint.u_px - k.cx_px) / k.fx_px, (joint.v_px - k.cy_px) / k.fy_px,
+                              x, y);
     // D: the depth patch's mean, the tracker's z, or the band's median surface depth moved to
     // the centre along the ray: D = D_surface + R / sqrt(1 + x^2 + y^2) (see the header).
     double depth_m = 0.0;

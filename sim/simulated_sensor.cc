@@ -46,13 +46,8 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
       placement_.intrinsics.height_px != renderer.height_px()) {
     throw std::invalid_argument(who + "image size does not match the renderer's");
   }
+  core::ThrowIfInvalid(who + "intrinsics", placement_.intrinsics.Problems());
   render_placement_ = placement_;
-  rays_ = PixelRays::Of(placement_.intrinsics);
-  depth_m_.assign(rays_.x_over_z.size(), 0.0f);
-  if (placement_.intrinsics.HasDistortion()) {
-    lens_.emplace(placement_.intrinsics, rays_);
-    render_placement_.intrinsics = lens_->render_intrinsics();
-  }
   period_true_ns_ = timing.frame_period_ms * 1e6 / (1.0 + timing.device_drift_ppm * 1e-6);
   phase_ns_ = core::MsToNs(timing.frame_phase_ms);
   latency_ns_ = core::MsToNs(timing.transfer_latency_ms);
@@ -106,7 +101,21 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   return cache_.back();
 }
 
+void SimulatedSensor::PreparePixels() {
+  // The pixel rays (and the lens's map) take a tenth of a second per sensor (OpenCV's
+  // undistortPoints on every pixel): made for the first frame with pixels, never in the
+  // render-free mode.
+  if (!rays_.x_over_z.empty()) return;
+  rays_ = PixelRays::Of(placement_.intrinsics);
+  depth_m_.assign(rays_.x_over_z.size(), 0.0f);
+  if (placement_.intrinsics.HasDistortion()) {
+    lens_.emplace(placement_.intrinsics, rays_);
+    render_placement_.intrinsics = lens_->render_intrinsics();
+  }
+}
+
 void SimulatedSensor::RenderRegion(const core::PixelRect& region) {
+  PreparePixels();
   if (lens_) {
     renderer_.Render(world_, render_placement_, pinhole_m_, lens_->SourceRect(region));
     lens_->Apply(pinhole_m_, depth_m_, region);
@@ -137,6 +146,7 @@ core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
   const bool whole_frame = frame_observer_ || demand_.kind == core::DepthDemand::Kind::kAll;
   const bool windows = !whole_frame && demand_.kind == core::DepthDemand::Kind::kAroundJoints;
   const bool occlusion = tracker_.mode == TrackerConfig::Mode::kOcclusion;
+  if (whole_frame || windows || occlusion) PreparePixels();
   // The window around pixel (u, v): the demand's patch centred at its rounded position, a pixel
   // to spare on each side for either rounding of a half.
   const int half_px = demand_.window_px / 2 + 1;

@@ -92,6 +92,8 @@ class SimulatedSensor : public core::SensorDriver {
   // The depth image, the joints and the device timestamp of frame `sequence` (all but the host
   // receive time): a function of the sequence alone.
   core::SensorFrame MakeFrame(std::uint64_t sequence);
+  // Makes the pixel rays and the lens's map, once (the first frame with pixels).
+  void PreparePixels();
   // Renders the true depth of `region` (distorted image pixels) into depth_m_.
   void RenderRegion(const core::PixelRect& region);
 

@@ -138,6 +138,42 @@ TEST(MeasurementTest, TheCameraModelProjectsAsOpenCvDoes) {
   }
 }
 
+// The lens's inverse (Newton, core::UndistortNormalized) gives what OpenCV's undistortPoints
+// gives iterated to 1e-12, over the whole image and beyond its edges, to 1e-10; a pinhole is
+// the identity.
+TEST(MeasurementTest, TheLensIsUndoneAsOpenCvUndoesIt) {
+  core::CameraIntrinsics k = FactoryLens();
+  k.p1 = 0.002;
+  k.p2 = -0.001;
+  std::vector<cv::Point2d> pixels;
+  for (double u = -20.0; u <= 531.0; u += 18.3) {
+    for (double v = -20.0; v <= 443.0; v += 17.1) pixels.emplace_back(u, v);
+  }
+  std::vector<cv::Point2d> expected;
+  cv::undistortPoints(pixels, expected,
+                      cv::Matx33d(k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1),
+                      cv::Matx<double, 1, 5>(k.k1, k.k2, k.p1, k.p2, k.k3), cv::noArray(),
+                      cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  ASSERT_EQ(expected.size(), pixels.size());
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    double x = 0.0, y = 0.0;
+    core::UndistortNormalized(k, (pixels[i].x - k.cx_px) / k.fx_px, (pixels[i].y - k.cy_px) / k.fy_px,
+                              x, y);
+    EXPECT_NEAR(x, expected[i].x, 1e-10) << pixels[i].x << "," << pixels[i].y;
+    EXPECT_NEAR(y, expected[i].y, 1e-10) << pixels[i].x << "," << pixels[i].y;
+    // And back through the model.
+    double x_d = 0.0, y_d = 0.0;
+    core::DistortNormalized(k, x, y, x_d, y_d);
+    EXPECT_NEAR(x_d, (pixels[i].x - k.cx_px) / k.fx_px, 1e-13);
+    EXPECT_NEAR(y_d, (pixels[i].y - k.cy_px) / k.fy_px, 1e-13);
+  }
+  double x = 0.0, y = 0.0;
+  core::UndistortNormalized(core::CameraIntrinsics::Pinhole(), 0.3, -0.2, x, y);
+  EXPECT_EQ(x, 0.3);
+  EXPECT_EQ(y, -0.2);
+}
+
 // Through a distorting lens the client undoes the distortion before its angles: a joint the
 // tracker reports at its distorted pixel gives theta1 = atan(x / z), theta2 = atan(-y / z) of
 // the true direction to 1e-9 rad. A client that ignored the lens (the pinhole formula on the
