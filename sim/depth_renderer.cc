@@ -3,11 +3,13 @@
 #include <GL/osmesa.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -68,8 +70,28 @@ Mesh UnitSphere(int slices, int stacks) {
   return mesh;
 }
 
-// Radius 1, z in [-1, 1], with end caps.
-Mesh UnitCylinder(int slices) {
+// The triangles of `mesh` with a vertex on the side z > 0 (upper) or z < 0 (lower): a
+// hemisphere of the unit sphere, with the sphere's own vertices (so that what it draws, it
+// draws exactly as the sphere does).
+Mesh HalfOf(const Mesh& mesh, bool upper) {
+  Mesh half;
+  half.vertices = mesh.vertices;
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    bool keep = false;
+    for (std::size_t corner = 0; corner < 3; ++corner) {
+      const GLfloat z = mesh.vertices[3 * mesh.indices[t + corner] + 2];
+      keep = keep || (upper ? z > 0.0f : z < 0.0f);
+    }
+    if (!keep) continue;
+    half.indices.insert(half.indices.end(), mesh.indices.begin() + static_cast<std::ptrdiff_t>(t),
+                        mesh.indices.begin() + static_cast<std::ptrdiff_t>(t + 3));
+  }
+  return half;
+}
+
+// Radius 1, z in [-1, 1], with end caps (or without: a capsule's tube, whose ends lie inside its
+// spheres).
+Mesh UnitCylinder(int slices, bool caps = true) {
   Mesh mesh;
   const double pi = std::numbers::pi;
   std::vector<GLuint> bottom, top;
@@ -84,6 +106,7 @@ Mesh UnitCylinder(int slices) {
     const std::size_t k = (j + 1) % bottom.size();
     mesh.AddOutwardTriangle(bottom[j], top[j], top[k]);
     mesh.AddOutwardTriangle(bottom[j], top[k], bottom[k]);
+    if (!caps) continue;
     mesh.AddOutwardTriangle(bottom_centre, bottom[k], bottom[j]);
     mesh.AddOutwardTriangle(top_centre, top[j], top[k]);
   }
@@ -156,6 +179,9 @@ struct DepthRenderer::Impl {
   OSMesaContext context = nullptr;
   std::vector<std::uint32_t> colour;  // the colour buffer OSMesa requires (never written)
   Mesh sphere, cylinder, box, quad;
+  // A capsule: the tube and, at each end, the outer hemisphere (the inner halves and the
+  // tube's caps lie inside the capsule, never seen: drawing them cost half of its triangles).
+  Mesh tube, upper_hemisphere, lower_hemisphere;
   // How OSMesaGetDepthBuffer's values read (checked at start-up); else glReadPixels.
   bool direct_depth = false;
   int bytes_per_value = 0;
@@ -213,6 +239,9 @@ DepthRenderer::DepthRenderer(const World& world, int width_px, int height_px,
   impl.MakeCurrent(width_px, height_px);
   impl.sphere = UnitSphere(config.sphere_slices, config.sphere_stacks);
   impl.cylinder = UnitCylinder(config.sphere_slices);
+  impl.tube = UnitCylinder(config.sphere_slices, /*caps=*/false);
+  impl.upper_hemisphere = HalfOf(impl.sphere, /*upper=*/true);
+  impl.lower_hemisphere = HalfOf(impl.sphere, /*upper=*/false);
   impl.box = UnitBox();
   impl.quad = UnitQuad();
 
@@ -335,8 +364,64 @@ void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
     glLoadMatrixd(mv.data());
     Draw(mesh);
   };
+  // A geom within the sphere of radius r about p_W is drawn only if the sphere's projection can
+  // reach the region (culled geoms have no pixel there, so the region's depth is the same):
+  // in the camera frame (x, y, z) = (eye x, -eye y, -eye z), the sphere lies in the box
+  // [x +- r] x [y +- r] x [z +- r], whose image spans the extremes of fx x / z + cx (and of
+  // fy y / z + cy) over its corners; a box reaching the near plane is always drawn.
+  auto outside_region = [&](const mjtNum* p_W, double r) {
+    double eye[3];
+    for (int row = 0; row < 3; ++row) {
+      eye[row] = view[static_cast<std::size_t>(12 + row)];
+      for (int col = 0; col < 3; ++col) {
+        eye[row] += view[static_cast<std::size_t>(col * 4 + row)] * p_W[col];
+      }
+    }
+    const double x = eye[0], y = -eye[1], z = -eye[2];
+    if (z + r < n) return true;  // wholly in front of the near plane: clipped anyway
+    if (z - r <= n) return false;
+    auto span = [&](double centre, double focal, double principal, double& low, double& high) {
+      low = std::numeric_limits<double>::infinity();
+      high = -low;
+      for (const double along : {centre - r, centre + r}) {
+        for (const double depth : {z - r, z + r}) {
+          const double pixel = focal * along / depth + principal;
+          low = std::min(low, pixel);
+          high = std::max(high, pixel);
+        }
+      }
+    };
+    double u_low = 0.0, u_high = 0.0, v_low = 0.0, v_high = 0.0;
+    span(x, k.fx_px, k.cx_px, u_low, u_high);
+    span(y, k.fy_px, k.cy_px, v_low, v_high);
+    return u_high < region.u0 - 1.0 || u_low > region.u1 + 1.0 || v_high < region.v0 - 1.0 ||
+           v_low > region.v1 + 1.0;
+  };
+  const bool whole_image =
+      region.u0 == 0 && region.v0 == 0 && region.u1 == width_px_ - 1 && region.v1 == height_px_ - 1;
   for (int g = 0; g < model->ngeom; ++g) {
     if (model->geom_rgba[4 * g + 3] <= 0.0f) continue;  // invisible
+    if (!whole_image && model->geom_type[g] != mjGEOM_PLANE) {
+      const mjtNum* size = model->geom_size + 3 * g;
+      double bound_m = size[0];  // sphere
+      switch (model->geom_type[g]) {
+        case mjGEOM_CAPSULE:
+          bound_m = size[0] + size[1];
+          break;
+        case mjGEOM_CYLINDER:
+          bound_m = std::hypot(size[0], size[1]);
+          break;
+        case mjGEOM_ELLIPSOID:
+          bound_m = std::max({size[0], size[1], size[2]});
+          break;
+        case mjGEOM_BOX:
+          bound_m = std::sqrt(size[0] * size[0] + size[1] * size[1] + size[2] * size[2]);
+          break;
+        default:
+          break;
+      }
+      if (outside_region(data->geom_xpos + 3 * g, bound_m)) continue;
+    }
     const mjtNum* R = data->geom_xmat + 9 * g;
     const mjtNum* pos = data->geom_xpos + 3 * g;
     const mjtNum* size = model->geom_size + 3 * g;
@@ -368,15 +453,15 @@ void DepthRenderer::Render(World& world, const core::SensorPlacement& sensor,
         break;
       }
       case mjGEOM_CAPSULE: {
-        // A capped cylinder and a sphere at each end of the axis (local z, half-length size[1]).
+        // A tube and an outer hemisphere at each end of the axis (local z, half-length size[1]).
         const double r = size[0];
         const double half = size[1];
         const double s_cylinder[3] = {r, r, half};
-        draw(impl.cylinder, R, p, s_cylinder);
+        draw(impl.tube, R, p, s_cylinder);
         const double s_sphere[3] = {r, r, r};
         for (double end : {-half, half}) {
           const double q[3] = {p[0] + R[2] * end, p[1] + R[5] * end, p[2] + R[8] * end};
-          draw(impl.sphere, R, q, s_sphere);
+          draw(end > 0.0 ? impl.upper_hemisphere : impl.lower_hemisphere, R, q, s_sphere);
         }
         break;
       }
