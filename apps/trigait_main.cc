@@ -119,6 +119,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   control.out_dir = out_dir;
   control.save_frames = options.save_frames;
   control.write_rows = !options.figures_only;
+  control.threads = options.threads;
   control.on_progress = ProgressOnTerminal();
   const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario, control);
   if (control.on_progress && output.interrupted) std::fprintf(stderr, "\n");
@@ -238,6 +239,13 @@ int main(int argc, char** argv) {
   run->add_flag("--figures-only", figures_only,
                 "Write results.json alone, without the rows of trajectories.csv, timing.csv and "
                 "sync.csv (the same figures; for long runs and sweeps)");
+  // Threads: the frames are made ahead on the others (results identical for every count).
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int threads = cores;
+  run->add_option("--threads", threads,
+                  "Threads (default: the cores, " + std::to_string(cores) +
+                      "); the results are the same for every count")
+      ->check(CLI::Range(1, 64));
   add_set_option(run);
 
   // trigait calibrate SCENARIO [--out DIR] [--seed N] [--duration S] [--reference NAME]
@@ -303,6 +311,7 @@ int main(int argc, char** argv) {
       if (*duration_option) options.duration_s = duration_s;
       options.save_frames = save_frames;
       options.figures_only = figures_only;
+      options.threads = threads;
       return Run(scenario_path, overrides, out_dir, options);
     }
     if (*calibrate) {

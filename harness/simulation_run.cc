@@ -130,6 +130,13 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
                          "/frames");
   }
 
+  // Workers that make the frames ahead, each with its own world (none with one thread).
+  std::optional<sim::FramePool> frame_pool;
+  if (control.threads > 1) {
+    frame_pool.emplace(scenario.scene, renderer.width_px(), renderer.height_px(),
+                       std::min(control.threads, 64) - 1);
+  }
+
   // The sensor PCs: a simulated Kinect each, and the production client.
   std::vector<std::unique_ptr<sim::SimulatedSensor>> sensors;
   std::vector<std::unique_ptr<rig::RigClient>> clients;
@@ -150,9 +157,10 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         simulator.true_clock(), host.clock(), sensor_seed,
         sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed)));
     sensors.back()->SetInterference(InterferenceOn(scenario, i));
+    if (frame_pool) sensors.back()->SetFramePool(&*frame_pool);
     if (frame_writer || control.on_frame) {
-      sensors.back()->SetFrameObserver([writer = frame_writer ? &*frame_writer : nullptr, name,
-                                        i, &control](const core::SensorFrame& frame) {
+      sensors.back()->SetFrameObserver([writer = frame_writer ? &*frame_writer : nullptr, name, i,
+                                        &control](const core::SensorFrame& frame) {
         if (writer != nullptr) writer->Write(name, frame);
         if (control.on_frame) control.on_frame(i, frame);
       });

@@ -27,8 +27,9 @@ namespace trigait::harness {
 struct RunOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> duration_s;
-  bool save_frames = false;  ///< --save-frames: every rendered frame as images (frame_writer.h)
+  bool save_frames = false;   ///< --save-frames: every rendered frame as images (frame_writer.h)
   bool figures_only = false;  ///< --figures-only: results.json alone (RunControl::write_rows)
+  int threads = 1;            ///< --threads (RunControl::threads)
 };
 
 /// Applies the overrides of `options` to `scenario`.
@@ -119,6 +120,10 @@ struct RunControl {
   /// then say `written: false`), for long render-free runs and sweeps, whose hour of rows
   /// (3.5 million trajectory rows, 1.8 GB) no disk takes at 10,000x real time.
   bool write_rows = true;
+  /// Threads for the run (1-64): with more than one, the sensors' frames are made ahead on
+  /// threads - 1 workers, each with its own copy of the world (sim/frame_pool.h). The results
+  /// are the same for every count; only wall_s changes.
+  int threads = 1;
   /// Called with every measurement the server accepted (optional; `trigait calibrate`).
   std::function<void(const rig::MeasurementMessage&)> on_measurement;
   /// Called with every frame a simulated sensor rendered, by sensor index (optional).

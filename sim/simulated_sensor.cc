@@ -1,6 +1,11 @@
 #include "sim/simulated_sensor.h"
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <future>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -53,6 +58,13 @@ SimulatedSensor::SimulatedSensor(World& world, DepthRenderer& renderer,
   latency_ns_ = core::MsToNs(timing.transfer_latency_ms);
 }
 
+SimulatedSensor::~SimulatedSensor() {
+  // A frame in the making on a worker refers to this sensor: wait for it.
+  for (Ahead& a : ahead_) {
+    if (a.frame.valid()) a.frame.wait();
+  }
+}
+
 core::TimeNs SimulatedSensor::FrameTrueTime(std::uint64_t sequence) const {
   return phase_ns_ + std::llround(static_cast<double>(sequence) * period_true_ns_);
 }
@@ -67,6 +79,18 @@ std::uint32_t SimulatedSensor::DeviceTimestampTicks(std::uint64_t sequence) cons
   return static_cast<std::uint32_t>(((ticks % kWrap) + kWrap) % kWrap);
 }
 
+std::optional<std::uint64_t> SimulatedSensor::NewestFrameCapturedBy(
+    core::TimeNs capture_by_ns) const {
+  if (capture_by_ns < phase_ns_) return std::nullopt;
+  // The newest k with t_k <= capture_by (rounding of t_k checked both ways).
+  auto k = static_cast<std::uint64_t>(
+      std::floor(static_cast<double>(capture_by_ns - phase_ns_) / period_true_ns_));
+  while (FrameTrueTime(k + 1) <= capture_by_ns) ++k;
+  while (k > 0 && FrameTrueTime(k) > capture_by_ns) --k;
+  if (FrameTrueTime(k) > capture_by_ns) return std::nullopt;
+  return k;
+}
+
 std::optional<core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(core::TimeNs host_time_ns) {
   const core::TimeNs host_now = host_clock_.NowNs();
   const core::TimeNs true_now = true_clock_.NowNs();
@@ -75,14 +99,24 @@ std::optional<core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(core::Ti
   // interval, i.e. ns-accurate for 100 ms).
   const core::TimeNs true_query = true_now - (host_now - host_time_ns);
   const core::TimeNs capture_by = true_query - latency_ns_;
-  if (capture_by < phase_ns_) return std::nullopt;
-  // The newest k with t_k <= capture_by (rounding of t_k checked both ways).
-  auto k = static_cast<std::uint64_t>(
-      std::floor(static_cast<double>(capture_by - phase_ns_) / period_true_ns_));
-  while (FrameTrueTime(k + 1) <= capture_by) ++k;
-  while (k > 0 && FrameTrueTime(k) > capture_by) --k;
-  if (FrameTrueTime(k) > capture_by) return std::nullopt;
-  return Frame(k, true_now, host_now);
+  const std::optional<std::uint64_t> newest = NewestFrameCapturedBy(capture_by);
+  if (!newest) return std::nullopt;
+  const std::uint64_t k = *newest;
+  const core::SensorFrame& frame = Frame(k, true_now, host_now);
+  // The client asks at a steady rate: the frame of the next query, one interval on, is made
+  // ahead on a worker (if there are workers; which frames are made ahead changes the wall time
+  // alone).
+  if (pool_ != nullptr && has_last_query_ && capture_by > last_capture_by_) {
+    constexpr int kQueriesAhead = 2;  // enough to keep a worker and this thread busy
+    for (int ahead = 1; ahead <= kQueriesAhead; ++ahead) {
+      const core::TimeNs next_capture_by = capture_by + ahead * (capture_by - last_capture_by_);
+      const std::optional<std::uint64_t> next = NewestFrameCapturedBy(next_capture_by);
+      if (next && *next > k) MakeAhead(*next);
+    }
+  }
+  has_last_query_ = true;
+  last_capture_by_ = capture_by;
+  return frame;
 }
 
 const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
@@ -90,51 +124,118 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   for (const core::SensorFrame& frame : cache_) {
     if (frame.sequence == sequence) return frame;
   }
-  core::SensorFrame frame = MakeFrame(sequence);
+  if (ReadsPixels()) PreparePixels();
+  // Made ahead on a worker (waited for if still in the making), or made here.
+  MadeFrame made;
+  const auto ahead = std::find_if(ahead_.begin(), ahead_.end(),
+                                  [sequence](const Ahead& a) { return a.sequence == sequence; });
+  if (ahead != ahead_.end() && !ahead->claimed->exchange(true)) {
+    // Not started yet: made here, beside the workers (the worker that gets to it skips it).
+    ahead_.erase(ahead);
+    FrameWorkspace own{world_, renderer_};
+    made = MakeFrame(sequence, own, scratch_);
+  } else if (ahead != ahead_.end()) {
+    // A worker is making it: meanwhile this thread makes other frames waiting in the pool.
+    FrameWorkspace own{world_, renderer_};
+    while (ahead->frame.wait_for(std::chrono::seconds(0)) != std::future_status::ready &&
+           pool_->RunOneHere(own)) {
+    }
+    made = ahead->frame.get();
+    ahead_.erase(ahead);
+  } else {
+    FrameWorkspace own{world_, renderer_};
+    made = MakeFrame(sequence, own, scratch_);
+  }
+  // Frames made ahead that nobody will take (older than this one) are dropped.
+  std::erase_if(ahead_, [&](Ahead& a) {
+    if (a.sequence >= sequence) return false;
+    if (a.claimed->exchange(true)) a.frame.wait();  // a worker has it: let it finish
+    return true;
+  });
+  core::SensorFrame& frame = made.frame;
   // The host clock's reading at true time t_k + latency.
   frame.host_receive_time_ns =
       host_now_ns - (true_now_ns - (FrameTrueTime(sequence) + latency_ns_));
   ++frames_rendered_;
+  if (!made.rendered) ++frames_without_render_;
   if (frame_observer_) frame_observer_(frame);
   cache_.push_back(std::move(frame));
   if (cache_.size() > kCachedFrames) cache_.pop_front();
   return cache_.back();
 }
 
+void SimulatedSensor::MakeAhead(std::uint64_t sequence) {
+  if (pool_ == nullptr) return;
+  for (const core::SensorFrame& frame : cache_) {
+    if (frame.sequence == sequence) return;
+  }
+  for (const Ahead& a : ahead_) {
+    if (a.sequence == sequence) return;
+  }
+  auto promise = std::make_shared<std::promise<MadeFrame>>();
+  auto claimed = std::make_shared<std::atomic<bool>>(false);
+  ahead_.push_back({sequence, promise->get_future(), claimed});
+  pool_->Submit([this, sequence, promise, claimed](FrameWorkspace& workspace) {
+    // Whoever claims the frame first makes it: this worker, or the sensor's own thread when it
+    // needs the frame before a worker got to it.
+    if (claimed->exchange(true)) return;
+    // Each worker thread's own scratch images (one per thread, shared by the sensors).
+    thread_local Scratch scratch;
+    try {
+      promise->set_value(MakeFrame(sequence, workspace, scratch));
+    } catch (...) {
+      promise->set_exception(std::current_exception());
+    }
+  });
+}
+
 void SimulatedSensor::PreparePixels() {
   // The pixel rays (and the lens's map) take a tenth of a second per sensor (OpenCV's
   // undistortPoints on every pixel): made for the first frame with pixels, never in the
-  // render-free mode.
+  // render-free mode. Read-only afterwards, so shared by the workers.
   if (!rays_.x_over_z.empty()) return;
   rays_ = PixelRays::Of(placement_.intrinsics);
-  depth_m_.assign(rays_.x_over_z.size(), 0.0f);
   if (placement_.intrinsics.HasDistortion()) {
     lens_.emplace(placement_.intrinsics, rays_);
     render_placement_.intrinsics = lens_->render_intrinsics();
   }
 }
 
-void SimulatedSensor::RenderRegion(const core::PixelRect& region) {
-  PreparePixels();
+void SimulatedSensor::RenderRegion(FrameWorkspace& workspace, Scratch& scratch,
+                                   const core::PixelRect& region) const {
   if (lens_) {
-    renderer_.Render(world_, render_placement_, pinhole_m_, lens_->SourceRect(region));
-    lens_->Apply(pinhole_m_, depth_m_, region);
+    workspace.renderer.Render(workspace.world, render_placement_, scratch.pinhole_m,
+                              lens_->SourceRect(region));
+    lens_->Apply(scratch.pinhole_m, scratch.depth_m, region);
   } else {
-    renderer_.Render(world_, placement_, depth_m_, region);
+    workspace.renderer.Render(workspace.world, placement_, scratch.depth_m, region);
   }
 }
 
-core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
+bool SimulatedSensor::WholeFrames() const {
+  return frame_observer_ || demand_.kind == core::DepthDemand::Kind::kAll;
+}
+
+bool SimulatedSensor::ReadsPixels() const {
+  return WholeFrames() || demand_.kind == core::DepthDemand::Kind::kAroundJoints ||
+         tracker_.mode == TrackerConfig::Mode::kOcclusion;
+}
+
+SimulatedSensor::MadeFrame SimulatedSensor::MakeFrame(std::uint64_t sequence,
+                                                      FrameWorkspace& workspace,
+                                                      Scratch& scratch) const {
   const core::TimeNs t_k = FrameTrueTime(sequence);
-  core::SensorFrame frame;
+  MadeFrame made;
+  core::SensorFrame& frame = made.frame;
   frame.sequence = sequence;
   frame.device_timestamp_ticks = DeviceTimestampTicks(sequence);
 
-  // Pose the shared world; the true points.
-  world_.SetTime(t_k);
+  // Pose the workspace's world; the true points.
+  World& world = workspace.world;
+  world.SetTime(t_k);
   std::vector<TruePoint> points;
-  for (core::JointId joint : world_.tracked_points()) {
-    points.push_back({joint, world_.TruePoint(joint)});
+  for (core::JointId joint : world.tracked_points()) {
+    points.push_back({joint, world.TruePoint(joint)});
   }
   const int w = placement_.intrinsics.width_px;
   const int h = placement_.intrinsics.height_px;
@@ -142,11 +243,14 @@ core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
 
   // Which pixels somebody reads: every one (an observer, or a client that reads them all), the
   // windows around the reported joints, or none; the occlusion tracker reads the true depth
-  // at the true joints' pixels.
-  const bool whole_frame = frame_observer_ || demand_.kind == core::DepthDemand::Kind::kAll;
+  // at the true joints' pixels. (Stale pixels of the scratch image are never read: only those
+  // of the regions rendered for this frame are.)
+  const bool whole_frame = WholeFrames();
   const bool windows = !whole_frame && demand_.kind == core::DepthDemand::Kind::kAroundJoints;
   const bool occlusion = tracker_.mode == TrackerConfig::Mode::kOcclusion;
-  if (whole_frame || windows || occlusion) PreparePixels();
+  if (ReadsPixels() && scratch.depth_m.size() != rays_.x_over_z.size()) {
+    scratch.depth_m.assign(rays_.x_over_z.size(), 0.0f);
+  }
   // The window around pixel (u, v): the demand's patch centred at its rounded position, a pixel
   // to spare on each side for either rounding of a half.
   const int half_px = demand_.window_px / 2 + 1;
@@ -173,20 +277,17 @@ core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
       rendered = rendered.Union(window_at(u, v, 2 + (windows ? kRoomForTrackerErrorsPx : 0)));
     }
   }
-  if (!rendered.Empty()) {
-    RenderRegion(rendered);
-  } else {
-    ++frames_without_render_;
-  }
+  made.rendered = !rendered.Empty();
+  if (made.rendered) RenderRegion(workspace, scratch, rendered);
 
   // The tracker and its errors.
-  frame.joints = TrackPoints(points, placement_, depth_m_, tracker_);
+  frame.joints = TrackPoints(points, placement_, scratch.depth_m, tracker_);
   tracker_errors_.Apply(sequence, points, placement_, frame.joints);
 
   // The Kinect's depth format and noise on the pixels read.
   const core::CounterRng draws = depth_draws_.ForItem(sequence);
   if (whole_frame) {
-    MakeKinectDepth(depth_m_, rays_, noise_, draws, frame.depth);
+    MakeKinectDepth(scratch.depth_m, rays_, noise_, draws, frame.depth);
   } else if (windows) {
     std::vector<core::PixelRect> joint_windows;
     core::PixelRect needed;
@@ -196,10 +297,10 @@ core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
       needed = needed.Union(joint_windows.back().Grown(2, w, h));
     }
     // Rarely the errors move a joint farther than the room left: render what is missing.
-    if (!rendered.Contains(needed)) RenderRegion(needed.Union(rendered));
-    MakeKinectDepthIn(joint_windows, depth_m_, rays_, noise_, draws, frame.depth);
+    if (!rendered.Contains(needed)) RenderRegion(workspace, scratch, needed.Union(rendered));
+    MakeKinectDepthIn(joint_windows, scratch.depth_m, rays_, noise_, draws, frame.depth);
   }
-  if (frame.depth.depth_mm.empty()) return frame;
+  if (frame.depth.depth_mm.empty()) return made;
 
   // The optional artefacts: multipath at the feet, the other Kinects' interference.
   if (noise_.multipath.enabled) {
@@ -215,7 +316,7 @@ core::SensorFrame SimulatedSensor::MakeFrame(std::uint64_t sequence) {
   if (interference_.ActiveBeats(t_s) > 0) {
     interference_.Apply(t_s, interference_draws_.ForItem(sequence), frame.depth);
   }
-  return frame;
+  return made;
 }
 
 std::string SimulatedSensor::Describe() const {

@@ -11,9 +11,12 @@
 // Frames are rendered lazily: only a frame somebody asks for is rendered (the last few are
 // cached, so asking twice renders once). The noise of frame k comes from its own random stream
 // (seed, k), so a frame's pixels do not depend on which frames were asked for before.
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <future>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +28,7 @@
 #include "sim/body_tracker.h"
 #include "sim/depth_noise.h"
 #include "sim/depth_renderer.h"
+#include "sim/frame_pool.h"
 #include "sim/lens_distortion.h"
 #include "sim/tracker_error.h"
 #include "sim/world.h"
@@ -76,7 +80,14 @@ class SimulatedSensor : public core::SensorDriver {
   using FrameObserver = std::function<void(const core::SensorFrame&)>;
   void SetFrameObserver(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
-  /// How many frames were made (lazily: frames nobody asked for are not).
+  /// Frames are made ahead on `pool`'s workers (nullptr: each when asked for, here). The pool
+  /// must outlive the sensor's requests; the results are the same either way.
+  void SetFramePool(FramePool* pool) { pool_ = pool; }
+  ~SimulatedSensor() override;
+  SimulatedSensor(SimulatedSensor&&) = default;
+
+  /// How many frames were taken (lazily: frames nobody asked for are not; frames made ahead
+  /// that nobody took are not counted).
   std::uint64_t frames_rendered() const { return frames_rendered_; }
   /// How many of them needed no rendering at all (no consumer of pixels: the render-free mode).
   std::uint64_t frames_without_render() const { return frames_without_render_; }
@@ -89,13 +100,31 @@ class SimulatedSensor : public core::SensorDriver {
  private:
   const core::SensorFrame& Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
                                  core::TimeNs host_now_ns);
+  // The scratch images of one thread's frames.
+  struct Scratch {
+    std::vector<float> depth_m;    // the rendered metric depth (through the lens)
+    std::vector<float> pinhole_m;  // the pinhole rendering
+  };
+  struct MadeFrame {
+    core::SensorFrame frame;
+    bool rendered = false;  // false: the render-free mode (nobody reads a pixel)
+  };
   // The depth image, the joints and the device timestamp of frame `sequence` (all but the host
-  // receive time): a function of the sequence alone.
-  core::SensorFrame MakeFrame(std::uint64_t sequence);
+  // receive time), made in `workspace`'s world and renderer: a function of the sequence alone.
+  // Thread-safe (reads the sensor's state, writes the workspace and the scratch).
+  MadeFrame MakeFrame(std::uint64_t sequence, FrameWorkspace& workspace, Scratch& scratch) const;
+  // The newest frame captured by true time `capture_by_ns`, if any.
+  std::optional<std::uint64_t> NewestFrameCapturedBy(core::TimeNs capture_by_ns) const;
+  // Starts frame `sequence` on the pool, unless it is made or in the making.
+  void MakeAhead(std::uint64_t sequence);
+  // Whether the frames carry every pixel; whether anything reads a pixel at all.
+  bool WholeFrames() const;
+  bool ReadsPixels() const;
   // Makes the pixel rays and the lens's map, once (the first frame with pixels).
   void PreparePixels();
-  // Renders the true depth of `region` (distorted image pixels) into depth_m_.
-  void RenderRegion(const core::PixelRect& region);
+  // Renders the true depth of `region` (distorted image pixels) into scratch.depth_m.
+  void RenderRegion(FrameWorkspace& workspace, Scratch& scratch,
+                    const core::PixelRect& region) const;
 
   World& world_;
   DepthRenderer& renderer_;
@@ -111,18 +140,27 @@ class SimulatedSensor : public core::SensorDriver {
   core::TimeNs phase_ns_ = 0;
   core::TimeNs latency_ns_ = 0;
   std::deque<core::SensorFrame> cache_;  // the last few rendered frames
-  std::vector<float> depth_m_;           // scratch: the rendered metric depth
+  Scratch scratch_;                      // this thread's scratch images
   PixelRays rays_;  // every pixel's viewing ray, through the lens (for the depth noise)
   // The lens (intrinsics with distortion): render pinhole, then distort (sim/lens_distortion.h).
   std::optional<LensDistortion> lens_;
   core::SensorPlacement render_placement_;  // the placement with the pinhole render intrinsics
-  std::vector<float> pinhole_m_;            // scratch: the pinhole rendering
   core::CounterRng depth_draws_;            // the depth noise's draws, an item per frame
   core::CounterRng interference_draws_;     // the interference's extra noise, likewise
   core::DepthDemand demand_;                // what the client reads (all until told)
   std::uint64_t frames_rendered_ = 0;
   std::uint64_t frames_without_render_ = 0;
   FrameObserver frame_observer_;
+  // Frames made ahead on the pool, in the making or done.
+  struct Ahead {
+    std::uint64_t sequence = 0;
+    std::future<MadeFrame> frame;
+    std::shared_ptr<std::atomic<bool>> claimed;  // a thread has started making it
+  };
+  FramePool* pool_ = nullptr;
+  std::vector<Ahead> ahead_;
+  bool has_last_query_ = false;
+  core::TimeNs last_capture_by_ = 0;
   Interference interference_;
 };
 

@@ -72,7 +72,8 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest,
-                         testing::Values("paper_walk", "paper_walk_level", "paper_static", "ideal", "rig5_walk"),
+                         testing::Values("paper_walk", "paper_walk_level", "paper_static", "ideal",
+                                         "rig5_walk"),
                          [](const testing::TestParamInfo<const char*>& param_info) {
                            return std::string(param_info.param);
                          });
@@ -110,6 +111,52 @@ TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
   EXPECT_NE(a["trace_hash"], c["trace_hash"]);
 }
 
+// Every file's bytes.
+std::string FileText(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+// --threads changes the wall time alone: the results and every row are the same for 1, 2 and 3
+// threads (frames made ahead on workers, in their own worlds), with whole frames too
+// (--save-frames: the frame observer), and without pixels (the render-free mode).
+TEST(ScenarioTest, TheResultsDoNotDependOnTheThreadCount) {
+  const std::vector<std::pair<std::string, std::string>> runs = {
+      {"paper_walk", "run " + Scenario("paper_walk.yaml") + " --duration 6"},
+      {"paper_walk_frames", "run " + Scenario("paper_walk.yaml") + " --duration 2 --save-frames"},
+      {"ideal", "run " + Scenario("ideal.yaml")}};
+  for (const auto& [name, command] : runs) {
+    std::vector<std::string> results, trajectories;
+    for (const int threads : {1, 2, 3}) {
+      const std::string out = OutDir("threads_" + name + "_" + std::to_string(threads));
+      RunTrigait(command + " --threads " + std::to_string(threads) + " --out " + out);
+      const nlohmann::json run = ReadJson(out + "/results.json");
+      ASSERT_TRUE(run.contains("accuracy")) << name << " " << threads;
+      results.push_back(WithoutWallClock(run).dump());
+      trajectories.push_back(FileText(out + "/trajectories.csv"));
+      ASSERT_GT(trajectories.back().size(), 1000u) << name;
+      if (name == "paper_walk_frames") {
+        // Every saved image the same as with one thread.
+        const std::string one =
+            std::string(TRIGAIT_TEST_OUT) + "/threads_paper_walk_frames_1/frames/k2";
+        int images = 0;
+        for (const auto& entry : std::filesystem::directory_iterator(one)) {
+          const std::string file = entry.path().filename().string();
+          EXPECT_EQ(FileText(out + "/frames/k2/" + file), FileText(entry.path().string())) << file;
+          ++images;
+        }
+        EXPECT_GT(images, 20);
+      }
+    }
+    EXPECT_EQ(results[1], results[0]) << name << ": 2 threads";
+    EXPECT_EQ(results[2], results[0]) << name << ": 3 threads";
+    EXPECT_EQ(trajectories[1], trajectories[0]) << name << ": 2 threads";
+    EXPECT_EQ(trajectories[2], trajectories[0]) << name << ": 3 threads";
+  }
+}
+
 // The simulated body tracker's calibration (issue 6): paper_walk with the tracker's own joint
 // depth, so only the tracker's errors (and the three slots' timing) separate a single sensor
 // from the truth. A real tracker is not exact (at least 20 mm), nor worse than 150 mm (seeds
@@ -117,8 +164,9 @@ TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
 // its own file.
 TEST(ScenarioTest, TheSimulatedTrackerIsCalibrated) {
   const std::string out = OutDir("tracker_calibration");
-  const CommandResult run = RunTrigait("run " + Scenario("paper_walk.yaml") +
-                                       " --set measurement.depth_source=tracker_joint --out " + out);
+  const CommandResult run =
+      RunTrigait("run " + Scenario("paper_walk.yaml") +
+                 " --set measurement.depth_source=tracker_joint --out " + out);
   const nlohmann::json results = ReadJson(out + "/results.json");
   ASSERT_TRUE(results.contains("accuracy")) << run.output;
   for (const char* sensor : {"single_k1", "single_k2", "single_k3"}) {
@@ -161,9 +209,9 @@ TEST(ScenarioTest, CalibrateFindsMountingErrorsFromTheWalk) {
   EXPECT_NE(text.str().find("calibration: /"), std::string::npos) << text.str();
   // The rig with that calibration: a short run passes the multiview bound it fails without.
   const std::string json_path = out + "/calibration.json";
-  const CommandResult with = RunTrigait("run " + Scenario("paper_walk.yaml") + errors +
-                                        " --duration 8 --set rig.calibration=" + json_path +
-                                        " --out " + out + "/with");
+  const CommandResult with =
+      RunTrigait("run " + Scenario("paper_walk.yaml") + errors +
+                 " --duration 8 --set rig.calibration=" + json_path + " --out " + out + "/with");
   const CommandResult without = RunTrigait("run " + Scenario("paper_walk.yaml") + errors +
                                            " --duration 8 --out " + out + "/without");
   const nlohmann::json with_results = ReadJson(out + "/with/results.json");
@@ -187,8 +235,8 @@ TEST(ScenarioTest, AFourthSensorMakesMultiviewNoWorse) {
   const std::string four_out = OutDir("four_sensors");
   const CommandResult three =
       RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 20 --out " + three_out);
-  const CommandResult four =
-      RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 20" + k4 + " --out " + four_out);
+  const CommandResult four = RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 20" +
+                                        k4 + " --out " + four_out);
   const nlohmann::json a = ReadJson(three_out + "/results.json");
   const nlohmann::json b = ReadJson(four_out + "/results.json");
   ASSERT_TRUE(a.contains("accuracy")) << three.output;
