@@ -46,9 +46,10 @@ GeometryPreview PreviewGeometry(const Scenario& scenario, sim::World& world,
       static_cast<int>(std::floor(scenario.duration_s / sample_interval_s + 1e-9)) + 1;
   for (int s = 0; s < samples; ++s) {
     const core::TimeNs t_ns = core::SecondsToNs(s * sample_interval_s);
-    world.SetTime(t_ns);
     std::vector<sim::TruePoint> points;
-    for (const core::JointId joint : joints) points.push_back({joint, world.TruePoint(joint)});
+    for (const core::JointId joint : joints) {
+      points.push_back({joint, world.TruePointAt(joint, t_ns)});
+    }
     // Which sensor sees which point.
     std::vector<std::vector<bool>> sees(joints.size(), std::vector<bool>(sensor_count, false));
     for (std::size_t k = 0; k < sensor_count; ++k) {
@@ -162,8 +163,7 @@ std::string GeometryPreviewTable(const GeometryPreview& preview) {
     }
     std::snprintf(line, sizeof line, "  %8.1f%%  %6.1f%%  %5.2f to %5.2f  %4.1f\n",
                   point.in_view_of_all_three_pct, point.in_view_of_two_pct,
-                  point.plane_distance_min_m,
-                  point.plane_distance_max_m, point.mean_error_gain);
+                  point.plane_distance_min_m, point.plane_distance_max_m, point.mean_error_gain);
     out << line;
   }
   out << "  (in view: in the image and 0.5-4.5 m deep; all three: k1, k2 and k3, the\n"

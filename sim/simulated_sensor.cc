@@ -230,12 +230,11 @@ SimulatedSensor::MadeFrame SimulatedSensor::MakeFrame(std::uint64_t sequence,
   frame.sequence = sequence;
   frame.device_timestamp_ticks = DeviceTimestampTicks(sequence);
 
-  // Pose the workspace's world; the true points.
+  // The true points (the whole model is posed only to render).
   World& world = workspace.world;
-  world.SetTime(t_k);
   std::vector<TruePoint> points;
   for (core::JointId joint : world.tracked_points()) {
-    points.push_back({joint, world.TruePoint(joint)});
+    points.push_back({joint, world.TruePointAt(joint, t_k)});
   }
   const int w = placement_.intrinsics.width_px;
   const int h = placement_.intrinsics.height_px;
@@ -278,6 +277,7 @@ SimulatedSensor::MadeFrame SimulatedSensor::MakeFrame(std::uint64_t sequence,
     }
   }
   made.rendered = !rendered.Empty();
+  if (made.rendered) world.SetTime(t_k);
   if (made.rendered) RenderRegion(workspace, scratch, rendered);
 
   // The tracker and its errors.
@@ -297,7 +297,10 @@ SimulatedSensor::MadeFrame SimulatedSensor::MakeFrame(std::uint64_t sequence,
       needed = needed.Union(joint_windows.back().Grown(2, w, h));
     }
     // Rarely the errors move a joint farther than the room left: render what is missing.
-    if (!rendered.Contains(needed)) RenderRegion(workspace, scratch, needed.Union(rendered));
+    if (!rendered.Contains(needed)) {
+      world.SetTime(t_k);
+      RenderRegion(workspace, scratch, needed.Union(rendered));
+    }
     MakeKinectDepthIn(joint_windows, scratch.depth_m, rays_, noise_, draws, frame.depth);
   }
   if (frame.depth.depth_mm.empty()) return made;

@@ -318,7 +318,7 @@ WalkMotion::PathState WalkMotion::PathAt(double script_time_s) const {
   return state;
 }
 
-MannequinPose WalkMotion::PoseAt(core::TimeNs true_time_ns) const {
+MannequinPose WalkMotion::PoseAt(core::TimeNs true_time_ns, const std::vector<bool>* joints) const {
   const double script_time_s = core::NsToSeconds(true_time_ns) + config_.start_offset_s;
   // Interpolate the cycle's channels at the current phase.
   const int n = cycle_.frame_count;
@@ -338,6 +338,7 @@ MannequinPose WalkMotion::PoseAt(core::TimeNs true_time_ns) const {
   MannequinPose pose;
   pose.q_joint.assign(hierarchy_.joints.size(), Quat{1, 0, 0, 0});
   for (std::size_t j = 1; j < hierarchy_.joints.size(); ++j) {
+    if (joints != nullptr && (j >= joints->size() || !(*joints)[j])) continue;
     if (!hierarchy_.joints[j].end_site)
       pose.q_joint[j] = JointRotation(hierarchy_.joints[j], values);
   }

@@ -93,8 +93,9 @@ class WalkMotion {
   /// has no usable gait cycle.
   WalkMotion(const BvhClip& clip, const Mannequin& mannequin, const WalkConfig& config);
 
-  /// The pose at `true_time_ns`.
-  MannequinPose PoseAt(core::TimeNs true_time_ns) const;
+  /// The pose at `true_time_ns`. With `joints` (a flag per BVH joint), the rotations of the
+  /// flagged joints alone (the others identity): what the ground truth's chains need.
+  MannequinPose PoseAt(core::TimeNs true_time_ns, const std::vector<bool>* joints = nullptr) const;
 
   /// The pelvis path at script time `script_time_s`: distance along the line (metres from
   /// line_start), and heading of the body's forward direction in W (radians from +x).

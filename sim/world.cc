@@ -105,6 +105,27 @@ World::World(const SceneConfig& config) : config_(config) {
     point_body_[static_cast<int>(joint)] = id;
   }
   tracked_points_ = TrackedPointsOf(config);
+
+  // The chains from the root to the tracked bodies (each body's BVH joint is named as it).
+  std::vector<bool> on_chain(static_cast<std::size_t>(model_->nbody), false);
+  for (const int body : point_body_) {
+    for (int b = body; b > 0; b = model_->body_parentid[b])
+      on_chain[static_cast<std::size_t>(b)] = true;
+  }
+  chain_joints_.assign(hierarchy.joints.size(), false);
+  for (int b = 1; b < model_->nbody; ++b) {  // MuJoCo numbers parents before children
+    if (!on_chain[static_cast<std::size_t>(b)]) continue;
+    const char* name = mj_id2name(model_, mjOBJ_BODY, b);
+    int bvh_joint = -1;
+    for (std::size_t j = 0; j < hierarchy.joints.size(); ++j) {
+      if (name != nullptr && hierarchy.joints[j].name == name) bvh_joint = static_cast<int>(j);
+    }
+    if (bvh_joint < 0)
+      throw std::runtime_error(std::string("mannequin body without a joint: ") + name);
+    chain_bodies_.push_back(b);
+    chain_bvh_joint_.push_back(bvh_joint);
+    chain_joints_[static_cast<std::size_t>(bvh_joint)] = true;
+  }
   GroundTheWalk();
 }
 
@@ -197,9 +218,56 @@ core::Vec3 World::TruePoint(core::JointId joint) const {
   return {data_->xpos[3 * body], data_->xpos[3 * body + 1], data_->xpos[3 * body + 2]};
 }
 
+void World::PoseChains(core::TimeNs true_time_ns) {
+  if (chains_posed_ && chain_time_ns_ == true_time_ns) return;
+  const MannequinPose pose = walk_->PoseAt(true_time_ns, &chain_joints_);
+  // Each chain body's position and orientation in W, as mj_kinematics composes them: the free
+  // root from its pose; a child at its parent's position plus its offset turned by the
+  // parent's orientation, turned by its fixed frame, then by its ball joint (normalized).
+  std::vector<mjtNum> xpos(3 * static_cast<std::size_t>(model_->nbody), 0.0);
+  std::vector<mjtNum> xquat(4 * static_cast<std::size_t>(model_->nbody), 0.0);
+  for (std::size_t i = 0; i < chain_bodies_.size(); ++i) {
+    const int b = chain_bodies_[i];
+    mjtNum* p = xpos.data() + 3 * b;
+    mjtNum* q = xquat.data() + 4 * b;
+    const int bvh_joint = chain_bvh_joint_[i];
+    if (bvh_joint == 0) {
+      p[0] = pose.p_W_root_m.x;
+      p[1] = pose.p_W_root_m.y;
+      p[2] = pose.p_W_root_m.z;
+      for (int k = 0; k < 4; ++k) q[k] = pose.q_W_root[static_cast<std::size_t>(k)];
+      mju_normalize4(q);
+      continue;
+    }
+    const int parent = model_->body_parentid[b];
+    mju_rotVecQuat(p, model_->body_pos + 3 * b, xquat.data() + 4 * parent);
+    mju_addTo3(p, xpos.data() + 3 * parent);
+    mju_mulQuat(q, xquat.data() + 4 * parent, model_->body_quat + 4 * b);
+    mjtNum local[4];
+    for (int k = 0; k < 4; ++k) {
+      local[k] = pose.q_joint[static_cast<std::size_t>(bvh_joint)][static_cast<std::size_t>(k)];
+    }
+    mju_normalize4(local);
+    mju_mulQuat(q, q, local);
+    mju_normalize4(q);
+  }
+  for (const core::JointId joint : tracked_points_) {
+    const int body = point_body_[static_cast<int>(joint)];
+    chain_points_[static_cast<int>(joint)] = {xpos[3 * static_cast<std::size_t>(body)],
+                                              xpos[3 * static_cast<std::size_t>(body) + 1],
+                                              xpos[3 * static_cast<std::size_t>(body) + 2]};
+  }
+  chain_time_ns_ = true_time_ns;
+  chains_posed_ = true;
+}
+
 core::Vec3 World::TruePointAt(core::JointId joint, core::TimeNs true_time_ns) {
-  SetTime(true_time_ns);
-  return TruePoint(joint);
+  if (walk_ == nullptr || joint == core::JointId::kTarget) return TruePoint(joint);  // checks it
+  if (std::find(tracked_points_.begin(), tracked_points_.end(), joint) == tracked_points_.end()) {
+    return TruePoint(joint);  // throws
+  }
+  PoseChains(true_time_ns);
+  return chain_points_[static_cast<int>(joint)];
 }
 
 }  // namespace trigait::sim

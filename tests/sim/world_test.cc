@@ -35,6 +35,28 @@ TEST_F(WalkWorldTest, LoadsInMujocoWithTheTrackedJoints) {
   EXPECT_THROW(world_->TruePoint(JointId::kTarget), std::invalid_argument);
 }
 
+// The truth along the chains (TruePointAt) is the posed model's (SetTime, TruePoint) to 1e-12 m
+// at any time, whichever was asked before; the board's target and unknown points as TruePoint.
+TEST_F(WalkWorldTest, TheChainsTruthIsThePosedModels) {
+  double worst_m = 0.0;
+  for (TimeNs t = 0; t < 30'000 * kNsPerMs; t += 7'919'777) {  // odd steps: turns, both ways
+    for (const JointId joint : world_->tracked_points()) {
+      const core::Vec3 chain = world_->TruePointAt(joint, t);
+      world_->SetTime(t);
+      worst_m = std::max(worst_m, Distance(chain, world_->TruePoint(joint)));
+      world_->SetTime(t + 1'000'000);  // the model elsewhere: the chain's points stay
+      EXPECT_EQ(world_->TruePointAt(joint, t).x, chain.x);
+    }
+  }
+  EXPECT_LT(worst_m, 1e-12);
+  EXPECT_THROW(world_->TruePointAt(JointId::kTarget, 0), std::invalid_argument);
+  SceneConfig board;
+  board.kind = SceneConfig::Kind::kStaticBoard;
+  World board_world(board);
+  EXPECT_EQ(board_world.TruePointAt(JointId::kTarget, 5).x, board.board.p_W_center_m.x);
+  EXPECT_THROW(board_world.TruePointAt(JointId::kHipLeft, 5), std::invalid_argument);
+}
+
 // Joint centres stay physically plausible over 20 s of the script (turns included):
 // hip height 0.85-1.0 m for H = 1.76 m (Winter: 0.530 H = 0.93 m standing), knee-ankle distance
 // equal to the shank 0.246 H and hip-knee to the thigh 0.245 H (rigid bones), one foot always
