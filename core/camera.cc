@@ -22,20 +22,29 @@ ConfigProblems CameraIntrinsics::Problems() const {
       .Range("p1", p1, -1.0, 1.0)
       .Range("p2", p2, -1.0, 1.0);
   // The radial map rho(r) = r (1 + k1 r^2 + k2 r^4 + k3 r^6) must be invertible over the
-  // image: d rho / dr = 1 + 3 k1 r^2 + 5 k2 r^4 + 7 k3 r^6 > 0 out to 1.5 corner radii.
+  // image: g(s) = d rho / dr = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 > 0 (s = r^2) out to 1.5 corner
+  // radii. g is a cubic in s: its minimum over [0, s_max] is at an end or where
+  // g'(s) = 3 k1 + 10 k2 s + 21 k3 s^2 = 0 (checked exactly, at no cost: clients check their
+  // intrinsics on every frame).
   if (check.problems().empty() && HasDistortion()) {
     const double corner_x = std::max(cx_px + 0.5, width_px - 0.5 - cx_px) / fx_px;
     const double corner_y = std::max(cy_px + 0.5, height_px - 0.5 - cy_px) / fy_px;
     const double r_max = 1.5 * std::hypot(corner_x, corner_y);
-    bool monotonic = true;
-    for (int i = 0; i <= 200; ++i) {
-      const double r = r_max * i / 200.0;
-      const double r2 = r * r;
-      if (!(1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2 + 7.0 * k3 * r2 * r2 * r2 > 0.0)) {
-        monotonic = false;
-      }
+    const double s_max = r_max * r_max;
+    auto slope = [&](double s) { return 1.0 + 3.0 * k1 * s + 5.0 * k2 * s * s + 7.0 * k3 * s * s * s; };
+    double lowest = std::min(slope(0.0), slope(s_max));
+    const double a = 21.0 * k3, b = 10.0 * k2, c = 3.0 * k1;
+    double turning[2] = {-1.0, -1.0};  // g' = 0 (none: outside the interval)
+    if (a == 0.0) {
+      if (b != 0.0) turning[0] = -c / b;
+    } else if (const double discriminant = b * b - 4.0 * a * c; discriminant >= 0.0) {
+      turning[0] = (-b + std::sqrt(discriminant)) / (2.0 * a);
+      turning[1] = (-b - std::sqrt(discriminant)) / (2.0 * a);
     }
-    check.Require(monotonic, "k1",
+    for (const double s : turning) {
+      if (s > 0.0 && s < s_max) lowest = std::min(lowest, slope(s));
+    }
+    check.Require(lowest > 0.0, "k1",
                   "the radial distortion (k1, k2, k3) folds back within the image: it cannot be "
                   "undone");
   }

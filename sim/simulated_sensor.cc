@@ -106,7 +106,8 @@ std::optional<core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(core::Ti
   // The client asks at a steady rate: the frame of the next query, one interval on, is made
   // ahead on a worker (if there are workers; which frames are made ahead changes the wall time
   // alone).
-  if (pool_ != nullptr && has_last_query_ && capture_by > last_capture_by_) {
+  // (A frame without pixels costs less than handing it to a worker: made when asked.)
+  if (pool_ != nullptr && ReadsPixels() && has_last_query_ && capture_by > last_capture_by_) {
     constexpr int kQueriesAhead = 2;  // enough to keep a worker and this thread busy
     for (int ahead = 1; ahead <= kQueriesAhead; ++ahead) {
       const core::TimeNs next_capture_by = capture_by + ahead * (capture_by - last_capture_by_);

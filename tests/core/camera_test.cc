@@ -135,6 +135,16 @@ TEST(CameraTest, DistortionThatCannotBeUndoneIsAProblem) {
   k.p1 = 1.5;
   ASSERT_EQ(k.Problems().size(), 1u);
   EXPECT_EQ(k.Problems()[0].field, "p1");
+  // A dip inside the image alone: g(s) = 1 - 2.5 s^2 + 1.4 s^3 is 1 at s = 0 and 1.6 at the
+  // limit s = 1.9 (1.5 corner radii), -0.18 at its minimum s = 1.19.
+  k.p1 = 0.0;
+  k.k1 = 0.0;
+  k.k2 = -0.5;
+  k.k3 = 0.2;
+  ASSERT_EQ(k.Problems().size(), 1u);
+  EXPECT_EQ(k.Problems()[0].field, "k1");
+  k.k2 = -0.3;  // g = 1 - 1.5 s^2 + 1.4 s^3: its minimum, at s = 0.71, is 0.74
+  EXPECT_TRUE(k.Problems().empty());
 }
 
 }  // namespace
