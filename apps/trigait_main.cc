@@ -182,6 +182,7 @@ int Calibrate(const std::string& scenario_path, const std::vector<std::string>& 
   trigait::harness::RunControl control;
   control.stop_requested = &g_stop_requested;
   control.on_progress = ProgressOnTerminal();
+  control.threads = options.threads;
   trigait::harness::CalibrationOutput output;
   try {
     output = trigait::harness::RunCalibration(scenario, reference, control);
@@ -262,6 +263,8 @@ int main(int argc, char** argv) {
   calibrate->add_option("--reference", reference,
                         "The sensor that keeps its given heading and position in the floor's "
                         "plane (default: the first)");
+  calibrate->add_option("--threads", threads, "Threads (default: the cores)")
+      ->check(CLI::Range(1, 64));
   add_set_option(calibrate);
 
   // trigait server --scenario F --out DIR --duration S [--listen A:P]
@@ -318,6 +321,7 @@ int main(int argc, char** argv) {
       trigait::harness::RunOptions options;
       if (*calibrate_seed) options.seed = seed;
       if (*calibrate_duration) options.duration_s = duration_s;
+      options.threads = threads;
       return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
     if (*check) {

@@ -77,7 +77,8 @@ void BM_StockMujocoRender(benchmark::State& state) {
   // model's offwidth x offheight, 640 x 480 by default: large enough).
   std::vector<std::uint32_t> window(640 * 480);
   OSMesaContext context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
-  if (context == nullptr || !OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, 640, 480)) {
+  if (context == nullptr ||
+      !OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, 640, 480)) {
     state.SkipWithError("no OSMesa context");
     return;
   }
@@ -175,11 +176,20 @@ class SteppedClock : public trigait::core::Clock {
   trigait::core::TimeNs NowNs() const override { return now_ns; }
   trigait::core::TimeNs now_ns = 0;
 };
+// Argument: what the client reads (DepthDemand): 0 every pixel, 1 the rig's 20 x 20 patches
+// around the joints (the default client), 2 none (with the ideal tracker: the render-free mode).
 void BM_SensorFrame(benchmark::State& state) {
   World& world = WalkWorld();
   trigait::sim::DepthRenderer renderer(world, 512, 424);
   SteppedClock clock;
-  trigait::sim::SimulatedSensor sensor(world, renderer, Frontal(), {}, {}, {}, clock, clock, 1);
+  trigait::sim::TrackerConfig tracker;
+  if (state.range(0) == 2) tracker.mode = trigait::sim::TrackerConfig::Mode::kIdeal;
+  trigait::sim::SimulatedSensor sensor(world, renderer, PaperWalkK1(), {}, {}, tracker, clock,
+                                       clock, 1);
+  using Kind = trigait::core::DepthDemand::Kind;
+  const Kind kinds[] = {Kind::kAll, Kind::kAroundJoints, Kind::kNone};
+  sensor.SetDepthDemand({kinds[state.range(0)], 20});
+  clock.now_ns = 1'000'000'000;  // the subject in view
   for (auto _ : state) {
     clock.now_ns += 33'333'334;
     benchmark::DoNotOptimize(sensor.NewestFrameReceivedBy(clock.now_ns));
@@ -187,7 +197,7 @@ void BM_SensorFrame(benchmark::State& state) {
   state.counters["frames/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SensorFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SensorFrame)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 

@@ -94,13 +94,19 @@ std::array<std::uint32_t, 4> CounterRng::Bits(std::uint32_t index, std::uint32_t
   return {words[0], words[1], words[2], words[3]};
 }
 
+std::array<CounterRng::NormalAndUniform, 2> CounterRng::DrawPair(std::uint32_t pair,
+                                                                 std::uint32_t lane) const {
+  const std::array<std::uint32_t, 4> words = Bits(pair, lane);
+  const r123::float2 normals = r123::boxmuller(words[0], words[1]);
+  // Uniforms open at both ends: (k + 0.5) / 2^32.
+  return {NormalAndUniform{static_cast<double>(normals.x),
+                           (static_cast<double>(words[2]) + 0.5) * 0x1.0p-32},
+          NormalAndUniform{static_cast<double>(normals.y),
+                           (static_cast<double>(words[3]) + 0.5) * 0x1.0p-32}};
+}
+
 CounterRng::NormalAndUniform CounterRng::Draw(std::uint32_t index, std::uint32_t lane) const {
-  const std::array<std::uint32_t, 4> words = Bits(index, lane);
-  NormalAndUniform draw;
-  draw.normal = static_cast<double>(r123::boxmuller(words[0], words[1]).x);
-  // Open at both ends: (k + 0.5) / 2^32.
-  draw.uniform = (static_cast<double>(words[2]) + 0.5) * 0x1.0p-32;
-  return draw;
+  return DrawPair(index >> 1, lane)[index & 1U];
 }
 
 bool Rng::Bernoulli(double probability) {

@@ -55,13 +55,16 @@ class CounterRng {
 
   /// Four independent uniform 32-bit words: draw `index` of this item, on lane `lane`.
   std::array<std::uint32_t, 4> Bits(std::uint32_t index, std::uint32_t lane = 0) const;
-  /// A standard normal (Box-Muller on words 0 and 1, Random123's boxmuller, float precision)
-  /// and a uniform in (0, 1) (word 2) of draw `index`: one Philox call.
+  /// A standard normal and a uniform in (0, 1) of draw `index`. Draws come in pairs from one
+  /// Philox call: draws 2m and 2m + 1 take the two normals of Box-Muller on words 0 and 1 of
+  /// Bits(m, lane) (Random123's boxmuller, float precision) and the uniforms of words 2 and 3.
   struct NormalAndUniform {
     double normal = 0.0;
     double uniform = 0.0;
   };
   NormalAndUniform Draw(std::uint32_t index, std::uint32_t lane = 0) const;
+  /// Draws 2m and 2m + 1 at once (one Philox call, one Box-Muller): what Draw gives them.
+  std::array<NormalAndUniform, 2> DrawPair(std::uint32_t pair, std::uint32_t lane = 0) const;
 
  private:
   CounterRng(std::uint64_t key, std::uint64_t item) : key_(key), item_(item) {}

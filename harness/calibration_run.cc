@@ -74,6 +74,7 @@ CalibrationOutput RunCalibration(const Scenario& scenario, const std::string& re
   run.out_dir.clear();  // no rows: the calibration is the output
   run.save_frames = false;
   run.on_measurement = [&](const rig::MeasurementMessage& m) { collector.AddMeasurement(m); };
+  run.frames_observed = [](std::uint64_t sequence) { return sequence % 30 == 0; };
   run.on_frame = [&](int sensor, const core::SensorFrame& frame) {
     int& taken = floor_frames[static_cast<std::size_t>(sensor)];
     if (taken >= max_floor_frames || frame.sequence % 30 != 0) return;

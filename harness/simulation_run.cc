@@ -159,11 +159,18 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
     sensors.back()->SetInterference(InterferenceOn(scenario, i));
     if (frame_pool) sensors.back()->SetFramePool(&*frame_pool);
     if (frame_writer || control.on_frame) {
-      sensors.back()->SetFrameObserver([writer = frame_writer ? &*frame_writer : nullptr, name, i,
-                                        &control](const core::SensorFrame& frame) {
-        if (writer != nullptr) writer->Write(name, frame);
-        if (control.on_frame) control.on_frame(i, frame);
-      });
+      // Whole frames for the writer (every frame) and for on_frame (those it picks).
+      auto picked = [&control](std::uint64_t sequence) {
+        return control.on_frame && (!control.frames_observed || control.frames_observed(sequence));
+      };
+      const bool all = frame_writer.has_value();
+      sensors.back()->SetFrameObserver(
+          [writer = frame_writer ? &*frame_writer : nullptr, name, i, &control,
+           picked](const core::SensorFrame& frame) {
+            if (writer != nullptr) writer->Write(name, frame);
+            if (picked(frame.sequence)) control.on_frame(i, frame);
+          },
+          [all, picked](std::uint64_t sequence) { return all || picked(sequence); });
     }
 
     clients.push_back(std::make_unique<rig::RigClient>(

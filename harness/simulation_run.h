@@ -126,8 +126,11 @@ struct RunControl {
   int threads = 1;
   /// Called with every measurement the server accepted (optional; `trigait calibrate`).
   std::function<void(const rig::MeasurementMessage&)> on_measurement;
-  /// Called with every frame a simulated sensor rendered, by sensor index (optional).
+  /// Called with every frame a simulated sensor rendered (whole, whatever its client reads),
+  /// by sensor index (optional); with `frames_observed`, only the frames it picks by sequence
+  /// (the others carry only the pixels their client reads, so cost far less).
   std::function<void(int sensor, const core::SensorFrame&)> on_frame;
+  std::function<bool(std::uint64_t sequence)> frames_observed;
 };
 
 /// Runs `scenario` in simulation, faster than real time. Throws std::runtime_error (with a

@@ -1,6 +1,7 @@
 #include "sim/depth_noise.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <opencv2/core.hpp>
@@ -181,14 +182,21 @@ void SeenAndNoisy(const float* depth, const PixelRays& rays, const DepthNoiseCon
   for (int v = region.v0; v <= region.v1; ++v) {
     std::size_t index = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
                         static_cast<std::size_t>(region.u0);
+    // Pixel i's draws: its normal (noise) and its uniform (flying share), a pair of pixels per
+    // Philox call (CounterRng::DrawPair), made once for both.
+    std::size_t pair_made = static_cast<std::size_t>(-1);
+    std::array<core::CounterRng::NormalAndUniform, 2> pair{};
     for (int u = region.u0; u <= region.u1; ++u, ++index) {
       const double z_true = depth[index];
       if (!(z_true > 0.0)) {
         out.depth_mm[index] = 0;
         continue;
       }
-      // One Philox call per pixel: its normal (noise) and its uniform (flying share).
-      const core::CounterRng::NormalAndUniform draw = draws.Draw(static_cast<std::uint32_t>(index));
+      if (index / 2 != pair_made) {
+        pair_made = index / 2;
+        pair = draws.DrawPair(static_cast<std::uint32_t>(pair_made));
+      }
+      const core::CounterRng::NormalAndUniform& draw = pair[index % 2];
       const Neighbours neighbours(depth, w, h, index, u, v);
       const double z = config.flying_pixels.enabled
                            ? SeenDepth(config.flying_pixels, neighbours, z_true, draw.uniform)

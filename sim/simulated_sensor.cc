@@ -159,7 +159,7 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
       host_now_ns - (true_now_ns - (FrameTrueTime(sequence) + latency_ns_));
   ++frames_rendered_;
   if (!made.rendered) ++frames_without_render_;
-  if (frame_observer_) frame_observer_(frame);
+  if (Observed(sequence)) frame_observer_(frame);
   cache_.push_back(std::move(frame));
   if (cache_.size() > kCachedFrames) cache_.pop_front();
   return cache_.back();
@@ -213,12 +213,16 @@ void SimulatedSensor::RenderRegion(FrameWorkspace& workspace, Scratch& scratch,
   }
 }
 
-bool SimulatedSensor::WholeFrames() const {
-  return frame_observer_ || demand_.kind == core::DepthDemand::Kind::kAll;
+bool SimulatedSensor::Observed(std::uint64_t sequence) const {
+  return frame_observer_ && (!observed_ || observed_(sequence));
+}
+
+bool SimulatedSensor::WholeFrame(std::uint64_t sequence) const {
+  return Observed(sequence) || demand_.kind == core::DepthDemand::Kind::kAll;
 }
 
 bool SimulatedSensor::ReadsPixels() const {
-  return WholeFrames() || demand_.kind == core::DepthDemand::Kind::kAroundJoints ||
+  return frame_observer_ || demand_.kind != core::DepthDemand::Kind::kNone ||
          tracker_.mode == TrackerConfig::Mode::kOcclusion;
 }
 
@@ -245,7 +249,7 @@ SimulatedSensor::MadeFrame SimulatedSensor::MakeFrame(std::uint64_t sequence,
   // windows around the reported joints, or none; the occlusion tracker reads the true depth
   // at the true joints' pixels. (Stale pixels of the scratch image are never read: only those
   // of the regions rendered for this frame are.)
-  const bool whole_frame = WholeFrames();
+  const bool whole_frame = WholeFrame(sequence);
   const bool windows = !whole_frame && demand_.kind == core::DepthDemand::Kind::kAroundJoints;
   const bool occlusion = tracker_.mode == TrackerConfig::Mode::kOcclusion;
   if (ReadsPixels() && scratch.depth_m.size() != rays_.x_over_z.size()) {

@@ -76,9 +76,14 @@ class SimulatedSensor : public core::SensorDriver {
   /// DepthNoiseConfig::interference).
   void SetInterference(Interference interference) { interference_ = std::move(interference); }
 
-  /// Called with every frame as it is rendered (e.g. to save it); none by default.
+  /// Called with the frames `observed` picks (by sequence; empty: every frame), whole
+  /// whatever the client reads, as they are taken (e.g. to save them); none by default.
   using FrameObserver = std::function<void(const core::SensorFrame&)>;
-  void SetFrameObserver(FrameObserver observer) { frame_observer_ = std::move(observer); }
+  using FrameFilter = std::function<bool(std::uint64_t sequence)>;
+  void SetFrameObserver(FrameObserver observer, FrameFilter observed = {}) {
+    frame_observer_ = std::move(observer);
+    observed_ = std::move(observed);
+  }
 
   /// Frames are made ahead on `pool`'s workers (nullptr: each when asked for, here). The pool
   /// must outlive the sensor's requests; the results are the same either way.
@@ -117,8 +122,10 @@ class SimulatedSensor : public core::SensorDriver {
   std::optional<std::uint64_t> NewestFrameCapturedBy(core::TimeNs capture_by_ns) const;
   // Starts frame `sequence` on the pool, unless it is made or in the making.
   void MakeAhead(std::uint64_t sequence);
-  // Whether the frames carry every pixel; whether anything reads a pixel at all.
-  bool WholeFrames() const;
+  // Whether frame `sequence` is observed; whether it carries every pixel; whether anything
+  // reads a pixel of any frame.
+  bool Observed(std::uint64_t sequence) const;
+  bool WholeFrame(std::uint64_t sequence) const;
   bool ReadsPixels() const;
   // Makes the pixel rays and the lens's map, once (the first frame with pixels).
   void PreparePixels();
@@ -151,6 +158,7 @@ class SimulatedSensor : public core::SensorDriver {
   std::uint64_t frames_rendered_ = 0;
   std::uint64_t frames_without_render_ = 0;
   FrameObserver frame_observer_;
+  FrameFilter observed_;
   // Frames made ahead on the pool, in the making or done.
   struct Ahead {
     std::uint64_t sequence = 0;

@@ -177,6 +177,12 @@ TEST(CounterRngTest, DrawsArePureFunctionsOfTheirCounter) {
   EXPECT_NE(CounterRng(8, "frames").ForItem(12).Bits(5), forward);
   EXPECT_NE(CounterRng(7, "other").ForItem(12).Bits(5), forward);
   EXPECT_EQ(frame.Draw(5).normal, CounterRng(7, "frames").ForItem(12).Draw(5).normal);
+  // Draws 2m and 2m + 1 are the pair m, and differ.
+  const auto pair = frame.DrawPair(2);
+  EXPECT_EQ(frame.Draw(4).normal, pair[0].normal);
+  EXPECT_EQ(frame.Draw(5).uniform, pair[1].uniform);
+  EXPECT_NE(pair[0].normal, pair[1].normal);
+  EXPECT_NE(pair[0].uniform, pair[1].uniform);
 }
 
 // Random123's known answers for Philox4x32-10 (its tests/kat_vectors: counter, key ->
