@@ -199,6 +199,16 @@ void BM_SensorFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_SensorFrame)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
+// A sensor's pixel rays through the factory lens (made once per sensor, at its first frame
+// with pixels).
+void BM_PixelRays(benchmark::State& state) {
+  const auto sensor = PaperWalkK1();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(trigait::sim::PixelRays::Of(sensor.intrinsics).x_over_z.data());
+  }
+}
+BENCHMARK(BM_PixelRays)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

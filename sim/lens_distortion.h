@@ -1,8 +1,8 @@
 #pragma once
 // The depth camera's lens in the simulated image. OSMesa renders a pinhole image; a real Kinect's
 // image is distorted (Brown-Conrady, core/camera.h). Each pixel of the distorted image looks
-// along the ray of its undistorted normalized coordinates (x, y) (OpenCV's undistortPoints,
-// once per sensor); the pinhole image is rendered with a focal length just short enough that
+// along the ray of its undistorted normalized coordinates (x, y) (the lens model's inverse,
+// core::UndistortNormalized, once per sensor); the pinhole image is rendered with a focal length just short enough that
 // every such ray falls inside it, and each distorted pixel takes the depth of the nearest
 // pinhole pixel on its ray (cv::remap, nearest neighbour: depths are never blended across an
 // edge). The depth (z along the optical axis) of a point does not depend on the lens.
@@ -15,8 +15,8 @@ namespace trigait::sim {
 
 /// The viewing ray of every pixel centre of an image: the 3D point (camera frame) that pixel
 /// (u, v) sees at depth z is z (x_over_z, y_over_z, 1), index v * width_px + u. Through the
-/// lens, these are the undistorted normalized coordinates (cv::undistortPoints, iterated to
-/// 1e-12); for a pinhole, ((u - cx) / fx, (v - cy) / fy).
+/// lens, these are the undistorted normalized coordinates (core::UndistortNormalized, as
+/// cv::undistortPoints to 1e-10); for a pinhole, ((u - cx) / fx, (v - cy) / fy).
 struct PixelRays {
   int width_px = 0;
   int height_px = 0;
