@@ -105,7 +105,7 @@ reference:
 # (bodies lost for a window, joints off the image: 991 at seed 1). The accuracy bounds are
 # regression guards: the values measured when they were set (seed 1, every default effect of
 # the simulated Kinect on) plus about a seventh (single sensors 205-214 mm; trilateration
-# 408 mm: hips 477-500, knees 442-467, ankles 231-234; multiview 50.5 mm: hips 42.7-47.6,
+# 408 mm: hips 477-501, knees 442-468, ankles 231-234 (issue 8: 408.1 -> 408.5); multiview 50.5 mm: hips 42.7-47.6,
 # knees 45.4-48.7, ankles 58.0-58.2, 1029-1031 fused per joint; filtered 47.9 mm). The timing
 # guards likewise: 97.2 % within 1 ms (the paper: 98.37 %), the largest error per sensor 11.7 / 2.4 /
 # 2.9 ms (the paper: 8 / 1 / 4), the sync error p50 0.024, p99 0.148, max 0.232 ms.

@@ -1,6 +1,7 @@
 #pragma once
 // Off-screen depth rendering of the World for the simulated depth cameras: OSMesa (Mesa's
-// software GL, llvmpipe) with one GL context shared by every sensor. For speed the renderer
+// software GL, llvmpipe) with one GL context per renderer (one shared by the sensors of a thread,
+// one per frame worker: sim/frame_pool.h). For speed the renderer
 // does not use MuJoCo's mjr_render: it draws the model's geoms itself, depth-only, from
 // mjData's geom_xpos/geom_xmat (set by mj_kinematics), as tessellated primitives with legacy GL
 // vertex arrays (no colour writes, lighting, textures, shadows or multisampling), and reads the

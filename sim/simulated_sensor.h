@@ -9,7 +9,8 @@
 //   tick; 33.333 ms = 266.67 ticks, so frames are 266 or 267 ticks apart);
 //   host receive time = the host clock's reading at true time t_k + transfer latency.
 // Frames are rendered lazily: only a frame somebody asks for is rendered (the last few are
-// cached, so asking twice renders once). The noise of frame k comes from its own random stream
+// cached, so asking twice renders once), only the pixels its client reads (SetDepthDemand), and
+// ahead on a pool's workers when given one. The noise of frame k comes from its own random stream
 // (seed, k), so a frame's pixels do not depend on which frames were asked for before.
 #include <atomic>
 #include <cstdint>
