@@ -154,7 +154,14 @@ RigServer::RigServer(ServerConfig config, core::EventLoop& loop, core::Transport
                                                         : fusion::PlaneSide::kNegativeZ),
       sensor_state_(config_.geometry.sensors.size()),
       filters_(static_cast<std::size_t>(core::kJointCount),
-               fusion::TrackingFilter(config_.filter)) {}
+               fusion::TrackingFilter(config_.filter)) {
+  for (const core::SensorPlacement& placement : config_.geometry.sensors) {
+    sensor_constants_.push_back(
+        {CameraRotationMatrix(placement),
+         Eigen::Vector3d(placement.p_WC_m.x, placement.p_WC_m.y, placement.p_WC_m.z),
+         "single_" + placement.name, "tracker_" + placement.name});
+  }
+}
 
 RigServer::~RigServer() {
   if (running_) Stop();
@@ -325,8 +332,9 @@ void RigServer::Fuse(std::int64_t cycle) {
     for (const auto& [sensor, entry] : tracked) {
       const core::SensorPlacement& placement =
           config_.geometry.sensors[static_cast<std::size_t>(sensor)];
-      const Eigen::Matrix3d R_WC = CameraRotationMatrix(placement);
-      const Eigen::Vector3d p_WC(placement.p_WC_m.x, placement.p_WC_m.y, placement.p_WC_m.z);
+      const SensorConstants& constants = sensor_constants_[static_cast<std::size_t>(sensor)];
+      const Eigen::Matrix3d& R_WC = constants.R_WC;
+      const Eigen::Vector3d& p_WC = constants.p_WC;
       auto emit_single = [&](const std::string& method, const fusion::SensorReading& reading) {
         const auto p_W = fusion::SingleSensorPosition(reading, R_WC, p_WC);
         if (!p_W || !p_W.value().allFinite()) {
@@ -343,11 +351,11 @@ void RigServer::Fuse(std::int64_t cycle) {
         Emit(std::move(estimate));
         return p_W;
       };
-      static_cast<void>(emit_single("single_" + placement.name, Reading(*entry.first)));
+      static_cast<void>(emit_single(constants.single_method, Reading(*entry.first)));
       const WireJoint& w = *entry.first;
       if (!(w.tracker_depth_m > 0.0)) continue;
       const auto tracker_point =
-          emit_single("tracker_" + placement.name, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
+          emit_single(constants.tracker_method, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
       if (!tracker_point) continue;
       // The view's error model: sds growing with range, larger for an Inferred joint.
       const MultiviewModel& model = config_.multiview;

@@ -68,8 +68,8 @@ struct MultiviewModel {
   /// (a body the image cuts is tracked worse by the SDK) [E].
   double border_px = 20.0;
   double border_factor = 2.0;
-  double gate_z = 3.09;           ///< the consistency gate (fusion::MultiviewConfig)
-  int min_views = 2;              ///< fewer views: no multiview estimate
+  double gate_z = 3.09;  ///< the consistency gate (fusion::MultiviewConfig)
+  int min_views = 2;     ///< fewer views: no multiview estimate
   /// Time alignment: each view is moved to the views' mean capture time along the joint's
   /// tracked velocity (the "filtered" method's filter, as it stood before this cycle) before
   /// the views are fused, so frames up to 33 ms apart are not fused as if simultaneous. Off, or
@@ -135,7 +135,7 @@ class RigServer {
     std::uint64_t measurements_accepted = 0;
     std::uint64_t cycles_fused = 0;
     std::uint64_t trilaterations = 0;
-    std::uint64_t estimates = 0;  ///< Estimates handed to on_estimate (every method).
+    std::uint64_t estimates = 0;       ///< Estimates handed to on_estimate (every method).
     std::uint64_t swaps_repaired = 0;  ///< Sensors' left/right views exchanged (multiview).
   };
   Stats stats() const { return stats_; }
@@ -183,6 +183,14 @@ class RigServer {
   fusion::TrilaterationFrame frame_;
   PlaneFrame plane_;
   fusion::PlaneSide side_ = fusion::PlaneSide::kNegativeZ;
+  // Per sensor, what every cycle's fusion needs of its pose and name, made once.
+  struct SensorConstants {
+    Eigen::Matrix3d R_WC;
+    Eigen::Vector3d p_WC;
+    std::string single_method;   // "single_<name>"
+    std::string tracker_method;  // "tracker_<name>"
+  };
+  std::vector<SensorConstants> sensor_constants_;
   bool running_ = false;
   core::TimerId fusion_timer_ = 0;
   bool has_fused_ = false;

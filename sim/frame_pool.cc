@@ -4,16 +4,22 @@
 
 namespace trigait::sim {
 
-FramePool::FramePool(const SceneConfig& scene, int width_px, int height_px, int workers) {
+FramePool::FramePool(const SceneConfig& scene, int width_px, int height_px, int workers)
+    : scene_(scene), width_px_(width_px), height_px_(height_px), workers_(workers) {
   if (workers < 1 || workers > 64) {
     throw std::invalid_argument("frame pool: 1-64 workers, got " + std::to_string(workers));
   }
-  for (int i = 0; i < workers; ++i) {
-    threads_.emplace_back([this, scene, width_px, height_px] { Work(scene, width_px, height_px); });
-  }
+}
+
+void FramePool::Start() {
+  // The workers, each building its world and renderer (tens of ms: not for a run that never
+  // hands a frame over, as the render-free mode).
+  if (start_error_) std::rethrow_exception(start_error_);  // it failed before
+  if (!threads_.empty()) return;
+  for (int i = 0; i < workers_; ++i) threads_.emplace_back([this] { Work(); });
   // Every worker has built its world and renderer (or one failed) before the first job.
   std::unique_lock<std::mutex> lock(mutex_);
-  started_.wait(lock, [&] { return workers_started_ == workers || start_error_; });
+  started_.wait(lock, [&] { return workers_started_ == workers_ || start_error_; });
   if (start_error_) {
     stopping_ = true;
     lock.unlock();
@@ -35,6 +41,7 @@ FramePool::~FramePool() {
 }
 
 void FramePool::Submit(std::function<void(FrameWorkspace&)> job) {
+  Start();
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     jobs_.push_back(std::move(job));
@@ -54,13 +61,13 @@ bool FramePool::RunOneHere(FrameWorkspace& workspace) {
   return true;
 }
 
-void FramePool::Work(const SceneConfig& scene, int width_px, int height_px) {
+void FramePool::Work() {
   // The worker's own world and renderer (the OSMesa context is made current on this thread).
   std::unique_ptr<World> world;
   std::unique_ptr<DepthRenderer> renderer;
   try {
-    world = std::make_unique<World>(scene);
-    renderer = std::make_unique<DepthRenderer>(*world, width_px, height_px);
+    world = std::make_unique<World>(scene_);
+    renderer = std::make_unique<DepthRenderer>(*world, width_px_, height_px_);
   } catch (...) {
     const std::lock_guard<std::mutex> lock(mutex_);
     if (!start_error_) start_error_ = std::current_exception();

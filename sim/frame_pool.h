@@ -26,25 +26,31 @@ struct FrameWorkspace {
 
 class FramePool {
  public:
-  /// Starts `workers` threads (1-64), each building its world from `scene` and a renderer of
-  /// width x height pixels. Throws what World or DepthRenderer throw (from the first worker
-  /// that fails), std::invalid_argument for a bad worker count.
+  /// A pool of `workers` threads (1-64; std::invalid_argument otherwise), each building its
+  /// world from `scene` and a renderer of width x height pixels when the first job comes.
   FramePool(const SceneConfig& scene, int width_px, int height_px, int workers);
   ~FramePool();
   FramePool(const FramePool&) = delete;
   FramePool& operator=(const FramePool&) = delete;
 
-  int workers() const { return static_cast<int>(threads_.size()); }
+  int workers() const { return workers_; }
 
-  /// Runs `job` on the next free worker, in submission order.
+  /// Starts the workers now (Submit does at its first call). Throws what World or
+  /// DepthRenderer throw (from the first worker that fails).
+  void Start();
+  /// Runs `job` on the next free worker, in submission order (starting them first).
   void Submit(std::function<void(FrameWorkspace&)> job);
   /// Runs the oldest job not yet started on the calling thread, in `workspace` (its own world
   /// and renderer): a thread waiting for a frame helps. False if there was none.
   bool RunOneHere(FrameWorkspace& workspace);
 
  private:
-  void Work(const SceneConfig& scene, int width_px, int height_px);
+  void Work();
 
+  SceneConfig scene_;
+  int width_px_ = 0;
+  int height_px_ = 0;
+  int workers_ = 0;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::condition_variable started_;

@@ -41,7 +41,9 @@ TEST(FramePoolTest, RunsJobsInTheWorkersOwnWorlds) {
   EXPECT_THROW(FramePool(SceneConfig{}, 64, 48, 0), std::invalid_argument);
   SceneConfig missing;
   missing.walk.clip_path = "motion/no_such_clip.bvh";
-  EXPECT_THROW(FramePool(missing, 64, 48, 2), std::runtime_error);
+  FramePool failing(missing, 64, 48, 2);  // the workers start at the first job
+  EXPECT_THROW(failing.Start(), std::runtime_error);
+  EXPECT_THROW(failing.Submit([](FrameWorkspace&) {}), std::runtime_error);
 }
 
 // A sensor with a pool gives the frames it gives without one (made ahead on the workers, or
