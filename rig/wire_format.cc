@@ -1,5 +1,7 @@
 #include "rig/wire_format.h"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -16,18 +18,6 @@ constexpr std::size_t kSyncRequestBody = 8;
 constexpr std::size_t kSyncResponseBody = 24;
 constexpr std::size_t kMeasurementFixedBody = 2 + 8 + 8 + 4 + 8 + 8 + 2;
 constexpr std::size_t kWireJointBytes = 1 + 1 + 2 + 8 + 8 + 8 + 8;
-
-// The CRC-32 table for the reflected polynomial 0xEDB88320.
-constexpr std::array<std::uint32_t, 256> MakeCrcTable() {
-  std::array<std::uint32_t, 256> table{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int bit = 0; bit < 8; ++bit) c = (c & 1U) != 0 ? 0xEDB88320U ^ (c >> 1) : c >> 1;
-    table[i] = c;
-  }
-  return table;
-}
-constexpr std::array<std::uint32_t, 256> kCrcTable = MakeCrcTable();
 
 // Appends little-endian fields.
 class Writer {
@@ -161,9 +151,16 @@ std::string_view DecodeErrorName(DecodeError error) {
 }
 
 std::uint32_t Crc32(std::span<const std::uint8_t> bytes) {
-  std::uint32_t c = 0xFFFFFFFFU;
-  for (const std::uint8_t b : bytes) c = kCrcTable[(c ^ b) & 0xFFU] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFU;
+  // zlib's crc32 (the same IEEE 802.3 CRC, word at a time: a byte-wise table was a tenth of a
+  // render-free run, encoding and decoding every datagram).
+  uLong crc = crc32(0L, Z_NULL, 0);
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const auto chunk = static_cast<uInt>(std::min<std::size_t>(bytes.size() - done, 1U << 30));
+    crc = crc32(crc, bytes.data() + done, chunk);
+    done += chunk;
+  }
+  return static_cast<std::uint32_t>(crc);
 }
 
 std::vector<std::uint8_t> Encode(const Message& message) {
@@ -185,6 +182,7 @@ std::vector<std::uint8_t> Encode(const Message& message) {
                                   std::to_string(m.joints.size()));
     }
     type = MessageType::kMeasurement;
+    body.bytes().reserve(kMeasurementFixedBody + m.joints.size() * kWireJointBytes);
     body.U16(m.sensor_index);
     body.I64(m.cycle);
     body.U64(m.frame_sequence);
@@ -204,6 +202,7 @@ std::vector<std::uint8_t> Encode(const Message& message) {
   }
   // Header, body, CRC-32.
   Writer out;
+  out.bytes().reserve(kWireHeaderBytes + body.bytes().size() + kWireTrailerBytes);
   out.U32(kWireMagic);
   out.U8(kWireVersion);
   out.U8(static_cast<std::uint8_t>(type));
