@@ -128,24 +128,22 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   if (ReadsPixels()) PreparePixels();
   // Made ahead on a worker (waited for if still in the making), or made here.
   MadeFrame made;
+  FrameWorkspace own{world_, renderer_};
   const auto ahead = std::find_if(ahead_.begin(), ahead_.end(),
                                   [sequence](const Ahead& a) { return a.sequence == sequence; });
-  if (ahead != ahead_.end() && !ahead->claimed->exchange(true)) {
+  if (ahead == ahead_.end()) {
+    made = MakeFrame(sequence, own, scratch_);
+  } else if (!ahead->claimed->exchange(true)) {
     // Not started yet: made here, beside the workers (the worker that gets to it skips it).
     ahead_.erase(ahead);
-    FrameWorkspace own{world_, renderer_};
     made = MakeFrame(sequence, own, scratch_);
-  } else if (ahead != ahead_.end()) {
+  } else {
     // A worker is making it: meanwhile this thread makes other frames waiting in the pool.
-    FrameWorkspace own{world_, renderer_};
     while (ahead->frame.wait_for(std::chrono::seconds(0)) != std::future_status::ready &&
            pool_->RunOneHere(own)) {
     }
     made = ahead->frame.get();
     ahead_.erase(ahead);
-  } else {
-    FrameWorkspace own{world_, renderer_};
-    made = MakeFrame(sequence, own, scratch_);
   }
   // Frames made ahead that nobody will take (older than this one) are dropped.
   std::erase_if(ahead_, [&](Ahead& a) {
