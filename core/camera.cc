@@ -31,7 +31,9 @@ ConfigProblems CameraIntrinsics::Problems() const {
     const double corner_y = std::max(cy_px + 0.5, height_px - 0.5 - cy_px) / fy_px;
     const double r_max = 1.5 * std::hypot(corner_x, corner_y);
     const double s_max = r_max * r_max;
-    auto slope = [&](double s) { return 1.0 + 3.0 * k1 * s + 5.0 * k2 * s * s + 7.0 * k3 * s * s * s; };
+    auto slope = [&](double s) {
+      return 1.0 + 3.0 * k1 * s + 5.0 * k2 * s * s + 7.0 * k3 * s * s * s;
+    };
     double lowest = std::min(slope(0.0), slope(s_max));
     const double a = 21.0 * k3, b = 10.0 * k2, c = 3.0 * k1;
     double turning[2] = {-1.0, -1.0};  // g' = 0 (none: outside the interval)
@@ -58,15 +60,15 @@ void DistortNormalized(const CameraIntrinsics& k, double x, double y, double& x_
   y_d = y * radial + k.p1 * (r2 + 2.0 * y * y) + 2.0 * k.p2 * x * y;
 }
 
-void UndistortNormalized(const CameraIntrinsics& k, double x_d, double y_d, double& x,
-                         double& y) {
+void UndistortNormalized(const CameraIntrinsics& k, double x_d, double y_d, double& x, double& y) {
   x = x_d;
   y = y_d;
   if (!k.HasDistortion()) return;
   // Newton on F(x, y) = D(x, y) - (x_d, y_d), D = DistortNormalized: with r2 = x^2 + y^2,
   // radial = 1 + k1 r2 + k2 r2^2 + k3 r2^3 and s = d radial / d r2 = k1 + 2 k2 r2 + 3 k3 r2^2,
   //   dx_d/dx = radial + 2 s x^2 + 2 p1 y + 6 p2 x,   dx_d/dy = 2 s x y + 2 p1 x + 2 p2 y,
-  //   dy_d/dx = 2 s x y + 2 p1 x + 2 p2 y,             dy_d/dy = radial + 2 s y^2 + 6 p1 y + 2 p2 x.
+  //   dy_d/dx = 2 s x y + 2 p1 x + 2 p2 y,             dy_d/dy = radial + 2 s y^2 + 6 p1 y + 2 p2
+  //   x.
   for (int iteration = 0; iteration < 30; ++iteration) {
     const double r2 = x * x + y * y;
     const double radial = 1.0 + k.k1 * r2 + k.k2 * r2 * r2 + k.k3 * r2 * r2 * r2;
@@ -140,21 +142,31 @@ void CameraRotation(const SensorPlacement& sensor, double R_WC[9]) {
   }
 }
 
-Vec3 CameraToWorld(const SensorPlacement& sensor, const Vec3& p_C_m) {
-  double R[9];
-  CameraRotation(sensor, R);
-  return {sensor.p_WC_m.x + R[0] * p_C_m.x + R[1] * p_C_m.y + R[2] * p_C_m.z,
-          sensor.p_WC_m.y + R[3] * p_C_m.x + R[4] * p_C_m.y + R[5] * p_C_m.z,
-          sensor.p_WC_m.z + R[6] * p_C_m.x + R[7] * p_C_m.y + R[8] * p_C_m.z};
+CameraFrame::CameraFrame(const SensorPlacement& sensor) : p_WC_m_(sensor.p_WC_m) {
+  CameraRotation(sensor, R_WC_);
 }
 
-Vec3 WorldToCamera(const SensorPlacement& sensor, const Vec3& p_W_m) {
-  double R[9];
-  CameraRotation(sensor, R);
-  const Vec3 d = p_W_m - sensor.p_WC_m;
+Vec3 CameraFrame::ToWorld(const Vec3& p_C_m) const {
+  const double* R = R_WC_;
+  return {p_WC_m_.x + R[0] * p_C_m.x + R[1] * p_C_m.y + R[2] * p_C_m.z,
+          p_WC_m_.y + R[3] * p_C_m.x + R[4] * p_C_m.y + R[5] * p_C_m.z,
+          p_WC_m_.z + R[6] * p_C_m.x + R[7] * p_C_m.y + R[8] * p_C_m.z};
+}
+
+Vec3 CameraFrame::ToCamera(const Vec3& p_W_m) const {
+  const double* R = R_WC_;
+  const Vec3 d = p_W_m - p_WC_m_;
   // p_C = R_WC^T (p_W - p_WC).
   return {R[0] * d.x + R[3] * d.y + R[6] * d.z, R[1] * d.x + R[4] * d.y + R[7] * d.z,
           R[2] * d.x + R[5] * d.y + R[8] * d.z};
+}
+
+Vec3 CameraToWorld(const SensorPlacement& sensor, const Vec3& p_C_m) {
+  return CameraFrame(sensor).ToWorld(p_C_m);
+}
+
+Vec3 WorldToCamera(const SensorPlacement& sensor, const Vec3& p_W_m) {
+  return CameraFrame(sensor).ToCamera(p_W_m);
 }
 
 }  // namespace trigait::core

@@ -97,6 +97,19 @@ struct SensorPlacement {
 Vec3 CameraToWorld(const SensorPlacement& sensor, const Vec3& p_C_m);
 /// Returns p_C for a point p_W (inverse of CameraToWorld).
 Vec3 WorldToCamera(const SensorPlacement& sensor, const Vec3& p_W_m);
+
+/// A sensor's camera frame with its rotation made once (CameraRotation's six sines and cosines
+/// per point were 4 % of a render-free run): the same results as the two functions above.
+class CameraFrame {
+ public:
+  explicit CameraFrame(const SensorPlacement& sensor);
+  Vec3 ToCamera(const Vec3& p_W_m) const;
+  Vec3 ToWorld(const Vec3& p_C_m) const;
+
+ private:
+  double R_WC_[9];
+  Vec3 p_WC_m_;
+};
 /// The columns of R_WC (camera axes in W), row-major 3x3: R[row * 3 + col].
 void CameraRotation(const SensorPlacement& sensor, double R_WC[9]);
 

@@ -77,14 +77,15 @@ int RepairSwaps(std::vector<fusion::View>& left, std::vector<core::TimeNs>& left
   constexpr double kSwapGainChi2 = 16.27;
   if (left.size() < 2 || right.size() < 2) return 0;
   int repaired = 0;
+  // The views as labelled (or as repaired so far): checked once, again after each exchange.
+  double left_chi2 = 0.0, right_chi2 = 0.0;
+  bool labelled_left_ok = Consistent(left, gate_z, left_chi2);
+  bool labelled_right_ok = Consistent(right, gate_z, right_chi2);
   for (std::size_t i = 0; i < left.size(); ++i) {
+    if (labelled_left_ok || labelled_right_ok) break;  // nothing later can change that
     const auto at = std::find(right_sensors.begin(), right_sensors.end(), left_sensors[i]);
     if (at == right_sensors.end()) continue;
     const auto j = static_cast<std::size_t>(at - right_sensors.begin());
-    double left_chi2 = 0.0, right_chi2 = 0.0;
-    const bool labelled_left_ok = Consistent(left, gate_z, left_chi2);
-    const bool labelled_right_ok = Consistent(right, gate_z, right_chi2);
-    if (labelled_left_ok || labelled_right_ok) continue;
     std::swap(left[i], right[j]);
     double swapped_left_chi2 = 0.0, swapped_right_chi2 = 0.0;
     const bool swapped_ok = Consistent(left, gate_z, swapped_left_chi2) &&
@@ -93,6 +94,10 @@ int RepairSwaps(std::vector<fusion::View>& left, std::vector<core::TimeNs>& left
         swapped_left_chi2 + swapped_right_chi2 < left_chi2 + right_chi2 - kSwapGainChi2) {
       std::swap(left_times[i], right_times[j]);
       ++repaired;
+      // Both consistent now (swapped_ok): no further sensor is tried.
+      labelled_left_ok = labelled_right_ok = true;
+      left_chi2 = swapped_left_chi2;
+      right_chi2 = swapped_right_chi2;
     } else {
       std::swap(left[i], right[j]);  // back as labelled
     }
@@ -290,12 +295,20 @@ void RigServer::Fuse(std::int64_t cycle) {
   std::array<bool, core::kJointCount> joint_seen{};
   for (int joint_index = 0; joint_index < core::kJointCount; ++joint_index) {
     const auto joint = static_cast<core::JointId>(joint_index);
-    // Each sensor's tracked reading of this joint (the wire guarantees at most one per joint).
-    std::map<int, std::pair<const WireJoint*, core::TimeNs>> tracked;
+    // Each sensor's tracked reading of this joint, in sensor order (the wire guarantees at most
+    // one per joint; a vector, not a map: this runs for every joint of every cycle).
+    struct Tracked {
+      int sensor = 0;
+      const WireJoint* reading = nullptr;
+      core::TimeNs capture_time_ns = 0;
+    };
+    std::vector<Tracked> tracked;
+    tracked.reserve(inputs.size());
     for (const auto& [sensor, message] : inputs) {
       for (const WireJoint& w : message.joints) {
         if (w.joint == joint && w.state != core::TrackingState::kNotTracked) {
-          tracked[sensor] = {&w, message.capture_time_ns};
+          tracked.push_back({sensor, &w, message.capture_time_ns});
+          break;
         }
       }
     }
@@ -303,16 +316,18 @@ void RigServer::Fuse(std::int64_t cycle) {
     joint_seen[static_cast<std::size_t>(joint_index)] = true;
 
     // Trilateration (Eq. 1-4) when k1, k2 and k3 all have it, mapped from T back to W.
-    if (tracked.count(0) != 0 && tracked.count(1) != 0 && tracked.count(2) != 0) {
+    if (tracked.size() >= 3 && tracked[0].sensor == 0 && tracked[1].sensor == 1 &&
+        tracked[2].sensor == 2) {
       const std::array<fusion::SensorReading, 3> readings = {
-          Reading(*tracked[0].first), Reading(*tracked[1].first), Reading(*tracked[2].first)};
+          Reading(*tracked[0].reading), Reading(*tracked[1].reading), Reading(*tracked[2].reading)};
       const auto p_T = fusion::Trilaterate(frame_, readings, side_);
       if (p_T && p_T.value().allFinite()) {
         FusedEstimate estimate;
         estimate.cycle = cycle;
         estimate.joint = joint;
         estimate.method = "trilateration";
-        estimate.time_ns = MeanTime({tracked[0].second, tracked[1].second, tracked[2].second});
+        estimate.time_ns = MeanTime(
+            {tracked[0].capture_time_ns, tracked[1].capture_time_ns, tracked[2].capture_time_ns});
         estimate.p_W_m = plane_.ToWorld({p_T.value().x(), p_T.value().y(), p_T.value().z()});
         ++stats_.trilaterations;
         Emit(std::move(estimate));
@@ -329,7 +344,8 @@ void RigServer::Fuse(std::int64_t cycle) {
     // the multi-view fusion.
     std::vector<fusion::View>& views = joint_views[static_cast<std::size_t>(joint_index)];
     std::vector<core::TimeNs>& view_times = joint_view_times[static_cast<std::size_t>(joint_index)];
-    for (const auto& [sensor, entry] : tracked) {
+    for (const Tracked& entry : tracked) {
+      const int sensor = entry.sensor;
       const core::SensorPlacement& placement =
           config_.geometry.sensors[static_cast<std::size_t>(sensor)];
       const SensorConstants& constants = sensor_constants_[static_cast<std::size_t>(sensor)];
@@ -346,13 +362,13 @@ void RigServer::Fuse(std::int64_t cycle) {
         estimate.cycle = cycle;
         estimate.joint = joint;
         estimate.method = method;
-        estimate.time_ns = entry.second;
+        estimate.time_ns = entry.capture_time_ns;
         estimate.p_W_m = {p_W.value().x(), p_W.value().y(), p_W.value().z()};
         Emit(std::move(estimate));
         return p_W;
       };
-      static_cast<void>(emit_single(constants.single_method, Reading(*entry.first)));
-      const WireJoint& w = *entry.first;
+      static_cast<void>(emit_single(constants.single_method, Reading(*entry.reading)));
+      const WireJoint& w = *entry.reading;
       if (!(w.tracker_depth_m > 0.0)) continue;
       const auto tracker_point =
           emit_single(constants.tracker_method, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
@@ -371,7 +387,7 @@ void RigServer::Fuse(std::int64_t cycle) {
       if (edge_px < model.border_px) factor *= model.border_factor;
       views.push_back({tracker_point.value(), p_WC, model.across_mm_per_m * 1e-3 * range_m * factor,
                        model.along_mm_per_m * 1e-3 * range_m * factor});
-      view_times.push_back(entry.second);
+      view_times.push_back(entry.capture_time_ns);
       joint_view_sensors[static_cast<std::size_t>(joint_index)].push_back(sensor);
     }
 
@@ -381,12 +397,13 @@ void RigServer::Fuse(std::int64_t cycle) {
       std::vector<fusion::RangeObservation> ranges;
       std::vector<core::TimeNs> range_times;
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (const auto& [sensor, entry] : tracked) {
-        const core::Vec3& p = config_.geometry.sensors[static_cast<std::size_t>(sensor)].p_WC_m;
-        const auto r = fusion::RangeFromReading(Reading(*entry.first));
+      for (const Tracked& entry : tracked) {
+        const core::Vec3& p =
+            config_.geometry.sensors[static_cast<std::size_t>(entry.sensor)].p_WC_m;
+        const auto r = fusion::RangeFromReading(Reading(*entry.reading));
         if (!r) continue;
         ranges.push_back({Eigen::Vector3d(p.x, p.y, p.z), r.value(), 0.01});
-        range_times.push_back(entry.second);
+        range_times.push_back(entry.capture_time_ns);
         centre += Eigen::Vector3d(p.x, p.y, p.z);
       }
       if (!ranges.empty()) centre /= static_cast<double>(ranges.size());

@@ -30,11 +30,12 @@ std::vector<core::TrackedJoint> TrackPoints(const std::vector<TruePoint>& points
   }
   std::vector<core::TrackedJoint> joints;
   joints.reserve(points.size());
+  const core::CameraFrame camera(sensor);
   bool any_in_view = false;
   for (const TruePoint& point : points) {
     core::TrackedJoint joint;
     joint.joint = point.joint;
-    joint.p_CJ_m = core::WorldToCamera(sensor, point.p_W_m);
+    joint.p_CJ_m = camera.ToCamera(point.p_W_m);
     const core::Vec3& p = joint.p_CJ_m;
     joint.state = core::TrackingState::kNotTracked;
     if (p.IsFinite() && p.z > 0.0) {

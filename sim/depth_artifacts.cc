@@ -30,8 +30,9 @@ void AddFootFloorMultipath(const MultipathConfig& config, const std::vector<core
   const int w = depth.width_px;
   const int h = depth.height_px;
   if (rays.width_px != w || rays.height_px != h) return;
+  const core::CameraFrame camera(sensor);
   for (const core::Vec3& ankle_W : ankles_W) {
-    const core::Vec3 ankle_C = core::WorldToCamera(sensor, ankle_W);
+    const core::Vec3 ankle_C = camera.ToCamera(ankle_W);
     if (!(ankle_C.z > 0.1)) continue;
     // The image window that can hold points within radius_m of the ankle: its projection
     // +- the radius at the ankle's depth, with the lens's stretch allowed for (x 1.5).
@@ -50,8 +51,8 @@ void AddFootFloorMultipath(const MultipathConfig& config, const std::vector<core
         const double z_m = depth.depth_mm[i] * 1e-3;
         if (!(z_m > 0.0)) continue;
         // The pixel's point, in W: its height above the floor and its distance to the ankle.
-        const core::Vec3 p_W = core::CameraToWorld(
-            sensor, core::Vec3{rays.x_over_z[i] * z_m, rays.y_over_z[i] * z_m, z_m});
+        const core::Vec3 p_W =
+            camera.ToWorld(core::Vec3{rays.x_over_z[i] * z_m, rays.y_over_z[i] * z_m, z_m});
         const double d_m = (p_W - ankle_W).Norm();
         if (p_W.z > config.height_m || d_m >= config.radius_m) continue;
         const double mm = depth.depth_mm[i] + config.bias_mm * (1.0 - d_m / config.radius_m);

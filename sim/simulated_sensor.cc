@@ -270,8 +270,9 @@ SimulatedSensor::MadeFrame SimulatedSensor::MakeFrame(std::uint64_t sequence,
     rendered = whole;
   } else if (windows || occlusion) {
     constexpr int kRoomForTrackerErrorsPx = 24;
+    const core::CameraFrame camera(placement_);
     for (const TruePoint& point : points) {
-      const core::Vec3 p_C = core::WorldToCamera(placement_, point.p_W_m);
+      const core::Vec3 p_C = camera.ToCamera(point.p_W_m);
       if (!(p_C.z > 0.0)) continue;
       double u = 0.0, v = 0.0;
       core::ProjectToPixel(placement_.intrinsics, p_C, u, v);

@@ -208,6 +208,7 @@ void TrackerErrorModel::Apply(std::uint64_t frame_index, const std::vector<TrueP
   core::Rng outlier_rng = core::Rng::Derive(
       sensor_seed_, StreamName("outlier", static_cast<std::int64_t>(frame_index)));
   bool side_view = false;
+  const core::CameraFrame camera(sensor);
   const std::array<core::Vec3, core::kJointCount> unit_jitter =
       config_.jitter ? UnitJitter(frame_index) : std::array<core::Vec3, core::kJointCount>{};
   for (std::size_t i = 0; i < joints.size() && i < points.size(); ++i) {
@@ -277,7 +278,7 @@ void TrackerErrorModel::Apply(std::uint64_t frame_index, const std::vector<TrueP
       p_W = p_W +
             config_.outlier_radius_mm * 1e-3 * std::cbrt(outlier_radius_draw) * outlier_direction;
     }
-    joint.p_CJ_m = core::WorldToCamera(sensor, p_W);
+    joint.p_CJ_m = camera.ToCamera(p_W);
   }
 
   // 6. Left/right swaps in a side view: each label takes its mirror joint's report.
