@@ -92,8 +92,11 @@ Expected<RangeFix> LeastSquaresRanges(std::span<const RangeObservation> observat
     x += step;
     if (step.norm() < config.tolerance_m) {
       // Conditioning at the solution, from the symmetric matrix's eigenvalues (once: it costs
-      // more than a step).
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(JtJ, Eigen::EigenvaluesOnly);
+      // more than a step), in closed form (Eigen's computeDirect: its absolute error, a few
+      // 1e-16 of the largest eigenvalue, is far below the 1e-10 ratio tested; the iterative
+      // solver was 4 % of a render-free run).
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+      eigen.computeDirect(JtJ, Eigen::EigenvaluesOnly);
       const Eigen::Vector3d lambda = eigen.eigenvalues();
       if (!(lambda(0) > config.min_conditioning * lambda(2))) {
         return FusionError::kDegenerateGeometry;
