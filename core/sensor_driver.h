@@ -1,5 +1,5 @@
 #pragma once
-#include <optional>
+#include <memory>
 #include <string>
 
 #include "core/sensor_frame.h"
@@ -27,9 +27,10 @@ class SensorDriver {
   virtual const CameraIntrinsics& intrinsics() const = 0;
 
   /// Returns the newest frame the host had received by `host_time_ns` (on the host clock the
-  /// driver was given; not later than now), or nullopt if none yet. The driver keeps at least
+  /// driver was given; not later than now), or nullptr if none yet. The driver keeps at least
   /// the last few frames, so asking for a moment up to 100 ms in the past works.
-  virtual std::optional<SensorFrame> NewestFrameReceivedBy(TimeNs host_time_ns) = 0;
+  /// Shared, not copied: a depth image is 434 KB, and its copy was a tenth of a simulated run.
+  virtual std::shared_ptr<const SensorFrame> NewestFrameReceivedBy(TimeNs host_time_ns) = 0;
 
   /// What the client reads of each frame's depth image (kAll until called). A driver may
   /// deliver more than asked; real drivers deliver every pixel and need not override this.

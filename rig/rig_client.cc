@@ -147,7 +147,8 @@ void RigClient::OnSendSlot(std::int64_t cycle) {
   // The newest frame the host had by the capture instant, if fresh enough.
   const core::TimeNs capture_host =
       std::min(host_now, sync_.ToHost(schedule_.CaptureInstant(cycle)));
-  const std::optional<core::SensorFrame> frame = driver_.NewestFrameReceivedBy(capture_host);
+  const std::shared_ptr<const core::SensorFrame> frame =
+      driver_.NewestFrameReceivedBy(capture_host);
   if (!frame ||
       frame->host_receive_time_ns < capture_host - core::MsToNs(config_.max_frame_age_ms)) {
     ++stats_.frames_missing;

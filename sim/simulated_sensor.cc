@@ -91,7 +91,8 @@ std::optional<std::uint64_t> SimulatedSensor::NewestFrameCapturedBy(
   return k;
 }
 
-std::optional<core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(core::TimeNs host_time_ns) {
+std::shared_ptr<const core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(
+    core::TimeNs host_time_ns) {
   const core::TimeNs host_now = host_clock_.NowNs();
   const core::TimeNs true_now = true_clock_.NowNs();
   if (host_time_ns > host_now) host_time_ns = host_now;
@@ -100,9 +101,9 @@ std::optional<core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(core::Ti
   const core::TimeNs true_query = true_now - (host_now - host_time_ns);
   const core::TimeNs capture_by = true_query - latency_ns_;
   const std::optional<std::uint64_t> newest = NewestFrameCapturedBy(capture_by);
-  if (!newest) return std::nullopt;
+  if (!newest) return nullptr;
   const std::uint64_t k = *newest;
-  const core::SensorFrame& frame = Frame(k, true_now, host_now);
+  std::shared_ptr<const core::SensorFrame> frame = Frame(k, true_now, host_now);
   // The client asks at a steady rate: the frame of the next query, one interval on, is made
   // ahead on a worker (if there are workers; which frames are made ahead changes the wall time
   // alone).
@@ -120,10 +121,11 @@ std::optional<core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(core::Ti
   return frame;
 }
 
-const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
-                                                core::TimeNs host_now_ns) {
-  for (const core::SensorFrame& frame : cache_) {
-    if (frame.sequence == sequence) return frame;
+std::shared_ptr<const core::SensorFrame> SimulatedSensor::Frame(std::uint64_t sequence,
+                                                                core::TimeNs true_now_ns,
+                                                                core::TimeNs host_now_ns) {
+  for (const auto& frame : cache_) {
+    if (frame->sequence == sequence) return frame;
   }
   if (ReadsPixels()) PreparePixels();
   // Made ahead on a worker (waited for if still in the making), or made here.
@@ -158,15 +160,15 @@ const core::SensorFrame& SimulatedSensor::Frame(std::uint64_t sequence, core::Ti
   ++frames_rendered_;
   if (!made.rendered) ++frames_without_render_;
   if (Observed(sequence)) frame_observer_(frame);
-  cache_.push_back(std::move(frame));
+  cache_.push_back(std::make_shared<const core::SensorFrame>(std::move(frame)));
   if (cache_.size() > kCachedFrames) cache_.pop_front();
   return cache_.back();
 }
 
 void SimulatedSensor::MakeAhead(std::uint64_t sequence) {
   if (pool_ == nullptr) return;
-  for (const core::SensorFrame& frame : cache_) {
-    if (frame.sequence == sequence) return;
+  for (const auto& frame : cache_) {
+    if (frame->sequence == sequence) return;
   }
   for (const Ahead& a : ahead_) {
     if (a.sequence == sequence) return;

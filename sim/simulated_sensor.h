@@ -66,7 +66,8 @@ class SimulatedSensor : public core::SensorDriver {
 
   // core::SensorDriver:
   const core::CameraIntrinsics& intrinsics() const override { return placement_.intrinsics; }
-  std::optional<core::SensorFrame> NewestFrameReceivedBy(core::TimeNs host_time_ns) override;
+  std::shared_ptr<const core::SensorFrame> NewestFrameReceivedBy(
+      core::TimeNs host_time_ns) override;
   /// The frames carry the pixels the client reads (DepthImage's contract): all of them, the
   /// windows around the reported joints, or none, and those exactly as a whole frame has them.
   /// A frame observer (SetFrameObserver) gets whole frames whatever the demand.
@@ -104,8 +105,8 @@ class SimulatedSensor : public core::SensorDriver {
   const core::SensorPlacement& placement() const { return placement_; }
 
  private:
-  const core::SensorFrame& Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
-                                 core::TimeNs host_now_ns);
+  std::shared_ptr<const core::SensorFrame> Frame(std::uint64_t sequence, core::TimeNs true_now_ns,
+                                                 core::TimeNs host_now_ns);
   // The scratch images of one thread's frames.
   struct Scratch {
     std::vector<float> depth_m;    // the rendered metric depth (through the lens)
@@ -147,8 +148,8 @@ class SimulatedSensor : public core::SensorDriver {
   double period_true_ns_ = 0.0;
   core::TimeNs phase_ns_ = 0;
   core::TimeNs latency_ns_ = 0;
-  std::deque<core::SensorFrame> cache_;  // the last few rendered frames
-  Scratch scratch_;                      // this thread's scratch images
+  std::deque<std::shared_ptr<const core::SensorFrame>> cache_;  // the last few frames made
+  Scratch scratch_;                                             // this thread's scratch images
   PixelRays rays_;  // every pixel's viewing ray, through the lens (for the depth noise)
   // The lens (intrinsics with distortion): render pinhole, then distort (sim/lens_distortion.h).
   std::optional<LensDistortion> lens_;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <queue>
 #include <set>
@@ -184,13 +185,14 @@ class FakeSensorDriver : public core::SensorDriver {
       : placement_(std::move(placement)), clock_(clock), points_W_m_(std::move(points_W_m)) {}
 
   const core::CameraIntrinsics& intrinsics() const override { return placement_.intrinsics; }
-  std::optional<core::SensorFrame> NewestFrameReceivedBy(TimeNs host_time_ns) override {
+  std::shared_ptr<const core::SensorFrame> NewestFrameReceivedBy(TimeNs host_time_ns) override {
     ++calls;
-    if (!available) return std::nullopt;
+    if (!available) return nullptr;
     host_time_ns = std::min(host_time_ns, clock_.NowNs());
-    if (host_time_ns < phase_ns) return std::nullopt;
+    if (host_time_ns < phase_ns) return nullptr;
     const std::int64_t sequence = (host_time_ns - phase_ns) / period_ns;
-    return MakeFrame(static_cast<std::uint64_t>(sequence), phase_ns + sequence * period_ns);
+    return std::make_shared<const core::SensorFrame>(
+        MakeFrame(static_cast<std::uint64_t>(sequence), phase_ns + sequence * period_ns));
   }
   std::string Describe() const override { return "fake " + placement_.name; }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -94,20 +95,20 @@ TEST(SimulatedSensorTest, NewestFrameAndHostTimes) {
   SimulatedSensor sensor = rig.Make(timing);
   rig.host_clock.now_ns = 1000 * kNsPerS;  // host clock = true + 1000 s
   rig.true_clock.now_ns = 0;
-  EXPECT_FALSE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns).has_value());
+  EXPECT_FALSE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns) != nullptr);
   rig.true_clock.now_ns = 6 * kNsPerMs;  // frame 0 captured at 5 ms, received at 7 ms
   rig.host_clock.now_ns = 1000 * kNsPerS + 6 * kNsPerMs;
-  EXPECT_FALSE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns).has_value());
+  EXPECT_FALSE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns) != nullptr);
   rig.true_clock.now_ns = 100 * kNsPerMs;
   rig.host_clock.now_ns = 1000 * kNsPerS + 100 * kNsPerMs;
   auto frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
-  ASSERT_TRUE(frame.has_value());
+  ASSERT_TRUE(frame != nullptr);
   // 5 + 2 * 33.333 + 2 = 73.67 ms <= 100 ms < 107 ms: frame 2.
   EXPECT_EQ(frame->sequence, 2u);
   EXPECT_EQ(frame->host_receive_time_ns, 1000 * kNsPerS + sensor.FrameTrueTime(2) + 2 * kNsPerMs);
   // Asking for a past moment: the frame received by then.
   frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns - 30 * kNsPerMs);
-  ASSERT_TRUE(frame.has_value());
+  ASSERT_TRUE(frame != nullptr);
   EXPECT_EQ(frame->sequence, 1u);
   // The future is clamped to now.
   frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns + kNsPerS);
@@ -141,7 +142,7 @@ TEST(SimulatedSensorTest, FrameContent) {
   SimulatedSensor sensor = rig.Make(SensorTimingConfig{});
   rig.true_clock.now_ns = rig.host_clock.now_ns = kNsPerS;
   const auto frame = sensor.NewestFrameReceivedBy(kNsPerS);
-  ASSERT_TRUE(frame.has_value());
+  ASSERT_TRUE(frame != nullptr);
   EXPECT_EQ(frame->depth.width_px, 512);
   EXPECT_EQ(frame->depth.height_px, 424);
   // The board's face 3.55 m away at the principal point, with ~3 mm noise.
@@ -179,14 +180,14 @@ TEST(SimulatedSensorTest, RecentFramesComeFromTheCacheAndEvictedOnesReRenderIden
   for (std::uint64_t k = 0; k < 5; ++k) {
     rig.true_clock.now_ns = rig.host_clock.now_ns = sensor.FrameTrueTime(k) + kNsPerMs;
     const auto frame = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns);
-    ASSERT_TRUE(frame.has_value());
+    ASSERT_TRUE(frame != nullptr);
     ASSERT_EQ(frame->sequence, k);
     frames.push_back(*frame);
   }
   EXPECT_EQ(sensor.frames_rendered(), 5u);
   // 100 ms back from frame 4's moment (134.3 ms): frame 1 (33.3 ms), from the cache.
   const auto past = sensor.NewestFrameReceivedBy(rig.host_clock.now_ns - 100 * kNsPerMs);
-  ASSERT_TRUE(past.has_value());
+  ASSERT_TRUE(past != nullptr);
   EXPECT_EQ(past->sequence, 1u);
   EXPECT_EQ(past->depth.depth_mm, frames[1].depth.depth_mm);
   EXPECT_EQ(sensor.frames_rendered(), 5u);
@@ -195,11 +196,11 @@ TEST(SimulatedSensorTest, RecentFramesComeFromTheCacheAndEvictedOnesReRenderIden
   // same pixels, since its noise stream is its own.
   for (std::uint64_t k = 5; k < 15; ++k) {
     rig.true_clock.now_ns = rig.host_clock.now_ns = sensor.FrameTrueTime(k) + kNsPerMs;
-    ASSERT_TRUE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns).has_value());
+    ASSERT_TRUE(sensor.NewestFrameReceivedBy(rig.host_clock.now_ns) != nullptr);
   }
   EXPECT_EQ(sensor.frames_rendered(), 15u);
   const auto again = sensor.NewestFrameReceivedBy(sensor.FrameTrueTime(1) + kNsPerMs);
-  ASSERT_TRUE(again.has_value());
+  ASSERT_TRUE(again != nullptr);
   EXPECT_EQ(again->sequence, 1u);
   EXPECT_EQ(sensor.frames_rendered(), 16u);
   EXPECT_EQ(again->depth.depth_mm, frames[1].depth.depth_mm);
@@ -227,7 +228,7 @@ TEST(SimulatedSensorTest, TrackerErrorsMoveTheReportedJointDeterministically) {
     true_clock.now_ns = host_clock.now_ns = sensor.FrameTrueTime(k) + kNsPerMs;
     const auto frame = sensor.NewestFrameReceivedBy(host_clock.now_ns);
     const auto truth = exact.NewestFrameReceivedBy(host_clock.now_ns);
-    ASSERT_TRUE(frame.has_value() && truth.has_value());
+    ASSERT_TRUE(frame != nullptr && truth != nullptr);
     ASSERT_EQ(frame->joints.size(), 1u);
     ASSERT_EQ(truth->joints.size(), 1u);
     const double error_m = (frame->joints[0].p_CJ_m - truth->joints[0].p_CJ_m).Norm();
@@ -239,13 +240,13 @@ TEST(SimulatedSensorTest, TrackerErrorsMoveTheReportedJointDeterministically) {
   EXPECT_NE(reported[0], reported[1]);
   // Frame 1 left the 8-frame cache: rendered again, it reports the same joint.
   const auto again = sensor.NewestFrameReceivedBy(sensor.FrameTrueTime(1) + kNsPerMs);
-  ASSERT_TRUE(again.has_value());
+  ASSERT_TRUE(again != nullptr);
   ASSERT_EQ(again->sequence, 1u);
   EXPECT_EQ(again->joints[0].p_CJ_m, reported[1]);
   // Another sensor seed, another report.
   SimulatedSensor other = make(2);
   const auto other_frame = other.NewestFrameReceivedBy(sensor.FrameTrueTime(1) + kNsPerMs);
-  ASSERT_TRUE(other_frame.has_value());
+  ASSERT_TRUE(other_frame != nullptr);
   EXPECT_NE(other_frame->joints[0].p_CJ_m, reported[1]);
 }
 
@@ -276,7 +277,7 @@ TEST(SimulatedSensorTest, WalkingMannequinJoints) {
                          TrackerConfig{}, true_clock, host_clock, 3);
   true_clock.now_ns = host_clock.now_ns = 500 * kNsPerMs;  // the pelvis ~3.2 m away
   const auto frame = sensor.NewestFrameReceivedBy(host_clock.now_ns);
-  ASSERT_TRUE(frame.has_value());
+  ASSERT_TRUE(frame != nullptr);
   ASSERT_EQ(frame->joints.size(), 6u);
   int tracked = 0;
   for (const auto& joint : frame->joints) tracked += joint.state == core::TrackingState::kTracked;
@@ -315,7 +316,7 @@ struct WalkRig {
     sensor.SetInterference(Interference(noise.interference, {0.0}));
     return sensor;
   }
-  std::optional<core::SensorFrame> At(SimulatedSensor& sensor, std::uint64_t frame) {
+  std::shared_ptr<const core::SensorFrame> At(SimulatedSensor& sensor, std::uint64_t frame) {
     true_clock.now_ns = host_clock.now_ns = sensor.FrameTrueTime(frame);
     return sensor.NewestFrameReceivedBy(host_clock.now_ns);
   }
