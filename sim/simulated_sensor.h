@@ -91,6 +91,7 @@ class SimulatedSensor : public core::SensorDriver {
   /// must outlive the sensor's requests; the results are the same either way.
   void SetFramePool(FramePool* pool) { pool_ = pool; }
   ~SimulatedSensor() override;
+  /// Movable before its first frame is made ahead (a frame in the making refers to the sensor).
   SimulatedSensor(SimulatedSensor&&) = default;
 
   /// How many frames were taken (lazily: frames nobody asked for are not; frames made ahead

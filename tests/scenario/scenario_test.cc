@@ -157,6 +157,37 @@ TEST(ScenarioTest, TheResultsDoNotDependOnTheThreadCount) {
   }
 }
 
+// --figures-only: results.json with the same figures as a run with its rows, no CSV file (an
+// earlier run's removed from the folder), files.*.written false and the rows still counted; a
+// thread count outside 1-64 is bad input.
+TEST(ScenarioTest, FiguresOnlyWritesTheSameFiguresWithoutRows) {
+  const std::string with_rows = OutDir("figures_with_rows");
+  const std::string figures = OutDir("figures_only");
+  const std::string run = "run " + Scenario("ideal.yaml");
+  ASSERT_EQ(RunTrigait(run + " --out " + with_rows).exit_status, 0);
+  std::filesystem::create_directories(figures);
+  std::ofstream(figures + "/trajectories.csv") << "an earlier run's rows\n";
+  const CommandResult only = RunTrigait(run + " --figures-only --out " + figures);
+  ASSERT_EQ(only.exit_status, 0) << only.output;
+  EXPECT_NE(only.output.find("no CSV files"), std::string::npos);
+  for (const char* file : {"trajectories.csv", "timing.csv", "sync.csv"}) {
+    EXPECT_FALSE(std::filesystem::exists(figures + "/" + file)) << file;
+    EXPECT_TRUE(std::filesystem::exists(with_rows + "/" + file)) << file;
+  }
+  nlohmann::json a = WithoutWallClock(ReadJson(with_rows + "/results.json"));
+  nlohmann::json b = WithoutWallClock(ReadJson(figures + "/results.json"));
+  EXPECT_EQ(b["files"]["trajectories"]["written"], false);
+  EXPECT_EQ(a["files"]["trajectories"]["written"], true);
+  EXPECT_EQ(b["files"]["trajectories"]["rows"], a["files"]["trajectories"]["rows"]);
+  EXPECT_GT(b["files"]["trajectories"]["rows"].get<int>(), 100);
+  a.erase("files");
+  b.erase("files");
+  EXPECT_EQ(a.dump(), b.dump());
+  for (const char* bad : {" --threads 0", " --threads 65"}) {
+    EXPECT_EQ(RunTrigait(run + bad + " --out " + figures).exit_status, 2) << bad;
+  }
+}
+
 // The simulated body tracker's calibration (issue 6): paper_walk with the tracker's own joint
 // depth, so only the tracker's errors (and the three slots' timing) separate a single sensor
 // from the truth. A real tracker is not exact (at least 20 mm), nor worse than 150 mm (seeds
