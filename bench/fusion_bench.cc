@@ -54,8 +54,9 @@ std::vector<std::array<View, N>> ViewRing(std::uint64_t seed,
   return inputs;
 }
 
-void BM_Multiview(benchmark::State& state) {
-  const auto inputs = ViewRing(1, kSensors);
+// FuseViews over a ring of view sets, one per iteration.
+template <typename Inputs>
+void FuseTheRing(benchmark::State& state, const Inputs& inputs) {
   std::size_t k = 0;
   for (auto _ : state) {
     auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
@@ -63,6 +64,8 @@ void BM_Multiview(benchmark::State& state) {
   }
   ReportFusionsPerSecond(state);
 }
+
+void BM_Multiview(benchmark::State& state) { FuseTheRing(state, ViewRing(1, kSensors)); }
 BENCHMARK(BM_Multiview);
 
 // Five views: rig5_walk's two more sensors.
@@ -70,13 +73,7 @@ void BM_Multiview5(benchmark::State& state) {
   const std::array<Eigen::Vector3d, 5> sensors = {kSensors[0], kSensors[1], kSensors[2],
                                                   Eigen::Vector3d(-0.4, 3.0, 2.2),
                                                   Eigen::Vector3d(4.0, 3.0, 2.2)};
-  const auto inputs = ViewRing(4, sensors);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    auto fix = trigait::fusion::FuseViews(inputs[k++ % kRing]);
-    benchmark::DoNotOptimize(fix);
-  }
-  ReportFusionsPerSecond(state);
+  FuseTheRing(state, ViewRing(4, sensors));
 }
 BENCHMARK(BM_Multiview5);
 

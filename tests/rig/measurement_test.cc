@@ -115,20 +115,31 @@ core::CameraIntrinsics FactoryLens() {
   return k;
 }
 
-// core::ProjectToPixel is OpenCV's projection (cv::projectPoints, same coefficients) to
-// 1e-9 px, tangential terms included, over points spread across the image.
-TEST(MeasurementTest, TheCameraModelProjectsAsOpenCvDoes) {
+// The factory lens with tangential terms too, and the same camera in OpenCV's terms.
+core::CameraIntrinsics TangentialLens() {
   core::CameraIntrinsics k = FactoryLens();
   k.p1 = 0.002;
   k.p2 = -0.001;
+  return k;
+}
+cv::Matx33d CvCamera(const core::CameraIntrinsics& k) {
+  return {k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1};
+}
+cv::Matx<double, 1, 5> CvDistortion(const core::CameraIntrinsics& k) {
+  return {k.k1, k.k2, k.p1, k.p2, k.k3};
+}
+
+// core::ProjectToPixel is OpenCV's projection (cv::projectPoints, same coefficients) to
+// 1e-9 px, tangential terms included, over points spread across the image.
+TEST(MeasurementTest, TheCameraModelProjectsAsOpenCvDoes) {
+  const core::CameraIntrinsics k = TangentialLens();
   std::vector<cv::Point3d> points;
   for (double x = -1.2; x <= 1.2; x += 0.3) {
     for (double y = -1.0; y <= 1.0; y += 0.25) points.push_back({x, y, 2.0});
   }
   std::vector<cv::Point2d> expected;
-  cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
-                    cv::Matx33d(k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1),
-                    cv::Matx<double, 1, 5>(k.k1, k.k2, k.p1, k.p2, k.k3), expected);
+  cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), CvCamera(k), CvDistortion(k),
+                    expected);
   ASSERT_EQ(expected.size(), points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     double u = 0.0, v = 0.0;
@@ -142,24 +153,20 @@ TEST(MeasurementTest, TheCameraModelProjectsAsOpenCvDoes) {
 // gives iterated to 1e-12, over the whole image and beyond its edges, to 1e-10; a pinhole is
 // the identity.
 TEST(MeasurementTest, TheLensIsUndoneAsOpenCvUndoesIt) {
-  core::CameraIntrinsics k = FactoryLens();
-  k.p1 = 0.002;
-  k.p2 = -0.001;
+  const core::CameraIntrinsics k = TangentialLens();
   std::vector<cv::Point2d> pixels;
   for (double u = -20.0; u <= 531.0; u += 18.3) {
     for (double v = -20.0; v <= 443.0; v += 17.1) pixels.emplace_back(u, v);
   }
   std::vector<cv::Point2d> expected;
-  cv::undistortPoints(pixels, expected,
-                      cv::Matx33d(k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1),
-                      cv::Matx<double, 1, 5>(k.k1, k.k2, k.p1, k.p2, k.k3), cv::noArray(),
-                      cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  cv::undistortPoints(
+      pixels, expected, CvCamera(k), CvDistortion(k), cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   ASSERT_EQ(expected.size(), pixels.size());
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     double x = 0.0, y = 0.0;
-    core::UndistortNormalized(k, (pixels[i].x - k.cx_px) / k.fx_px, (pixels[i].y - k.cy_px) / k.fy_px,
-                              x, y);
+    core::UndistortNormalized(k, (pixels[i].x - k.cx_px) / k.fx_px,
+                              (pixels[i].y - k.cy_px) / k.fy_px, x, y);
     EXPECT_NEAR(x, expected[i].x, 1e-10) << pixels[i].x << "," << pixels[i].y;
     EXPECT_NEAR(y, expected[i].y, 1e-10) << pixels[i].x << "," << pixels[i].y;
     // And back through the model.
