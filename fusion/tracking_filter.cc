@@ -4,8 +4,7 @@
 
 namespace trigait::fusion {
 
-void TrackingFilter::Start(double time_s, const Eigen::Vector3d& fix,
-                           const Eigen::Matrix3d& R) {
+void TrackingFilter::Start(double time_s, const Eigen::Vector3d& fix, const Eigen::Matrix3d& R) {
   started_ = true;
   rejections_ = 0;
   time_s_ = time_s;
@@ -20,8 +19,7 @@ void TrackingFilter::Start(double time_s, const Eigen::Vector3d& fix,
 bool TrackingFilter::Update(double time_s, const Eigen::Vector3d& fix_W_m,
                             const Eigen::Matrix3d& fix_covariance_m2) {
   const double dt = time_s - time_s_;
-  if (!started_ || dt < 0.0 || dt > config_.max_gap_s ||
-      rejections_ >= config_.max_rejections) {
+  if (!started_ || dt < 0.0 || dt > config_.max_gap_s || rejections_ >= config_.max_rejections) {
     Start(time_s, fix_W_m, fix_covariance_m2);
     return true;
   }
@@ -29,21 +27,27 @@ bool TrackingFilter::Update(double time_s, const Eigen::Vector3d& fix_W_m,
   const double q2 = config_.acceleration_sd_m_s2 * config_.acceleration_sd_m_s2;
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   const Eigen::Vector3d p = p_ + dt * v_;
-  const Eigen::Matrix3d P_pp = P_pp_ + dt * (P_pv_ + P_pv_.transpose()) + dt * dt * P_vv_ +
-                               q2 * dt * dt * dt / 3.0 * I;
+  const Eigen::Matrix3d P_pp =
+      P_pp_ + dt * (P_pv_ + P_pv_.transpose()) + dt * dt * P_vv_ + q2 * dt * dt * dt / 3.0 * I;
   const Eigen::Matrix3d P_pv = P_pv_ + dt * P_vv_ + q2 * dt * dt / 2.0 * I;
   const Eigen::Matrix3d P_vv = P_vv_ + q2 * dt * I;
   // Gate the fix on its innovation.
   const Eigen::Vector3d y = fix_W_m - p;
   const Eigen::Matrix3d S = P_pp + fix_covariance_m2;
+  // S must be positive definite (its Cholesky factor exists); S^-1 by cofactors (Eigen's
+  // closed form for 3x3, cheaper than solving with the factor for three right-hand sides).
   const Eigen::LLT<Eigen::Matrix3d> llt(S);
-  if (llt.info() != Eigen::Success || y.dot(llt.solve(y)) > config_.gate_chi2) {
+  if (llt.info() != Eigen::Success) {
+    ++rejections_;
+    return false;
+  }
+  const Eigen::Matrix3d S_inv = S.inverse();
+  if (y.dot(S_inv * y) > config_.gate_chi2) {
     ++rejections_;
     return false;
   }
   rejections_ = 0;
   // Update: K_p = P_pp S^-1, K_v = P_pv^T S^-1.
-  const Eigen::Matrix3d S_inv = llt.solve(I);
   const Eigen::Matrix3d K_p = P_pp * S_inv;
   const Eigen::Matrix3d K_v = P_pv.transpose() * S_inv;
   p_ = p + K_p * y;

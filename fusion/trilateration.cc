@@ -143,8 +143,16 @@ Expected<Eigen::Vector3d> SingleSensorPosition(const SensorReading& reading,
   if (!R_WC.allFinite() || !p_WC.allFinite()) return FusionError::kNonFiniteInput;
   const Expected<Eigen::Vector3d> p_C = PointInCameraFrame(reading);
   if (!p_C) return p_C.error();
+  return CameraToWorld(p_C.value(), R_WC, p_WC);
+}
+
+Expected<Eigen::Vector3d> CameraToWorld(const Eigen::Vector3d& p_C, const Eigen::Matrix3d& R_WC,
+                                        const Eigen::Vector3d& p_WC) {
+  if (!p_C.allFinite() || !R_WC.allFinite() || !p_WC.allFinite()) {
+    return FusionError::kNonFiniteInput;
+  }
   // p_W = p_WC + R_WC p_C.
-  return FiniteOrError(p_WC + R_WC * p_C.value());
+  return FiniteOrError(p_WC + R_WC * p_C);
 }
 
 Expected<Eigen::Vector3d> SingleSensorPositionPaper(const SensorReading& reading,

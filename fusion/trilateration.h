@@ -80,6 +80,12 @@ Expected<Eigen::Vector3d> SingleSensorPosition(const SensorReading& reading,
                                                const Eigen::Matrix3d& R_WC,
                                                const Eigen::Vector3d& p_WC);
 
+/// The second half of SingleSensorPosition: a camera-frame point p_C (PointInCameraFrame) in
+/// world frame W, p_W = p_WC + R_WC p_C. Fails with kNonFiniteInput for a non-finite pose or
+/// point, kNonFiniteResult on overflow.
+Expected<Eigen::Vector3d> CameraToWorld(const Eigen::Vector3d& p_C, const Eigen::Matrix3d& R_WC,
+                                        const Eigen::Vector3d& p_WC);
+
 /// Which way a sensor of the paper's Eq. 8 looks: k1 and k2 face +y (into the triangle from its
 /// base), k3 faces -y (from the apex). Its optical axis is horizontal in both cases.
 enum class PaperSensorFacing { kPositiveY, kNegativeY };

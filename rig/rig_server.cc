@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -43,7 +44,7 @@ fusion::SensorReading Reading(const WireJoint& joint) {
 }
 
 // Mean of int64 times without overflow: the first plus the mean of the differences.
-core::TimeNs MeanTime(const std::vector<core::TimeNs>& times) {
+core::TimeNs MeanTime(std::span<const core::TimeNs> times) {
   if (times.empty()) return 0;
   core::TimeNs sum = 0;
   for (const core::TimeNs t : times) sum += t - times.front();
@@ -79,7 +80,9 @@ int RepairSwaps(std::vector<fusion::View>& left, std::vector<core::TimeNs>& left
   int repaired = 0;
   // The views as labelled (or as repaired so far): checked once, again after each exchange.
   double left_chi2 = 0.0, right_chi2 = 0.0;
+  // Either consistent as labelled: nothing to repair (the right is not checked when the left is).
   bool labelled_left_ok = Consistent(left, gate_z, left_chi2);
+  if (labelled_left_ok) return 0;
   bool labelled_right_ok = Consistent(right, gate_z, right_chi2);
   for (std::size_t i = 0; i < left.size(); ++i) {
     if (labelled_left_ok || labelled_right_ok) break;  // nothing later can change that
@@ -289,45 +292,51 @@ void RigServer::Fuse(std::int64_t cycle) {
   pending_.erase(pending_.begin(), pending_.upper_bound(cycle));
 
   // Each joint's views for multiview (the tracker's joints), their capture times and sensors.
-  std::array<std::vector<fusion::View>, core::kJointCount> joint_views;
-  std::array<std::vector<core::TimeNs>, core::kJointCount> joint_view_times;
-  std::array<std::vector<int>, core::kJointCount> joint_view_sensors;
-  std::array<bool, core::kJointCount> joint_seen{};
+  for (JointViews& joint : joint_views_scratch_) {
+    joint.views.clear();
+    joint.times.clear();
+    joint.sensors.clear();
+    joint.seen = false;
+  }
   for (int joint_index = 0; joint_index < core::kJointCount; ++joint_index) {
     const auto joint = static_cast<core::JointId>(joint_index);
+    JointViews& joint_views = joint_views_scratch_[static_cast<std::size_t>(joint_index)];
     // Each sensor's tracked reading of this joint, in sensor order (the wire guarantees at most
-    // one per joint; a vector, not a map: this runs for every joint of every cycle).
-    struct Tracked {
-      int sensor = 0;
-      const WireJoint* reading = nullptr;
-      core::TimeNs capture_time_ns = 0;
-    };
-    std::vector<Tracked> tracked;
-    tracked.reserve(inputs.size());
+    // one per joint), with its range (Eq. 2) worked out once for the methods that need it.
+    std::vector<TrackedReading>& tracked = tracked_scratch_;
+    tracked.clear();
     for (const auto& [sensor, message] : inputs) {
       for (const WireJoint& w : message.joints) {
         if (w.joint == joint && w.state != core::TrackingState::kNotTracked) {
-          tracked.push_back({sensor, &w, message.capture_time_ns});
+          tracked.push_back(
+              {sensor, &w, message.capture_time_ns, fusion::RangeFromReading(Reading(w))});
           break;
         }
       }
     }
     if (tracked.empty()) continue;
-    joint_seen[static_cast<std::size_t>(joint_index)] = true;
+    joint_views.seen = true;
 
-    // Trilateration (Eq. 1-4) when k1, k2 and k3 all have it, mapped from T back to W.
+    // Trilateration (Eq. 1-4) when k1, k2 and k3 all have it, mapped from T back to W; a
+    // reading without a range fails it with that reading's error (as fusion::Trilaterate).
     if (tracked.size() >= 3 && tracked[0].sensor == 0 && tracked[1].sensor == 1 &&
         tracked[2].sensor == 2) {
-      const std::array<fusion::SensorReading, 3> readings = {
-          Reading(*tracked[0].reading), Reading(*tracked[1].reading), Reading(*tracked[2].reading)};
-      const auto p_T = fusion::Trilaterate(frame_, readings, side_);
+      const auto p_T = [&]() -> fusion::Expected<Eigen::Vector3d> {
+        for (std::size_t i = 0; i < 3; ++i) {
+          if (!tracked[i].range_m) return tracked[i].range_m.error();
+        }
+        return fusion::TrilaterateRanges(
+            frame_,
+            {tracked[0].range_m.value(), tracked[1].range_m.value(), tracked[2].range_m.value()},
+            side_);
+      }();
       if (p_T && p_T.value().allFinite()) {
         FusedEstimate estimate;
         estimate.cycle = cycle;
         estimate.joint = joint;
         estimate.method = "trilateration";
-        estimate.time_ns = MeanTime(
-            {tracked[0].capture_time_ns, tracked[1].capture_time_ns, tracked[2].capture_time_ns});
+        estimate.time_ns = MeanTime(std::array<core::TimeNs, 3>{
+            tracked[0].capture_time_ns, tracked[1].capture_time_ns, tracked[2].capture_time_ns});
         estimate.p_W_m = plane_.ToWorld({p_T.value().x(), p_T.value().y(), p_T.value().z()});
         ++stats_.trilaterations;
         Emit(std::move(estimate));
@@ -342,22 +351,25 @@ void RigServer::Fuse(std::int64_t cycle) {
     // Single-sensor positions (Eq. 8, general form) with each camera's calibrated pose, from
     // the paper's measurement and from the tracker's own joint; the latter are the views of
     // the multi-view fusion.
-    std::vector<fusion::View>& views = joint_views[static_cast<std::size_t>(joint_index)];
-    std::vector<core::TimeNs>& view_times = joint_view_times[static_cast<std::size_t>(joint_index)];
-    for (const Tracked& entry : tracked) {
+    for (const TrackedReading& entry : tracked) {
       const int sensor = entry.sensor;
       const core::SensorPlacement& placement =
           config_.geometry.sensors[static_cast<std::size_t>(sensor)];
       const SensorConstants& constants = sensor_constants_[static_cast<std::size_t>(sensor)];
       const Eigen::Matrix3d& R_WC = constants.R_WC;
       const Eigen::Vector3d& p_WC = constants.p_WC;
+      // The reading's point in C and in W (an estimate of `method`); its point in C is kept.
+      Eigen::Vector3d p_C = Eigen::Vector3d::Zero();
       auto emit_single = [&](const std::string& method, const fusion::SensorReading& reading) {
-        const auto p_W = fusion::SingleSensorPosition(reading, R_WC, p_WC);
+        const auto camera_point = fusion::PointInCameraFrame(reading);
+        const auto p_W =
+            camera_point ? fusion::CameraToWorld(camera_point.value(), R_WC, p_WC) : camera_point;
         if (!p_W || !p_W.value().allFinite()) {
           ++stats_.fusion_failures;
           CountFailure(method, joint, FailureName(p_W));
           return fusion::Expected<Eigen::Vector3d>(fusion::FusionError::kNonFiniteResult);
         }
+        p_C = camera_point.value();
         FusedEstimate estimate;
         estimate.cycle = cycle;
         estimate.joint = joint;
@@ -377,34 +389,36 @@ void RigServer::Fuse(std::int64_t cycle) {
       const MultiviewModel& model = config_.multiview;
       const double range_m = (tracker_point.value() - p_WC).norm();
       double factor = w.state == core::TrackingState::kInferred ? model.inferred_factor : 1.0;
-      // Near the image's edge: the pixel through the lens, its distance to the nearest edge.
+      // Near the image's edge: the pixel through the lens (of the normalized ray p_C / z_C, i.e.
+      // (tan theta_1, -tan theta_2)), its distance to the nearest edge.
       double u_px = 0.0;
       double v_px = 0.0;
-      core::ProjectToPixel(placement.intrinsics,
-                           {std::tan(w.theta1_rad), -std::tan(w.theta2_rad), 1.0}, u_px, v_px);
+      core::ProjectToPixel(placement.intrinsics, {p_C.x() / p_C.z(), p_C.y() / p_C.z(), 1.0}, u_px,
+                           v_px);
       const double edge_px = std::min({u_px + 0.5, placement.intrinsics.width_px - 0.5 - u_px,
                                        v_px + 0.5, placement.intrinsics.height_px - 0.5 - v_px});
       if (edge_px < model.border_px) factor *= model.border_factor;
-      views.push_back({tracker_point.value(), p_WC, model.across_mm_per_m * 1e-3 * range_m * factor,
-                       model.along_mm_per_m * 1e-3 * range_m * factor});
-      view_times.push_back(entry.capture_time_ns);
-      joint_view_sensors[static_cast<std::size_t>(joint_index)].push_back(sensor);
+      joint_views.views.push_back({tracker_point.value(), p_WC,
+                                   model.across_mm_per_m * 1e-3 * range_m * factor,
+                                   model.along_mm_per_m * 1e-3 * range_m * factor});
+      joint_views.times.push_back(entry.capture_time_ns);
+      joint_views.sensors.push_back(sensor);
     }
 
     // Range-only least squares over every sensor with a range (the paper's measurement:
     // r = RangeFromReading), started from the linear solution on the points' side.
     {
-      std::vector<fusion::RangeObservation> ranges;
-      std::vector<core::TimeNs> range_times;
+      std::vector<fusion::RangeObservation>& ranges = ranges_scratch_;
+      std::vector<core::TimeNs>& range_times = times_scratch_;
+      ranges.clear();
+      range_times.clear();
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (const Tracked& entry : tracked) {
-        const core::Vec3& p =
-            config_.geometry.sensors[static_cast<std::size_t>(entry.sensor)].p_WC_m;
-        const auto r = fusion::RangeFromReading(Reading(*entry.reading));
-        if (!r) continue;
-        ranges.push_back({Eigen::Vector3d(p.x, p.y, p.z), r.value(), 0.01});
+      for (const TrackedReading& entry : tracked) {
+        if (!entry.range_m) continue;
+        const Eigen::Vector3d& p = sensor_constants_[static_cast<std::size_t>(entry.sensor)].p_WC;
+        ranges.push_back({p, entry.range_m.value(), 0.01});
         range_times.push_back(entry.capture_time_ns);
-        centre += Eigen::Vector3d(p.x, p.y, p.z);
+        centre += p;
       }
       if (!ranges.empty()) centre /= static_cast<double>(ranges.size());
       const double up = config_.geometry.point_side == PointSide::kAbovePlane ? 1.0 : -1.0;
@@ -436,20 +450,19 @@ void RigServer::Fuse(std::int64_t cycle) {
          {core::JointId::kKneeLeft, core::JointId::kKneeRight},
          {core::JointId::kAnkleLeft, core::JointId::kAnkleRight}}};
     for (const auto& [left, right] : kPairs) {
-      const auto l = static_cast<std::size_t>(left);
-      const auto r = static_cast<std::size_t>(right);
-      stats_.swaps_repaired += static_cast<std::uint64_t>(
-          RepairSwaps(joint_views[l], joint_view_times[l], joint_view_sensors[l], joint_views[r],
-                      joint_view_times[r], joint_view_sensors[r], config_.multiview.gate_z));
+      JointViews& l = joint_views_scratch_[static_cast<std::size_t>(left)];
+      JointViews& r = joint_views_scratch_[static_cast<std::size_t>(right)];
+      stats_.swaps_repaired += static_cast<std::uint64_t>(RepairSwaps(
+          l.views, l.times, l.sensors, r.views, r.times, r.sensors, config_.multiview.gate_z));
     }
   }
 
   for (int joint_index = 0; joint_index < core::kJointCount; ++joint_index) {
     const auto joint = static_cast<core::JointId>(joint_index);
-    std::vector<fusion::View>& views = joint_views[static_cast<std::size_t>(joint_index)];
-    const std::vector<core::TimeNs>& view_times =
-        joint_view_times[static_cast<std::size_t>(joint_index)];
-    if (!joint_seen[static_cast<std::size_t>(joint_index)]) continue;
+    JointViews& joint_views = joint_views_scratch_[static_cast<std::size_t>(joint_index)];
+    if (!joint_views.seen) continue;
+    std::vector<fusion::View>& views = joint_views.views;
+    const std::vector<core::TimeNs>& view_times = joint_views.times;
     // Time alignment: every view moved to the views' mean capture time along the joint's
     // velocity as tracked up to the previous cycle, p_i(t) = p_i + v (t - t_i) (causal: this
     // cycle's views have not entered the filter yet).
@@ -458,7 +471,8 @@ void RigServer::Fuse(std::int64_t cycle) {
     const bool aligned =
         config_.multiview.time_align && filter.started() && !views.empty() &&
         core::NsToSeconds(fusion_time_ns) - filter.time_s() < config_.filter.max_gap_s;
-    std::vector<Eigen::Vector3d> taken_points_W_m;
+    std::vector<Eigen::Vector3d>& taken_points_W_m = points_scratch_;
+    taken_points_W_m.clear();
     for (const fusion::View& view : views) taken_points_W_m.push_back(view.point_W_m);
     if (aligned) {
       for (std::size_t i = 0; i < views.size(); ++i) {
@@ -477,22 +491,27 @@ void RigServer::Fuse(std::int64_t cycle) {
       estimate.cycle = cycle;
       estimate.joint = joint;
       estimate.method = "multiview";
-      std::vector<core::TimeNs> used_times;
-      for (std::size_t i = 0; i < view_times.size(); ++i) {
-        if ((fix.value().dropped >> i & 1U) == 0) used_times.push_back(view_times[i]);
+      // The views the consensus kept, in time order.
+      std::vector<std::size_t>& order = order_scratch_;
+      order.clear();
+      for (std::size_t i = 0; i < views.size(); ++i) {
+        if ((fix.value().dropped >> i & 1U) == 0) order.push_back(i);
       }
       // Aligned views are all at the fusion time; otherwise the kept views' mean time.
-      estimate.time_ns = aligned ? fusion_time_ns : MeanTime(used_times);
+      if (aligned) {
+        estimate.time_ns = fusion_time_ns;
+      } else {
+        std::vector<core::TimeNs>& used_times = times_scratch_;
+        used_times.clear();
+        for (const std::size_t i : order) used_times.push_back(view_times[i]);
+        estimate.time_ns = MeanTime(used_times);
+      }
       const Eigen::Vector3d& p = fix.value().p_W_m;
       estimate.p_W_m = {p.x(), p.y(), p.z()};
       // The tracking filter, time-aligned: each view the consensus kept updates it at its own
       // frame's capture time, in time order, with its own covariance (so views up to a frame
       // apart are not mixed as if simultaneous); its answer is its position at the estimate's
       // time.
-      std::vector<std::size_t> order;
-      for (std::size_t i = 0; i < views.size(); ++i) {
-        if ((fix.value().dropped >> i & 1U) == 0) order.push_back(i);
-      }
       std::sort(order.begin(), order.end(),
                 [&](std::size_t a, std::size_t b) { return view_times[a] < view_times[b]; });
       for (const std::size_t i : order) {

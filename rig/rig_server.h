@@ -20,6 +20,8 @@
 
 #include "core/event_loop.h"
 #include "core/transport.h"
+#include "fusion/least_squares.h"
+#include "fusion/multiview.h"
 #include "fusion/tracking_filter.h"
 #include "fusion/trilateration.h"
 #include "rig/rig_geometry.h"
@@ -203,6 +205,28 @@ class RigServer {
   std::map<StateKey, std::uint64_t> state_counts_;
   // The "filtered" method's state: one tracking filter per joint, fed the multiview fixes.
   std::vector<fusion::TrackingFilter> filters_;
+
+  // Fuse's working memory, kept from cycle to cycle so that a cycle allocates nothing once the
+  // vectors have grown (this runs 30 times a second for every joint).
+  struct TrackedReading {
+    int sensor = 0;
+    const WireJoint* reading = nullptr;
+    core::TimeNs capture_time_ns = 0;
+    // Eq. 2 of the paper's measurement (the trilateration's and the least squares' range).
+    fusion::Expected<double> range_m = fusion::FusionError::kInvalidReading;
+  };
+  struct JointViews {
+    std::vector<fusion::View> views;
+    std::vector<core::TimeNs> times;
+    std::vector<int> sensors;
+    bool seen = false;
+  };
+  std::vector<TrackedReading> tracked_scratch_;
+  std::array<JointViews, core::kJointCount> joint_views_scratch_;
+  std::vector<fusion::RangeObservation> ranges_scratch_;
+  std::vector<core::TimeNs> times_scratch_;
+  std::vector<Eigen::Vector3d> points_scratch_;
+  std::vector<std::size_t> order_scratch_;
 };
 
 }  // namespace trigait::rig

@@ -218,14 +218,18 @@ core::Vec3 World::TruePoint(core::JointId joint) const {
   return {data_->xpos[3 * body], data_->xpos[3 * body + 1], data_->xpos[3 * body + 2]};
 }
 
-void World::PoseChains(core::TimeNs true_time_ns) {
-  if (chains_posed_ && chain_time_ns_ == true_time_ns) return;
+const core::Vec3* World::PoseChains(core::TimeNs true_time_ns) {
+  for (int i = 0; i < chain_cache_used_; ++i) {
+    if (chain_cache_[i].time_ns == true_time_ns) return chain_cache_[i].points;
+  }
   const MannequinPose pose = walk_->PoseAt(true_time_ns, &chain_joints_);
   // Each chain body's position and orientation in W, as mj_kinematics composes them: the free
   // root from its pose; a child at its parent's position plus its offset turned by the
   // parent's orientation, turned by its fixed frame, then by its ball joint (normalized).
-  std::vector<mjtNum> xpos(3 * static_cast<std::size_t>(model_->nbody), 0.0);
-  std::vector<mjtNum> xquat(4 * static_cast<std::size_t>(model_->nbody), 0.0);
+  std::vector<mjtNum>& xpos = chain_xpos_;
+  std::vector<mjtNum>& xquat = chain_xquat_;
+  xpos.assign(3 * static_cast<std::size_t>(model_->nbody), 0.0);
+  xquat.assign(4 * static_cast<std::size_t>(model_->nbody), 0.0);
   for (std::size_t i = 0; i < chain_bodies_.size(); ++i) {
     const int b = chain_bodies_[i];
     mjtNum* p = xpos.data() + 3 * b;
@@ -251,14 +255,17 @@ void World::PoseChains(core::TimeNs true_time_ns) {
     mju_mulQuat(q, q, local);
     mju_normalize4(q);
   }
+  ChainPose& entry = chain_cache_[chain_cache_next_];
+  chain_cache_next_ = (chain_cache_next_ + 1) % kChainCacheSize;
+  chain_cache_used_ = std::min(chain_cache_used_ + 1, kChainCacheSize);
+  entry.time_ns = true_time_ns;
   for (const core::JointId joint : tracked_points_) {
     const int body = point_body_[static_cast<int>(joint)];
-    chain_points_[static_cast<int>(joint)] = {xpos[3 * static_cast<std::size_t>(body)],
-                                              xpos[3 * static_cast<std::size_t>(body) + 1],
-                                              xpos[3 * static_cast<std::size_t>(body) + 2]};
+    entry.points[static_cast<int>(joint)] = {xpos[3 * static_cast<std::size_t>(body)],
+                                             xpos[3 * static_cast<std::size_t>(body) + 1],
+                                             xpos[3 * static_cast<std::size_t>(body) + 2]};
   }
-  chain_time_ns_ = true_time_ns;
-  chains_posed_ = true;
+  return entry.points;
 }
 
 core::Vec3 World::TruePointAt(core::JointId joint, core::TimeNs true_time_ns) {
@@ -266,8 +273,7 @@ core::Vec3 World::TruePointAt(core::JointId joint, core::TimeNs true_time_ns) {
   if (std::find(tracked_points_.begin(), tracked_points_.end(), joint) == tracked_points_.end()) {
     return TruePoint(joint);  // throws
   }
-  PoseChains(true_time_ns);
-  return chain_points_[static_cast<int>(joint)];
+  return PoseChains(true_time_ns)[static_cast<int>(joint)];
 }
 
 }  // namespace trigait::sim

@@ -73,7 +73,9 @@ class World {
   /// Ground truth of `joint` at `true_time_ns` without posing the whole model: the rotations
   /// of the joints from the root to the tracked bodies alone, composed along those chains with
   /// MuJoCo's quaternion functions as mj_kinematics composes them (equal to SetTime then
-  /// TruePoint to 1e-12 m, tested; a sixth of the cost). The last time's points are kept.
+  /// TruePoint to 1e-12 m, tested; a sixth of the cost). The last kChainCacheSize times'
+  /// points are kept (a cycle asks for a few times over and over: each sensor's capture time,
+  /// their mean).
   /// Throws std::invalid_argument if the scene does not track `joint`.
   core::Vec3 TruePointAt(core::JointId joint, core::TimeNs true_time_ns);
 
@@ -93,8 +95,9 @@ class World {
   void Load(const std::string& xml);
   void ApplyPose(const MannequinPose& pose);
   void GroundTheWalk();
-  // The tracked points at `true_time_ns` along their chains (TruePointAt), into chain_points_.
-  void PoseChains(core::TimeNs true_time_ns);
+  // The tracked points at `true_time_ns` along their chains (TruePointAt), by JointId: from
+  // the cache, or posed into its oldest entry.
+  const core::Vec3* PoseChains(core::TimeNs true_time_ns);
 
   SceneConfig config_;
   std::unique_ptr<Mannequin> mannequin_;
@@ -109,13 +112,21 @@ class World {
   core::TimeNs time_ns_ = 0;
   bool posed_ = false;
   // The chains to the tracked bodies: their bodies, parents first, each with its BVH joint;
-  // a flag per BVH joint on a chain; the last chain pose's time and points (by JointId).
+  // a flag per BVH joint on a chain; the bodies' positions and orientations (scratch); the
+  // last chain poses' times and points (by JointId), a ring.
   std::vector<int> chain_bodies_;
   std::vector<int> chain_bvh_joint_;
   std::vector<bool> chain_joints_;
-  bool chains_posed_ = false;
-  core::TimeNs chain_time_ns_ = 0;
-  core::Vec3 chain_points_[7];
+  std::vector<double> chain_xpos_;  // mjtNum is double
+  std::vector<double> chain_xquat_;
+  struct ChainPose {
+    core::TimeNs time_ns = 0;
+    core::Vec3 points[7];
+  };
+  static constexpr int kChainCacheSize = 8;
+  ChainPose chain_cache_[kChainCacheSize];
+  int chain_cache_used_ = 0;  // entries filled
+  int chain_cache_next_ = 0;  // the entry the next pose goes to
 };
 
 }  // namespace trigait::sim

@@ -301,6 +301,24 @@ TEST(SingleSensorPositionTest, RejectsBadPoseAndReading) {
   EXPECT_EQ(SingleSensorPosition({2.0, 0.1, kPi}, R, p).error(), FusionError::kInvalidReading);
 }
 
+// CameraToWorld is SingleSensorPosition's second half: PointInCameraFrame then the pose, to
+// the bit; a non-finite point or pose is rejected, an overflowing one too.
+TEST(CameraToWorldTest, IsSingleSensorPositionsSecondHalf) {
+  const Eigen::Matrix3d R = HorizontalCameraRotation(0.7);
+  const Eigen::Vector3d p(1.0, -2.0, 1.35);
+  const SensorReading reading{2.5, 0.3, -0.2};
+  const auto p_C = PointInCameraFrame(reading);
+  ASSERT_TRUE(p_C);
+  const auto via_camera = CameraToWorld(p_C.value(), R, p);
+  ASSERT_TRUE(via_camera);
+  EXPECT_EQ(via_camera.value(), SingleSensorPosition(reading, R, p).value());
+  EXPECT_EQ(CameraToWorld(Eigen::Vector3d(kNaN, 0, 1), R, p).error(), FusionError::kNonFiniteInput);
+  EXPECT_EQ(CameraToWorld(p_C.value(), R, Eigen::Vector3d(0, kInf, 0)).error(),
+            FusionError::kNonFiniteInput);
+  EXPECT_EQ(CameraToWorld(Eigen::Vector3d(1.7e308, 1.7e308, 1.7e308), R, p).error(),
+            FusionError::kNonFiniteResult);
+}
+
 TEST(SingleSensorPositionPaperTest, PrintedRowsAgreeWithGeneralFormUnderDocumentedSigns) {
   const PaperRig rig;
   core::Rng rng(kSeed + 5);

@@ -57,6 +57,21 @@ TEST_F(WalkWorldTest, TheChainsTruthIsThePosedModels) {
   EXPECT_THROW(board_world.TruePointAt(JointId::kHipLeft, 5), std::invalid_argument);
 }
 
+// The chains' cache of recent times: asking for more times than it keeps, in turns and back
+// again, gives the posed model's points every time (an entry is never served for another time).
+TEST_F(WalkWorldTest, TheChainsTruthIsTheSameAfterTheCacheCycles) {
+  std::vector<TimeNs> times;
+  for (int i = 0; i < 11; ++i) times.push_back(1'000'000'000 + i * 3'333'333);
+  for (int round = 0; round < 3; ++round) {
+    for (const TimeNs t : times) {
+      const core::Vec3 chain = world_->TruePointAt(JointId::kAnkleRight, t);
+      world_->SetTime(t);
+      EXPECT_LT(Distance(chain, world_->TruePoint(JointId::kAnkleRight)), 1e-12) << t;
+    }
+    std::reverse(times.begin(), times.end());
+  }
+}
+
 // Joint centres stay physically plausible over 20 s of the script (turns included):
 // hip height 0.85-1.0 m for H = 1.76 m (Winter: 0.530 H = 0.93 m standing), knee-ankle distance
 // equal to the shank 0.246 H and hip-knee to the thigh 0.245 H (rigid bones), one foot always
