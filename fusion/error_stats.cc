@@ -17,10 +17,11 @@ void ErrorStats::Add(const Eigen::Vector3d& estimate, const Eigen::Vector3d& tru
   const Eigen::Vector3d delta = error - mean_;
   mean_ += delta / n;
   m2_ += delta.cwiseProduct(error - mean_);
-  // Running mean of the squared norm, for the RMSE.
+  // Running mean of the squared norm, for the RMSE; the largest squared norm (its square root,
+  // the largest error, is taken when asked: sqrt is monotonic and correctly rounded).
   const double squared_norm = error.squaredNorm();
   mean_squared_norm_ += (squared_norm - mean_squared_norm_) / n;
-  max_error_ = std::max(max_error_, std::sqrt(squared_norm));
+  max_squared_norm_ = std::max(max_squared_norm_, squared_norm);
 }
 
 double ErrorStats::rmse() const {

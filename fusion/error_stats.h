@@ -3,6 +3,7 @@
 // and standard deviation (the paper's Table III reports per-axis standard deviations), and
 // percentiles.
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -30,7 +31,7 @@ class ErrorStats {
   /// Population standard deviation of estimate - truth, per axis (sqrt(M2 / n)).
   Eigen::Vector3d stddev() const;
   /// The largest error norm seen.
-  double max_error() const { return max_error_; }
+  double max_error() const { return std::sqrt(max_squared_norm_); }
 
  private:
   std::int64_t count_ = 0;
@@ -38,7 +39,7 @@ class ErrorStats {
   Eigen::Vector3d mean_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d m2_ = Eigen::Vector3d::Zero();
   double mean_squared_norm_ = 0.0;
-  double max_error_ = 0.0;
+  double max_squared_norm_ = 0.0;
 };
 
 /// The `pct` percentile (0..100, clamped; NaN counts as 0) of `values` by linear interpolation

@@ -53,6 +53,8 @@ HostClock::HostClock(const Simulator& simulator, const ClockConfig& config)
   offset_ns_ = core::MsToNs(config_.offset_ms);
   rate_error_ = config_.drift_ppm * 1e-6;
   granularity_ns_ = std::max<core::TimeNs>(1, std::llround(config_.read_granularity_us * 1e3));
+  host_limit_high_ns_ = TrueToHost(kTimeLimitNs);
+  host_limit_low_ns_ = TrueToHost(-kTimeLimitNs);
 }
 
 core::TimeNs HostClock::NowTrueNs() const { return simulator_.now_ns(); }
@@ -66,8 +68,8 @@ core::TimeNs HostClock::TrueToHost(core::TimeNs true_time_ns) const {
 
 core::TimeNs HostClock::HostToTrue(core::TimeNs host_time_ns) const {
   // Outside the range the model covers: clamp.
-  if (host_time_ns >= TrueToHost(kTimeLimitNs)) return kTimeLimitNs;
-  if (host_time_ns <= TrueToHost(-kTimeLimitNs)) return -kTimeLimitNs;
+  if (host_time_ns >= host_limit_high_ns_) return kTimeLimitNs;
+  if (host_time_ns <= host_limit_low_ns_) return -kTimeLimitNs;
   // Estimate t = (h - offset) / (1 + drift) in double, then step to the exact answer: the
   // smallest integer t with TrueToHost(t) >= h. TrueToHost is non-decreasing (slope
   // 1 + drift > 0), and the estimate is within a few ns, so the loops run a step or two.
@@ -88,8 +90,8 @@ core::TimeNs HostClock::FirstTrueTimeReading(core::TimeNs host_time_ns) const {
   // floor_g(host(t)) >= d  <=>  host(t) >= ceil_g(d), since multiples of g are the only
   // values a read takes.
   // Beyond the modelled range first, so rounding up cannot overflow.
-  if (host_time_ns >= TrueToHost(kTimeLimitNs)) return kTimeLimitNs;
-  if (host_time_ns <= TrueToHost(-kTimeLimitNs)) return -kTimeLimitNs;
+  if (host_time_ns >= host_limit_high_ns_) return kTimeLimitNs;
+  if (host_time_ns <= host_limit_low_ns_) return -kTimeLimitNs;
   return HostToTrue(granularity_ns_ == 1 ? host_time_ns
                                          : CeilToStep(host_time_ns, granularity_ns_));
 }

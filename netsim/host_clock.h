@@ -80,6 +80,9 @@ class HostClock final : public core::Clock {
   core::TimeNs offset_ns_;
   double rate_error_;  // drift_ppm * 1e-6
   core::TimeNs granularity_ns_;
+  // TrueToHost(+/- kTimeLimitNs): the host times beyond which the conversions clamp.
+  core::TimeNs host_limit_high_ns_ = 0;
+  core::TimeNs host_limit_low_ns_ = 0;
 };
 
 /// Rounds `time_ns` down to a multiple of `step_ns` (> 0), correctly for negative times.
