@@ -70,7 +70,7 @@ trigait_library(trigait_core FOLDERS core core/os DEPS Threads::Threads)
 target_include_directories(trigait_core SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
-trigait_library(trigait_rig FOLDERS rig DEPS trigait_core trigait_fusion opencv_core opencv_calib3d
+trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
                 ZLIB::ZLIB)
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)

@@ -11,6 +11,7 @@
 #include "netsim/network.h"
 #include "netsim/simulator.h"
 #include "rig/client.h"
+#include "rig/os/fusion_thread.h"
 #include "sim/depth_renderer.h"
 #include "sim/simulated_sensor.h"
 #include "sim/world.h"
@@ -110,9 +111,17 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
   // The production server. Each estimate is compared with the ground truth as it is made: it
   // says "this point was here at time T on the server's clock", so the truth is taken at the
   // true time the server's clock read T. Estimates and receptions go to the recorder's files.
+  // With more than one thread, the server fuses on a thread of its own (the same estimates,
+  // handed on in the same order: rig/os/fusion_thread.h).
+  rig::FusionRunnerFactory fusion_thread;
+  if (control.threads > 1) {
+    fusion_thread = [](std::unique_ptr<rig::CycleFusion> fusion) {
+      return std::make_unique<rig::os::FusionThread>(std::move(fusion));
+    };
+  }
   rig::RigServer server(scenario.ServerConfig({kServerHostName, scenario.server_address.port}),
-                        server_host.loop(),
-                        server_host.OpenTransport(scenario.server_address.port));
+                        server_host.loop(), server_host.OpenTransport(scenario.server_address.port),
+                        fusion_thread);
   RunRecorder recorder(output.sensor_names, output.tracked_joints,
                        control.write_rows ? control.out_dir : std::string());
   server.on_estimate = [&](const rig::FusedEstimate& estimate) {
@@ -210,6 +219,7 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
     client->Stop();
     output.client_stats.push_back(client->stats());
   }
+  server.Stop();  // the estimates still with the fusion worker, to the recorder
 
   // Close the files and collect what the rig produced.
   recorder.Finish();

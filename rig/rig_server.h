@@ -1,48 +1,30 @@
 #pragma once
 // The rig's server: answers clock-sync requests at any time (its clock is the synchronized
-// clock), collects each cycle's measurements, and at the cycle's fusion time computes, per joint,
-// one "single_<sensor>" position from every sensor that tracked it (Eq. 8, general form), one
-// "trilateration" position when k1, k2 and k3 all tracked it (Eq. 1-4), one "tracker_<sensor>"
-// position per sensor from its tracker's 3D joint, one "least_squares" position from the
-// ranges of every sensor (fusion/least_squares.h), and one "multiview" position fusing those
-// (fusion/multiview.h, with the error model MultiviewModel), and measures the arrival
-// timing of every accepted measurement (the paper's timing metric: interval minus design). It
-// keeps neither: each estimate and reception record goes to its callback as it is made, so a
+// clock), collects each cycle's measurements, and at the cycle's fusion time fuses them
+// (CycleFusion, rig/cycle_fusion.h: every method, per joint) through a FusionRunner
+// (rig/fusion_runner.h: on its loop's thread, or on one the application gives it); measures the
+// arrival timing of every accepted measurement (the paper's timing metric: interval minus
+// design). It keeps neither: each estimate and reception record goes to its callback, so a
 // server of any uptime runs in flat memory (the harness streams them to files).
 // Touches the world only through the EventLoop (and its clock) and the Transport.
 #include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <tuple>
 #include <vector>
 
 #include "core/event_loop.h"
 #include "core/transport.h"
-#include "fusion/least_squares.h"
-#include "fusion/multiview.h"
-#include "fusion/tracking_filter.h"
-#include "fusion/trilateration.h"
+#include "rig/cycle_fusion.h"
+#include "rig/fusion_runner.h"
 #include "rig/rig_geometry.h"
 #include "rig/schedule.h"
 #include "rig/wire_format.h"
 
 namespace trigait::rig {
-
-/// One fused (or single-sensor) position.
-struct FusedEstimate {
-  std::int64_t cycle = 0;
-  core::JointId joint = core::JointId::kHipLeft;
-  /// "trilateration", "single_<sensor name>" (Eq. 8 from the paper's measurement),
-  /// "tracker_<sensor name>" (that sensor's tracker joint alone), "least_squares" (range-only
-  /// from the paper's measurement, any N >= 3), "multiview" (every sensor's tracker joint
-  /// fused) or "filtered" (multiview through a causal per-joint tracking filter).
-  std::string method;
-  /// Server clock: the mean capture time of the inputs (a single's own capture time).
-  core::TimeNs time_ns = 0;
-  core::Vec3 p_W_m;
-};
 
 /// The arrival of one accepted Measurement datagram.
 struct ReceptionRecord {
@@ -58,38 +40,6 @@ struct ReceptionRecord {
   /// False for a sensor's first datagram (interval and error are then 0, not measured).
   bool has_interval = false;
 };
-
-/// The error model of the tracker's 3D joints for multi-view fusion (fusion/multiview.h): the
-/// sd across a sensor's viewing ray and along it grow with the joint's range; Inferred joints'
-/// are larger by a factor.
-struct MultiviewModel {
-  double across_mm_per_m = 10.0;  ///< sd across the ray per metre of range
-  double along_mm_per_m = 20.0;   ///< sd along the ray per metre of range
-  double inferred_factor = 3.0;   ///< both sds x this for an Inferred joint
-  /// Both sds x border_factor for a joint whose pixel is within border_px of the image's edge
-  /// (a body the image cuts is tracked worse by the SDK) [E].
-  double border_px = 20.0;
-  double border_factor = 2.0;
-  double gate_z = 3.09;  ///< the consistency gate (fusion::MultiviewConfig)
-  int min_views = 2;     ///< fewer views: no multiview estimate
-  /// Time alignment: each view is moved to the views' mean capture time along the joint's
-  /// tracked velocity (the "filtered" method's filter, as it stood before this cycle) before
-  /// the views are fused, so frames up to 33 ms apart are not fused as if simultaneous. Off, or
-  /// with no track younger than the filter's max_gap_s, the views are fused as taken.
-  bool time_align = true;
-  /// Left/right swap repair: a sensor whose left and right views of a pair of joints make both
-  /// joints fail the consistency gate, and pass it exchanged (with a chi2 lower by the 3-dof
-  /// 0.999 quantile), has them exchanged before the fusion (needs another sensor with each).
-  bool swap_repair = true;
-
-  /// Sds of 0.01-1000 mm/m, factors of 1-100, a border of 0-1000 px, a gate of 0-100, 1-32
-  /// views.
-  core::ConfigProblems Problems() const;
-};
-
-/// A tracking filter's configuration problems: sds of 0.001-1000, a gate of 0.1-1000, 1-1000
-/// rejections, a gap of 0.001-60 s.
-core::ConfigProblems FilterProblems(const fusion::TrackingFilterConfig& filter);
 
 /// The server's configuration. Plain struct, every field defaulted.
 struct ServerConfig {
@@ -110,17 +60,24 @@ class RigServer {
  public:
   /// Throws std::invalid_argument for a configuration with Problems(): an impossible geometry
   /// (fewer than 3 sensors, not on one horizontal plane within 1 mm, collinear, a pair >= 10 m
-  /// apart: rig/geometry_check.h), naming the sensors, or an invalid schedule.
-  RigServer(ServerConfig config, core::EventLoop& loop, core::Transport& transport);
+  /// apart: rig/geometry_check.h), naming the sensors, or an invalid schedule. The cycles are
+  /// fused by the runner `make_runner` makes of the fusion (none: InlineFusion, at each
+  /// cycle's fusion time on the loop's thread).
+  RigServer(ServerConfig config, core::EventLoop& loop, core::Transport& transport,
+            const FusionRunnerFactory& make_runner = nullptr);
   ~RigServer();
   RigServer(const RigServer&) = delete;
   RigServer& operator=(const RigServer&) = delete;
 
   /// Installs the receive handler and arms the fusion timer of the next cycle not yet fused.
   void Start();
-  /// Cancels the fusion timer and detaches from the transport. Start() may be called again:
-  /// measurements pending for unfused cycles are kept, and no cycle is fused twice.
+  /// Cancels the fusion timer and detaches from the transport, then Flush(). Start() may be
+  /// called again: measurements pending for unfused cycles are kept, and no cycle is fused twice.
   void Stop();
+  /// Waits for the runner to fuse every cycle handed over and passes their estimates to
+  /// on_estimate (InlineFusion: nothing waits). stats() and failure_counts() count every cycle
+  /// fused once this returns.
+  void Flush();
 
   const Schedule& schedule() const { return schedule_; }
 
@@ -140,23 +97,26 @@ class RigServer {
     std::uint64_t estimates = 0;       ///< Estimates handed to on_estimate (every method).
     std::uint64_t swaps_repaired = 0;  ///< Sensors' left/right views exchanged (multiview).
   };
-  Stats stats() const { return stats_; }
+  /// The counts (the fusion's as of the last cycle the runner fused: see Flush()).
+  Stats stats() const;
   std::uint64_t rejected_total() const;
 
-  /// Why a method made no estimate for a joint in a cycle where some sensor saw it, counted by
-  /// (method, joint, reason): the fusion error's name ("negative_radicand", ...) or
-  /// "incomplete" (trilateration: not all of k1, k2, k3 had the joint tracked).
-  using FailureKey = std::tuple<std::string, core::JointId, std::string>;
+  /// Why a method made no estimate for a joint (rig::FailureKey, cycle_fusion.h), counted;
+  /// with a runner of another thread, read it after Flush() or Stop() only.
+  using FailureKey = rig::FailureKey;
   /// Every reason a failure can be counted under.
-  static std::vector<std::string> FailureReasons();
-  const std::map<FailureKey, std::uint64_t>& failure_counts() const { return failure_counts_; }
+  static std::vector<std::string> FailureReasons() { return FusionFailureReasons(); }
+  const std::map<FailureKey, std::uint64_t>& failure_counts() const {
+    return runner_->fusion().failure_counts();
+  }
 
   /// How often each sensor reported each joint in each tracking state, over the accepted
   /// measurements: (sensor index, joint, state) -> count.
   using StateKey = std::tuple<int, core::JointId, core::TrackingState>;
   const std::map<StateKey, std::uint64_t>& state_counts() const { return state_counts_; }
 
-  /// Called for every estimate as it is produced, on the loop's thread (optional).
+  /// Called for every estimate, on the loop's thread, in the order made (optional): at the
+  /// cycle's fusion time (InlineFusion) or at a later one and at Flush() (another runner).
   std::function<void(const FusedEstimate&)> on_estimate;
   /// Called for every accepted measurement's reception record as it arrives (optional).
   std::function<void(const ReceptionRecord&)> on_reception;
@@ -169,8 +129,10 @@ class RigServer {
   void OnMeasurement(const MeasurementMessage& message, core::TimeNs receive_time_ns);
   void ArmFusion(std::int64_t cycle);
   void Fuse(std::int64_t cycle);
-  void CountFailure(const std::string& method, core::JointId joint, const std::string& reason);
-  void Emit(FusedEstimate estimate);
+  // Stop() without the Flush().
+  void Detach();
+  // The estimates in estimates_ to on_estimate, then cleared.
+  void EmitEstimates();
 
   struct SensorState {
     bool has_previous = false;
@@ -182,17 +144,6 @@ class RigServer {
   core::EventLoop& loop_;
   core::Transport& transport_;
   Schedule schedule_;
-  fusion::TrilaterationFrame frame_;
-  PlaneFrame plane_;
-  fusion::PlaneSide side_ = fusion::PlaneSide::kNegativeZ;
-  // Per sensor, what every cycle's fusion needs of its pose and name, made once.
-  struct SensorConstants {
-    Eigen::Matrix3d R_WC;
-    Eigen::Vector3d p_WC;
-    std::string single_method;   // "single_<name>"
-    std::string tracker_method;  // "tracker_<name>"
-  };
-  std::vector<SensorConstants> sensor_constants_;
   bool running_ = false;
   core::TimerId fusion_timer_ = 0;
   bool has_fused_ = false;
@@ -201,32 +152,11 @@ class RigServer {
   std::map<std::int64_t, std::map<int, MeasurementMessage>> pending_;
   std::vector<SensorState> sensor_state_;
   Stats stats_;
-  std::map<FailureKey, std::uint64_t> failure_counts_;
   std::map<StateKey, std::uint64_t> state_counts_;
-  // The "filtered" method's state: one tracking filter per joint, fed the multiview fixes.
-  std::vector<fusion::TrackingFilter> filters_;
-
-  // Fuse's working memory, kept from cycle to cycle so that a cycle allocates nothing once the
-  // vectors have grown (this runs 30 times a second for every joint).
-  struct TrackedReading {
-    int sensor = 0;
-    const WireJoint* reading = nullptr;
-    core::TimeNs capture_time_ns = 0;
-    // Eq. 2 of the paper's measurement (the trilateration's and the least squares' range).
-    fusion::Expected<double> range_m = fusion::FusionError::kInvalidReading;
-  };
-  struct JointViews {
-    std::vector<fusion::View> views;
-    std::vector<core::TimeNs> times;
-    std::vector<int> sensors;
-    bool seen = false;
-  };
-  std::vector<TrackedReading> tracked_scratch_;
-  std::array<JointViews, core::kJointCount> joint_views_scratch_;
-  std::vector<fusion::RangeObservation> ranges_scratch_;
-  std::vector<core::TimeNs> times_scratch_;
-  std::vector<Eigen::Vector3d> points_scratch_;
-  std::vector<std::size_t> order_scratch_;
+  // Where the cycles are fused.
+  std::unique_ptr<FusionRunner> runner_;
+  // Estimates on their way to on_estimate (kept: its storage is reused).
+  std::vector<FusedEstimate> estimates_;
 };
 
 }  // namespace trigait::rig

@@ -73,9 +73,10 @@ class World {
   /// Ground truth of `joint` at `true_time_ns` without posing the whole model: the rotations
   /// of the joints from the root to the tracked bodies alone, composed along those chains with
   /// MuJoCo's quaternion functions as mj_kinematics composes them (equal to SetTime then
-  /// TruePoint to 1e-12 m, tested; a sixth of the cost). The last kChainCacheSize times'
-  /// points are kept (a cycle asks for a few times over and over: each sensor's capture time,
-  /// their mean).
+  /// TruePoint to 1e-12 m, tested; a sixth of the cost). The points of recent times are kept
+  /// (kChainCacheSize of them, by a hash of the time): a cycle asks for a few times over and
+  /// over (each sensor's capture time, their mean), and the estimates of a time may come a few
+  /// cycles after its frames (a fusion worker, rig/fusion_worker.h).
   /// Throws std::invalid_argument if the scene does not track `joint`.
   core::Vec3 TruePointAt(core::JointId joint, core::TimeNs true_time_ns);
 
@@ -123,10 +124,9 @@ class World {
     core::TimeNs time_ns = 0;
     core::Vec3 points[7];
   };
-  static constexpr int kChainCacheSize = 8;
-  ChainPose chain_cache_[kChainCacheSize];
-  int chain_cache_used_ = 0;  // entries filled
-  int chain_cache_next_ = 0;  // the entry the next pose goes to
+  static constexpr std::size_t kChainCacheSize = 256;  // a power of 2
+  std::vector<ChainPose> chain_cache_;                 // by ChainCacheSlot of the time
+  std::vector<bool> chain_cache_filled_;
 };
 
 }  // namespace trigait::sim
