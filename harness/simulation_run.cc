@@ -1,6 +1,7 @@
 #include "harness/simulation_run.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -124,8 +125,26 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
                         fusion_thread);
   RunRecorder recorder(output.sensor_names, output.tracked_joints,
                        control.write_rows ? control.out_dir : std::string());
+  // (A cycle's estimates share a few times: the last four conversions are kept, a ring.)
+  struct TimeConversion {
+    bool valid = false;
+    core::TimeNs server_ns = 0;
+    core::TimeNs true_ns = 0;
+  };
+  std::array<TimeConversion, 4> recent_times{};
+  std::size_t next_recent = 0;
   server.on_estimate = [&](const rig::FusedEstimate& estimate) {
-    const core::TimeNs true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);
+    const auto recent = std::find_if(recent_times.begin(), recent_times.end(), [&](const auto& c) {
+      return c.valid && c.server_ns == estimate.time_ns;
+    });
+    core::TimeNs true_time_ns = 0;
+    if (recent != recent_times.end()) {
+      true_time_ns = recent->true_ns;
+    } else {
+      true_time_ns = server_host.clock().HostToTrue(estimate.time_ns);
+      recent_times[next_recent] = {true, estimate.time_ns, true_time_ns};
+      next_recent = (next_recent + 1) % recent_times.size();
+    }
     const core::Vec3 truth_W_m = world.TruePointAt(estimate.joint, true_time_ns);
     recorder.AddEstimate(estimate, &truth_W_m);
   };

@@ -327,20 +327,27 @@ MannequinPose WalkMotion::PoseAt(core::TimeNs true_time_ns, const std::vector<bo
   const double a = phase - k0;
   const auto& f0 = cycle_frames_[static_cast<std::size_t>(k0)];
   const auto& f1 = cycle_frames_[static_cast<std::size_t>(k0 + 1)];
-  std::vector<double> values(f0.size());
-  for (std::size_t c = 0; c < values.size(); ++c) {
-    const bool position = static_cast<int>(c) == root_x_channel_ ||
-                          static_cast<int>(c) == root_y_channel_ ||
-                          static_cast<int>(c) == root_z_channel_;
-    values[c] = position ? f0[c] + a * (f1[c] - f0[c]) : f0[c] + a * WrapDeg(f1[c] - f0[c]);
-  }
+  // (Only the channels of the root and of the joints asked for: the others stay 0.)
+  std::vector<double> values(f0.size(), 0.0);
+  auto interpolate = [&](const BvhJoint& joint) {
+    for (std::size_t k = 0; k < joint.channels.size(); ++k) {
+      const std::size_t c = static_cast<std::size_t>(joint.first_channel) + k;
+      const bool position = static_cast<int>(c) == root_x_channel_ ||
+                            static_cast<int>(c) == root_y_channel_ ||
+                            static_cast<int>(c) == root_z_channel_;
+      values[c] = position ? f0[c] + a * (f1[c] - f0[c]) : f0[c] + a * WrapDeg(f1[c] - f0[c]);
+    }
+  };
+  interpolate(hierarchy_.joints.front());
 
   MannequinPose pose;
   pose.q_joint.assign(hierarchy_.joints.size(), Quat{1, 0, 0, 0});
   for (std::size_t j = 1; j < hierarchy_.joints.size(); ++j) {
     if (joints != nullptr && (j >= joints->size() || !(*joints)[j])) continue;
-    if (!hierarchy_.joints[j].end_site)
+    if (!hierarchy_.joints[j].end_site) {
+      interpolate(hierarchy_.joints[j]);
       pose.q_joint[j] = JointRotation(hierarchy_.joints[j], values);
+    }
   }
 
   // Clip frame B (Y up) into W (z up): Rx(+90 deg) maps y to z and z to -y; Ry(alpha) first
