@@ -68,14 +68,46 @@ Expected<TrilaterationFrame> MakeTrilaterationFrame(double l12_m, double l13_m, 
   return frame;
 }
 
-Expected<double> RangeFromReading(const SensorReading& reading) {
-  if (const auto error = CheckReading(reading)) return *error;
+Expected<ReadingAngles> AnglesOf(double theta1_rad, double theta2_rad) {
+  if (!std::isfinite(theta1_rad) || !std::isfinite(theta2_rad)) return FusionError::kNonFiniteInput;
+  if (std::abs(theta1_rad) >= kHalfPi || std::abs(theta2_rad) >= kHalfPi) {
+    return FusionError::kInvalidReading;
+  }
+  return ReadingAngles{std::tan(theta1_rad), std::tan(theta2_rad), std::cos(theta1_rad)};
+}
+
+namespace {
+
+// A reading's error (CheckReading's, in its order) from its depth and its angles' result.
+std::optional<FusionError> ReadingError(double depth_m, const Expected<ReadingAngles>& angles) {
+  if (!std::isfinite(depth_m)) return FusionError::kNonFiniteInput;
+  if (!angles) return angles.error();
+  if (depth_m <= 0.0) return FusionError::kInvalidReading;
+  return std::nullopt;
+}
+
+}  // namespace
+
+Expected<double> RangeFromAngles(double depth_m, const Expected<ReadingAngles>& angles) {
+  if (const auto error = ReadingError(depth_m, angles)) return *error;
   // Eq. 2: r = sqrt((D / cos th1)^2 + (D tan th2)^2) = |(D tan th1, -D tan th2, D)|.
-  const double along = reading.depth_m / std::cos(reading.theta1_rad);
-  const double vertical = reading.depth_m * std::tan(reading.theta2_rad);
+  const double along = depth_m / angles.value().cos_theta1;
+  const double vertical = depth_m * angles.value().tan_theta2;
   const double range = std::hypot(along, vertical);
   if (!std::isfinite(range) || range <= 0.0) return FusionError::kNonFiniteResult;
   return range;
+}
+
+Expected<Eigen::Vector3d> PointFromAngles(double depth_m, const Expected<ReadingAngles>& angles) {
+  if (const auto error = ReadingError(depth_m, angles)) return *error;
+  // C: x right, y down, z along the optical axis; theta_1 positive right, theta_2 positive up.
+  const double d = depth_m;
+  return FiniteOrError(
+      Eigen::Vector3d(d * angles.value().tan_theta1, -d * angles.value().tan_theta2, d));
+}
+
+Expected<double> RangeFromReading(const SensorReading& reading) {
+  return RangeFromAngles(reading.depth_m, AnglesOf(reading.theta1_rad, reading.theta2_rad));
 }
 
 Expected<Eigen::Vector3d> TrilaterateRanges(const TrilaterationFrame& frame,
@@ -130,11 +162,7 @@ Expected<Eigen::Vector3d> Trilaterate(const TrilaterationFrame& frame,
 }
 
 Expected<Eigen::Vector3d> PointInCameraFrame(const SensorReading& reading) {
-  if (const auto error = CheckReading(reading)) return *error;
-  // C: x right, y down, z along the optical axis; theta_1 positive right, theta_2 positive up.
-  const double d = reading.depth_m;
-  return FiniteOrError(
-      Eigen::Vector3d(d * std::tan(reading.theta1_rad), -d * std::tan(reading.theta2_rad), d));
+  return PointFromAngles(reading.depth_m, AnglesOf(reading.theta1_rad, reading.theta2_rad));
 }
 
 Expected<Eigen::Vector3d> SingleSensorPosition(const SensorReading& reading,

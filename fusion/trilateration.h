@@ -48,6 +48,26 @@ inline constexpr double kDegenerateAreaRatio = 1e-9;
 /// point on the plane and is taken as 0; anything more negative is kNegativeRadicand.
 inline constexpr double kRadicandRoundingTolerance = 1e-12;
 
+/// The trigonometry of a reading's two angles, worked out once for the functions that take it
+/// (a server uses one reading's angles three times: its range, its point, the tracker's point).
+struct ReadingAngles {
+  double tan_theta1 = 0.0;
+  double tan_theta2 = 0.0;
+  double cos_theta1 = 1.0;
+};
+
+/// The angles' trigonometry; fails with kNonFiniteInput for a non-finite angle, kInvalidReading
+/// for |theta_1| or |theta_2| >= pi/2.
+Expected<ReadingAngles> AnglesOf(double theta1_rad, double theta2_rad);
+
+/// RangeFromReading with the angles worked out (`angles` = AnglesOf(theta_1, theta_2)): the
+/// same value to the bit, and the same error (a non-finite depth first, then the angles', then
+/// a depth <= 0).
+Expected<double> RangeFromAngles(double depth_m, const Expected<ReadingAngles>& angles);
+
+/// PointInCameraFrame with the angles worked out, like RangeFromAngles.
+Expected<Eigen::Vector3d> PointFromAngles(double depth_m, const Expected<ReadingAngles>& angles);
+
 /// Eq. 2: r = sqrt((D / cos theta_1)^2 + (D tan theta_2)^2), the distance sensor-to-point (the
 /// norm of PointInCameraFrame). Fails with kNonFiniteInput, or kInvalidReading for D <= 0 or
 /// |theta_1| or |theta_2| >= pi/2.

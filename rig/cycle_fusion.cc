@@ -34,10 +34,6 @@ fusion::TrilaterationFrame MakeFrame(const RigGeometry& geometry) {
   return frame.value();
 }
 
-fusion::SensorReading Reading(const WireJoint& joint) {
-  return {joint.depth_m, joint.theta1_rad, joint.theta2_rad};
-}
-
 // Mean of int64 times without overflow: the first plus the mean of the differences.
 core::TimeNs MeanTime(std::span<const core::TimeNs> times) {
   if (times.empty()) return 0;
@@ -172,14 +168,16 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
     const auto joint = static_cast<core::JointId>(joint_index);
     JointViews& joint_views = joint_views_scratch_[static_cast<std::size_t>(joint_index)];
     // Each sensor's tracked reading of this joint, in sensor order (the wire guarantees at most
-    // one per joint), with its range (Eq. 2) worked out once for the methods that need it.
+    // one per joint), with its angles' trigonometry and its range (Eq. 2) worked out once for
+    // the methods that need them.
     std::vector<TrackedReading>& tracked = tracked_scratch_;
     tracked.clear();
     for (const auto& [sensor, message] : inputs) {
       for (const WireJoint& w : message.joints) {
         if (w.joint == joint && w.state != core::TrackingState::kNotTracked) {
-          tracked.push_back(
-              {sensor, &w, message.capture_time_ns, fusion::RangeFromReading(Reading(w))});
+          const auto angles = fusion::AnglesOf(w.theta1_rad, w.theta2_rad);
+          tracked.push_back({sensor, &w, message.capture_time_ns, angles,
+                             fusion::RangeFromAngles(w.depth_m, angles)});
           break;
         }
       }
@@ -227,10 +225,10 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
       const SensorConstants& constants = sensor_constants_[static_cast<std::size_t>(sensor)];
       const Eigen::Matrix3d& R_WC = constants.R_WC;
       const Eigen::Vector3d& p_WC = constants.p_WC;
-      // The reading's point in C and in W (an estimate of `method`); its point in C is kept.
-      Eigen::Vector3d p_C = Eigen::Vector3d::Zero();
-      auto emit_single = [&](const std::string& method, const fusion::SensorReading& reading) {
-        const auto camera_point = fusion::PointInCameraFrame(reading);
+      // The point at `depth_m` along the reading's angles, in C (PointInCameraFrame) and in W
+      // (an estimate of `method`).
+      auto emit_single = [&](const std::string& method, double depth_m) {
+        const auto camera_point = fusion::PointFromAngles(depth_m, entry.angles);
         const auto p_W =
             camera_point ? fusion::CameraToWorld(camera_point.value(), R_WC, p_WC) : camera_point;
         if (!p_W || !p_W.value().allFinite()) {
@@ -238,7 +236,6 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
           CountFailure(method, joint, FailureName(p_W));
           return fusion::Expected<Eigen::Vector3d>(fusion::FusionError::kNonFiniteResult);
         }
-        p_C = camera_point.value();
         FusedEstimate estimate;
         estimate.cycle = cycle;
         estimate.joint = joint;
@@ -248,21 +245,21 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
         emit(std::move(estimate));
         return p_W;
       };
-      static_cast<void>(emit_single(constants.single_method, Reading(*entry.reading)));
       const WireJoint& w = *entry.reading;
+      static_cast<void>(emit_single(constants.single_method, w.depth_m));
       if (!(w.tracker_depth_m > 0.0)) continue;
-      const auto tracker_point =
-          emit_single(constants.tracker_method, {w.tracker_depth_m, w.theta1_rad, w.theta2_rad});
+      const auto tracker_point = emit_single(constants.tracker_method, w.tracker_depth_m);
       if (!tracker_point) continue;
       // The view's error model: sds growing with range, larger for an Inferred joint.
       const MultiviewModel& model = multiview_;
       const double range_m = (tracker_point.value() - p_WC).norm();
       double factor = w.state == core::TrackingState::kInferred ? model.inferred_factor : 1.0;
-      // Near the image's edge: the pixel through the lens (of the normalized ray p_C / z_C, i.e.
-      // (tan theta_1, -tan theta_2)), its distance to the nearest edge.
+      // Near the image's edge: the pixel through the lens (of the normalized ray (tan theta_1,
+      // -tan theta_2)), its distance to the nearest edge.
       double u_px = 0.0;
       double v_px = 0.0;
-      core::ProjectToPixel(placement.intrinsics, {p_C.x() / p_C.z(), p_C.y() / p_C.z(), 1.0}, u_px,
+      const fusion::ReadingAngles& angles = entry.angles.value();  // the point had them
+      core::ProjectToPixel(placement.intrinsics, {angles.tan_theta1, -angles.tan_theta2, 1.0}, u_px,
                            v_px);
       const double edge_px = std::min({u_px + 0.5, placement.intrinsics.width_px - 0.5 - u_px,
                                        v_px + 0.5, placement.intrinsics.height_px - 0.5 - v_px});

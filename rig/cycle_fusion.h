@@ -133,6 +133,8 @@ class CycleFusion {
     int sensor = 0;
     const WireJoint* reading = nullptr;
     core::TimeNs capture_time_ns = 0;
+    // Its angles' tangents and cosine (the paper's measurement's and the tracker's point's).
+    fusion::Expected<fusion::ReadingAngles> angles = fusion::FusionError::kInvalidReading;
     // Eq. 2 of the paper's measurement (the trilateration's and the least squares' range).
     fusion::Expected<double> range_m = fusion::FusionError::kInvalidReading;
   };

@@ -301,6 +301,36 @@ TEST(SingleSensorPositionTest, RejectsBadPoseAndReading) {
   EXPECT_EQ(SingleSensorPosition({2.0, 0.1, kPi}, R, p).error(), FusionError::kInvalidReading);
 }
 
+// A reading's angles worked out once give Eq. 2's range and the camera point to the bit (the
+// formulas written out here), and the errors in CheckReading's order: a non-finite value
+// first, then an angle out of range or a depth <= 0.
+TEST(ReadingAnglesTest, GiveTheRangeAndThePointAndTheErrorsInOrder) {
+  core::Rng rng(kSeed + 9);
+  for (int i = 0; i < 1000; ++i) {
+    const double d = rng.Uniform(0.5, 8.0);
+    const double t1 = rng.Uniform(-1.2, 1.2);
+    const double t2 = rng.Uniform(-1.2, 1.2);
+    const auto angles = AnglesOf(t1, t2);
+    ASSERT_TRUE(angles);
+    EXPECT_EQ(RangeFromAngles(d, angles).value(), std::hypot(d / std::cos(t1), d * std::tan(t2)));
+    const Eigen::Vector3d p = PointFromAngles(d, angles).value();
+    EXPECT_EQ(p, Eigen::Vector3d(d * std::tan(t1), -d * std::tan(t2), d));
+    EXPECT_EQ(RangeFromReading({d, t1, t2}).value(), RangeFromAngles(d, angles).value());
+    EXPECT_EQ(PointInCameraFrame({d, t1, t2}).value(), p);
+  }
+  const double kHalf = kPi / 2;
+  EXPECT_EQ(AnglesOf(kNaN, 0.1).error(), FusionError::kNonFiniteInput);
+  EXPECT_EQ(AnglesOf(kHalf, kNaN).error(), FusionError::kNonFiniteInput);
+  EXPECT_EQ(AnglesOf(0.1, -kHalf).error(), FusionError::kInvalidReading);
+  // The depth's non-finiteness before the angles' range; the angles' before the depth's sign.
+  EXPECT_EQ(RangeFromAngles(kNaN, AnglesOf(kHalf, 0.0)).error(), FusionError::kNonFiniteInput);
+  EXPECT_EQ(RangeFromAngles(-1.0, AnglesOf(kNaN, 0.0)).error(), FusionError::kNonFiniteInput);
+  EXPECT_EQ(PointFromAngles(-1.0, AnglesOf(kHalf, 0.0)).error(), FusionError::kInvalidReading);
+  EXPECT_EQ(PointFromAngles(0.0, AnglesOf(0.1, 0.1)).error(), FusionError::kInvalidReading);
+  EXPECT_EQ(PointFromAngles(kInf, AnglesOf(0.1, 0.1)).error(), FusionError::kNonFiniteInput);
+  EXPECT_EQ(RangeFromReading({kNaN, 2.0, 0.0}).error(), FusionError::kNonFiniteInput);
+}
+
 // CameraToWorld is SingleSensorPosition's second half: PointInCameraFrame then the pose, to
 // the bit; a non-finite point or pose is rejected, an overflowing one too.
 TEST(CameraToWorldTest, IsSingleSensorPositionsSecondHalf) {
