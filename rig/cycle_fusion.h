@@ -6,8 +6,8 @@
 // of every sensor (fusion/least_squares.h), one "multiview" position fusing the tracker's
 // joints (fusion/multiview.h, with the error model MultiviewModel) and one "filtered" (that
 // through a causal tracking filter per joint, the state kept from cycle to cycle). The server
-// (rig_server.h) runs it at each cycle's fusion time, on its loop's thread or on a worker
-// (fusion_worker.h). Pure computation: no clock, no I/O.
+// (rig_server.h) has it run at each cycle's fusion time by a FusionRunner (fusion_runner.h: on
+// the loop's thread, or rig/os/fusion_thread.h's own). Pure computation: no clock, no I/O.
 #include <array>
 #include <cstdint>
 #include <map>

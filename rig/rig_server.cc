@@ -94,7 +94,7 @@ RigServer::Stats RigServer::stats() const {
 void RigServer::OnDatagram(const core::Datagram& datagram) {
   if (!running_) return;
   ++stats_.received;
-  const DecodeResult decoded = Decode(datagram.payload);
+  DecodeResult decoded = Decode(datagram.payload);
   if (!decoded.ok()) {
     ++stats_.rejected_malformed;
     return;
@@ -109,15 +109,15 @@ void RigServer::OnDatagram(const core::Datagram& datagram) {
     }
     return;
   }
-  if (const auto* measurement = std::get_if<MeasurementMessage>(&decoded.message())) {
-    OnMeasurement(*measurement, datagram.receive_time_ns);
+  if (auto* measurement = std::get_if<MeasurementMessage>(&std::get<Message>(decoded.value))) {
+    OnMeasurement(std::move(*measurement), datagram.receive_time_ns);
     return;
   }
   // A SyncResponse is never addressed to a server.
   ++stats_.rejected_malformed;
 }
 
-void RigServer::OnMeasurement(const MeasurementMessage& message, core::TimeNs receive_time_ns) {
+void RigServer::OnMeasurement(MeasurementMessage&& message, core::TimeNs receive_time_ns) {
   // Validation: known sensor, a cycle still open, not seen before.
   if (message.sensor_index >= config_.geometry.sensors.size()) {
     ++stats_.rejected_unknown_sensor;
@@ -138,28 +138,30 @@ void RigServer::OnMeasurement(const MeasurementMessage& message, core::TimeNs re
     ++stats_.rejected_duplicate;
     return;
   }
-  cycle_measurements.emplace(sensor, message);
+  // Kept for the fusion (moved: the decoded message is the server's); read from there on.
+  const MeasurementMessage& kept =
+      cycle_measurements.emplace(sensor, std::move(message)).first->second;
   ++stats_.measurements_accepted;
-  for (const WireJoint& joint : message.joints) ++state_counts_[{sensor, joint.joint, joint.state}];
+  for (const WireJoint& joint : kept.joints) ++state_counts_[{sensor, joint.joint, joint.state}];
 
   // The timing record: interval since this sensor's previous datagram vs the design.
   SensorState& state = sensor_state_[static_cast<std::size_t>(sensor)];
   ReceptionRecord record;
   record.sensor = config_.geometry.sensors[static_cast<std::size_t>(sensor)].name;
-  record.sequence = static_cast<std::uint64_t>(message.cycle);
+  record.sequence = static_cast<std::uint64_t>(kept.cycle);
   record.receive_time_ns = receive_time_ns;
   if (state.has_previous) {
     record.has_interval = true;
     record.interval_ms = core::NsToMs(receive_time_ns - state.previous_receive_ns);
     const double designed_ms =
-        core::NsToMs(schedule_.cycle_ns() * (message.cycle - state.previous_cycle));
+        core::NsToMs(schedule_.cycle_ns() * (kept.cycle - state.previous_cycle));
     record.error_ms = record.interval_ms - designed_ms;
   }
   state.has_previous = true;
-  state.previous_cycle = message.cycle;
+  state.previous_cycle = kept.cycle;
   state.previous_receive_ns = receive_time_ns;
   if (on_reception) on_reception(record);
-  if (on_measurement) on_measurement(message);
+  if (on_measurement) on_measurement(kept);
 }
 
 void RigServer::ArmFusion(std::int64_t cycle) {

@@ -126,7 +126,7 @@ class RigServer {
 
  private:
   void OnDatagram(const core::Datagram& datagram);
-  void OnMeasurement(const MeasurementMessage& message, core::TimeNs receive_time_ns);
+  void OnMeasurement(MeasurementMessage&& message, core::TimeNs receive_time_ns);
   void ArmFusion(std::int64_t cycle);
   void Fuse(std::int64_t cycle);
   // Stop() without the Flush().

@@ -76,7 +76,7 @@ class World {
   /// TruePoint to 1e-12 m, tested; a sixth of the cost). The points of recent times are kept
   /// (kChainCacheSize of them, by a hash of the time): a cycle asks for a few times over and
   /// over (each sensor's capture time, their mean), and the estimates of a time may come a few
-  /// cycles after its frames (a fusion worker, rig/fusion_worker.h).
+  /// cycles after its frames (a fusion thread: rig/os/fusion_thread.h).
   /// Throws std::invalid_argument if the scene does not track `joint`.
   core::Vec3 TruePointAt(core::JointId joint, core::TimeNs true_time_ns);
 
