@@ -20,6 +20,7 @@
 #include "core/sensor_driver.h"
 #include "core/transport.h"
 #include "rig/rig_geometry.h"
+#include "rig/wire_format.h"
 
 namespace trigait::rig::testing {
 
@@ -270,6 +271,32 @@ inline std::vector<std::pair<core::JointId, core::Vec3>> KnownJoints() {
           {core::JointId::kKneeRight, {1.6, 2.1, 0.52}},
           {core::JointId::kAnkleLeft, {1.3, 2.4, 0.1}},
           {core::JointId::kAnkleRight, {1.63, 2.0, 0.12}}};
+}
+
+/// The exact reading a sensor has of a known world point (the ideal measurement).
+inline WireJoint ExactReading(const core::SensorPlacement& sensor, core::JointId joint,
+                              const core::Vec3& p_W) {
+  const core::Vec3 p_C = core::WorldToCamera(sensor, p_W);
+  WireJoint w;
+  w.joint = joint;
+  w.state = core::TrackingState::kTracked;
+  w.depth_m = p_C.z;
+  w.theta1_rad = std::atan(p_C.x / p_C.z);
+  w.theta2_rad = std::atan(-p_C.y / p_C.z);
+  return w;
+}
+
+inline MeasurementMessage ExactMessage(const RigGeometry& g, int sensor, std::int64_t cycle,
+                                       TimeNs capture_ns) {
+  MeasurementMessage m;
+  m.sensor_index = static_cast<std::uint16_t>(sensor);
+  m.cycle = cycle;
+  m.capture_time_ns = capture_ns;
+  m.send_time_ns = capture_ns;
+  for (const auto& [joint, p_W] : KnownJoints()) {
+    m.joints.push_back(ExactReading(g.sensors[static_cast<std::size_t>(sensor)], joint, p_W));
+  }
+  return m;
 }
 
 }  // namespace trigait::rig::testing

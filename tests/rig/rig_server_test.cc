@@ -14,6 +14,9 @@
 namespace trigait::rig {
 namespace {
 
+using testing::ExactMessage;
+using testing::ExactReading;
+
 // What one cycle of six joints seen by three sensors gives when the messages carry no tracker
 // depth: per joint the trilateration, the least squares and three singles.
 constexpr std::size_t kEstimatesPerJoint = 5;
@@ -58,32 +61,6 @@ struct ServerFixture {
   // Advances true time until the server clock reads `server_ns`.
   void RunUntilServer(TimeNs server_ns) { world.RunUntil(server_clock.TrueAt(server_ns)); }
 };
-
-// The exact reading a sensor has of a known world point (the ideal measurement).
-WireJoint ExactReading(const core::SensorPlacement& sensor, core::JointId joint,
-                       const core::Vec3& p_W) {
-  const core::Vec3 p_C = core::WorldToCamera(sensor, p_W);
-  WireJoint w;
-  w.joint = joint;
-  w.state = core::TrackingState::kTracked;
-  w.depth_m = p_C.z;
-  w.theta1_rad = std::atan(p_C.x / p_C.z);
-  w.theta2_rad = std::atan(-p_C.y / p_C.z);
-  return w;
-}
-
-MeasurementMessage ExactMessage(const RigGeometry& g, int sensor, std::int64_t cycle,
-                                TimeNs capture_ns) {
-  MeasurementMessage m;
-  m.sensor_index = static_cast<std::uint16_t>(sensor);
-  m.cycle = cycle;
-  m.capture_time_ns = capture_ns;
-  m.send_time_ns = capture_ns;
-  for (const auto& [joint, p_W] : testing::KnownJoints()) {
-    m.joints.push_back(ExactReading(g.sensors[static_cast<std::size_t>(sensor)], joint, p_W));
-  }
-  return m;
-}
 
 // One cycle of every sensor's exact readings with their tracker depths (the multiview inputs),
 // each message edited by `edit(sensor, joint)` before it is sent, then the fusion.
