@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <vector>
 
 namespace trigait::fusion {
 namespace {
@@ -20,30 +21,58 @@ Expected<bool> CheckObservations(std::span<const RangeObservation> observations)
 
 }  // namespace
 
-Expected<Eigen::Vector3d> RangeStart(std::span<const RangeObservation> observations,
-                                     const Eigen::Vector3d& side_hint_W_m) {
-  if (const auto ok = CheckObservations(observations); !ok) return ok.error();
-  if (!side_hint_W_m.allFinite()) return FusionError::kNonFiniteInput;
-  // The normal equations of the linear system (fixed size: A^T A and A^T b accumulated).
-  const Eigen::Vector3d& s1 = observations[0].sensor_W_m;
-  const double r1 = observations[0].range_m;
+RangeStartBasis MakeRangeStartBasis(std::span<const Eigen::Vector3d> sensors_W_m) {
+  RangeStartBasis basis;
+  if (sensors_W_m.size() < 2) return basis;
+  for (const Eigen::Vector3d& s : sensors_W_m) {
+    if (!s.allFinite()) return basis;
+  }
+  // The normal matrix of the linear system (fixed size: A^T A accumulated).
+  const Eigen::Vector3d& s1 = sensors_W_m[0];
   Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
-  for (std::size_t i = 1; i < observations.size(); ++i) {
-    const Eigen::Vector3d& s = observations[i].sensor_W_m;
-    const double r = observations[i].range_m;
-    const Eigen::Vector3d row = 2.0 * (s - s1);
+  for (std::size_t i = 1; i < sensors_W_m.size(); ++i) {
+    const Eigen::Vector3d row = 2.0 * (sensors_W_m[i] - s1);
     AtA += row * row.transpose();
-    Atb += row * (r1 * r1 - r * r + s.squaredNorm() - s1.squaredNorm());
   }
   // Its eigenvalues are A's squared singular values (ascending): the determined directions are
   // those above 1e-12 of the largest (singular values above 1e-6 of the largest; rounding leaves
   // about 1e-16 in a direction A does not determine).
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(AtA);
-  const Eigen::Vector3d lambda = eigen.eigenvalues();
-  const Eigen::Matrix3d V = eigen.eigenvectors();
-  int rank = 0;
-  for (int i = 0; i < 3; ++i) rank += lambda(i) > 1e-12 * lambda(2) ? 1 : 0;
+  basis.eigenvalues = eigen.eigenvalues();
+  basis.eigenvectors = eigen.eigenvectors();
+  for (int i = 0; i < 3; ++i) {
+    basis.rank += basis.eigenvalues(i) > 1e-12 * basis.eigenvalues(2) ? 1 : 0;
+  }
+  return basis;
+}
+
+Expected<Eigen::Vector3d> RangeStart(std::span<const RangeObservation> observations,
+                                     const Eigen::Vector3d& side_hint_W_m) {
+  if (const auto ok = CheckObservations(observations); !ok) return ok.error();
+  std::vector<Eigen::Vector3d> positions;
+  positions.reserve(observations.size());
+  for (const RangeObservation& o : observations) positions.push_back(o.sensor_W_m);
+  return RangeStart(observations, side_hint_W_m, MakeRangeStartBasis(positions));
+}
+
+Expected<Eigen::Vector3d> RangeStart(std::span<const RangeObservation> observations,
+                                     const Eigen::Vector3d& side_hint_W_m,
+                                     const RangeStartBasis& basis) {
+  if (const auto ok = CheckObservations(observations); !ok) return ok.error();
+  if (!side_hint_W_m.allFinite()) return FusionError::kNonFiniteInput;
+  // The right-hand side A^T b of the normal equations.
+  const Eigen::Vector3d& s1 = observations[0].sensor_W_m;
+  const double r1 = observations[0].range_m;
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  for (std::size_t i = 1; i < observations.size(); ++i) {
+    const Eigen::Vector3d& s = observations[i].sensor_W_m;
+    const double r = observations[i].range_m;
+    const Eigen::Vector3d row = 2.0 * (s - s1);
+    Atb += row * (r1 * r1 - r * r + s.squaredNorm() - s1.squaredNorm());
+  }
+  const Eigen::Vector3d& lambda = basis.eigenvalues;
+  const Eigen::Matrix3d& V = basis.eigenvectors;
+  const int rank = basis.rank;
   if (rank < 2) return FusionError::kDegenerateGeometry;
   // The minimum-norm least-squares solution over the determined directions.
   Eigen::Vector3d x0 = Eigen::Vector3d::Zero();

@@ -46,9 +46,28 @@ Expected<RangeFix> LeastSquaresRanges(std::span<const RangeObservation> observat
 /// 2 (s_i - s_1)^T x = r_1^2 - r_i^2 + |s_i|^2 - |s_1|^2, solved in the least-squares sense.
 /// Sensors on one plane (or only three) leave the direction n normal to it free: x = x_0 + t n
 /// with x_0 on that plane and t from the first sphere, the root on the side of the plane where
-/// `side_hint_W_m` is (the point on the plane when the spheres do not reach it). Fails with kTooFewViews, kNonFiniteInput,
-/// kDegenerateGeometry (collinear sensors).
+/// `side_hint_W_m` is (the point on the plane when the spheres do not reach it). Fails with
+/// kTooFewViews, kNonFiniteInput, kDegenerateGeometry (collinear sensors).
 Expected<Eigen::Vector3d> RangeStart(std::span<const RangeObservation> observations,
                                      const Eigen::Vector3d& side_hint_W_m);
+
+/// RangeStart's linear system's geometry: the eigen decomposition of A^T A, whose rows
+/// 2 (s_i - s_1)^T depend on the sensors' positions alone, so that a caller fusing the same
+/// sensors cycle after cycle works it out once.
+struct RangeStartBasis {
+  Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  ///< ascending
+  Eigen::Matrix3d eigenvectors = Eigen::Matrix3d::Identity();
+  int rank = 0;  ///< directions determined (eigenvalues above 1e-12 of the largest)
+};
+
+/// The basis of `sensors_W_m` (the observations' sensors, in their order); rank 0 for fewer
+/// than 2 or a non-finite position.
+RangeStartBasis MakeRangeStartBasis(std::span<const Eigen::Vector3d> sensors_W_m);
+
+/// RangeStart with the basis of the observations' sensors (MakeRangeStartBasis of them, in
+/// order): the same point to the bit and the same errors.
+Expected<Eigen::Vector3d> RangeStart(std::span<const RangeObservation> observations,
+                                     const Eigen::Vector3d& side_hint_W_m,
+                                     const RangeStartBasis& basis);
 
 }  // namespace trigait::fusion

@@ -34,10 +34,12 @@ bool TrackingFilter::Update(double time_s, const Eigen::Vector3d& fix_W_m,
   // Gate the fix on its innovation.
   const Eigen::Vector3d y = fix_W_m - p;
   const Eigen::Matrix3d S = P_pp + fix_covariance_m2;
-  // S must be positive definite (its Cholesky factor exists); S^-1 by cofactors (Eigen's
-  // closed form for 3x3, cheaper than solving with the factor for three right-hand sides).
-  const Eigen::LLT<Eigen::Matrix3d> llt(S);
-  if (llt.info() != Eigen::Success) {
+  // S must be positive definite: by Sylvester's criterion (S is symmetric), its leading
+  // minors positive; S^-1 by cofactors (Eigen's closed form for 3x3).
+  const double minor1 = S(0, 0);
+  const double minor2 = S(0, 0) * S(1, 1) - S(0, 1) * S(1, 0);
+  const double minor3 = S.determinant();
+  if (!(minor1 > 0.0) || !(minor2 > 0.0) || !(minor3 > 0.0)) {
     ++rejections_;
     return false;
   }

@@ -279,16 +279,34 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
       ranges.clear();
       range_times.clear();
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      std::uint64_t sensor_set = 0;  // a bit per sensor with a range
       for (const TrackedReading& entry : tracked) {
         if (!entry.range_m) continue;
         const Eigen::Vector3d& p = sensor_constants_[static_cast<std::size_t>(entry.sensor)].p_WC;
         ranges.push_back({p, entry.range_m.value(), 0.01});
         range_times.push_back(entry.capture_time_ns);
         centre += p;
+        if (entry.sensor < 64) sensor_set |= std::uint64_t{1} << entry.sensor;
       }
       if (!ranges.empty()) centre /= static_cast<double>(ranges.size());
       const double up = geometry_.point_side == PointSide::kAbovePlane ? 1.0 : -1.0;
-      const auto start = fusion::RangeStart(ranges, centre + Eigen::Vector3d(0.0, 0.0, up));
+      const Eigen::Vector3d hint = centre + Eigen::Vector3d(0.0, 0.0, up);
+      // The start's basis depends on the set of sensors alone: made once per set (sensors in
+      // index order, as here), unless the rig has more than 64.
+      fusion::Expected<Eigen::Vector3d> start = fusion::FusionError::kTooFewViews;
+      if (geometry_.sensors.size() <= 64) {
+        auto basis = range_start_bases_.find(sensor_set);
+        if (basis == range_start_bases_.end()) {
+          points_scratch_.clear();
+          for (const fusion::RangeObservation& o : ranges) points_scratch_.push_back(o.sensor_W_m);
+          basis =
+              range_start_bases_.emplace(sensor_set, fusion::MakeRangeStartBasis(points_scratch_))
+                  .first;
+        }
+        start = fusion::RangeStart(ranges, hint, basis->second);
+      } else {
+        start = fusion::RangeStart(ranges, hint);
+      }
       const auto fix = start ? fusion::LeastSquaresRanges(ranges, start.value())
                              : fusion::Expected<fusion::RangeFix>(start.error());
       if (fix && fix.value().p_W_m.allFinite()) {

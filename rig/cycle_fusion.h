@@ -13,6 +13,7 @@
 #include <map>
 #include <string>
 #include <tuple>
+#include <unordered_map>
 #include <vector>
 
 #include "core/config_check.h"
@@ -150,6 +151,8 @@ class CycleFusion {
   std::vector<core::TimeNs> times_scratch_;
   std::vector<Eigen::Vector3d> points_scratch_;
   std::vector<std::size_t> order_scratch_;
+  // RangeStart's basis per set of sensors (a bit each), made at the set's first cycle.
+  std::unordered_map<std::uint64_t, fusion::RangeStartBasis> range_start_bases_;
 };
 
 }  // namespace trigait::rig

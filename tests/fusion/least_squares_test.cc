@@ -4,12 +4,15 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "core/random.h"
 
 namespace trigait::fusion {
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<RangeObservation> ExactRanges(const Eigen::Vector3d& truth,
                                           const std::vector<Eigen::Vector3d>& sensors,
@@ -46,6 +49,52 @@ TEST(LeastSquaresTest, ExactOnNoiseFreeRangesOfRandomRigs) {
     EXPECT_LT((fix.value().p_W_m - truth).norm(), 1e-8) << trial;
     EXPECT_LT(fix.value().rms_residual_m, 1e-9);
   }
+}
+
+// RangeStart with its basis made once (MakeRangeStartBasis) gives the plain RangeStart's point
+// to the bit, for random rigs of 3-7 sensors, on one plane or not, and the same error for
+// collinear sensors, too few, a non-finite hint or range.
+TEST(LeastSquaresTest, TheStartsBasisMadeOnceGivesTheSameStart) {
+  core::Rng rng(6);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + trial % 5;
+    std::vector<Eigen::Vector3d> sensors;
+    for (int i = 0; i < n; ++i) {
+      sensors.emplace_back(rng.Uniform(-4.0, 4.0), rng.Uniform(-4.0, 4.0),
+                           trial % 2 == 0 ? 2.2 : rng.Uniform(0.0, 3.0));
+    }
+    const Eigen::Vector3d truth(rng.Uniform(-1.0, 1.0), rng.Uniform(-1.0, 1.0),
+                                rng.Uniform(0.0, 1.0));
+    auto observations = ExactRanges(truth, sensors, 0.01);
+    for (auto& o : observations) o.range_m += rng.Normal(0.0, 0.02);
+    const RangeStartBasis basis = MakeRangeStartBasis(sensors);
+    const Eigen::Vector3d hint(0.0, 0.0, -1.0);
+    const auto plain = RangeStart(observations, hint);
+    const auto with_basis = RangeStart(observations, hint, basis);
+    ASSERT_TRUE(plain.has_value() && with_basis.has_value()) << trial;
+    EXPECT_EQ(plain.value(), with_basis.value()) << trial;
+  }
+  const std::vector<Eigen::Vector3d> collinear = {{0, 0, 1}, {1, 0, 1}, {2, 0, 1}, {3, 0, 1}};
+  const auto on_a_line = ExactRanges(Eigen::Vector3d(1.0, 1.0, 0.0), collinear, 0.01);
+  EXPECT_EQ(RangeStart(on_a_line, Eigen::Vector3d::Zero(), MakeRangeStartBasis(collinear)).error(),
+            FusionError::kDegenerateGeometry);
+  EXPECT_EQ(RangeStart(on_a_line, Eigen::Vector3d::Zero()).error(),
+            FusionError::kDegenerateGeometry);
+  const std::vector<Eigen::Vector3d> two = {{0, 0, 1}, {1, 0, 1}};
+  EXPECT_EQ(RangeStart(ExactRanges(Eigen::Vector3d::Zero(), two, 0.01), Eigen::Vector3d::Zero(),
+                       MakeRangeStartBasis(two))
+                .error(),
+            FusionError::kTooFewViews);
+  const std::vector<Eigen::Vector3d> rig = {{0, 0, 2}, {3, 0, 2}, {1, 4, 2}};
+  auto observations = ExactRanges(Eigen::Vector3d(1.0, 1.0, 0.0), rig, 0.01);
+  const RangeStartBasis basis = MakeRangeStartBasis(rig);
+  EXPECT_EQ(basis.rank, 2);  // three sensors: on one plane
+  EXPECT_EQ(RangeStart(observations, Eigen::Vector3d(kNaN, 0, 0), basis).error(),
+            FusionError::kNonFiniteInput);
+  observations[1].range_m = kNaN;
+  EXPECT_EQ(RangeStart(observations, Eigen::Vector3d::Zero(), basis).error(),
+            FusionError::kNonFiniteInput);
+  EXPECT_EQ(MakeRangeStartBasis(std::vector<Eigen::Vector3d>{{kNaN, 0, 0}, {1, 0, 0}}).rank, 0);
 }
 
 // Three sensors on one plane: the two mirror solutions, chosen by the hint's side.
@@ -93,10 +142,10 @@ TEST(LeastSquaresTest, FailuresAreTyped) {
   EXPECT_EQ(LeastSquaresRanges(on_plane, Eigen::Vector3d(1.0, 2.0, 2.2)).error(),
             FusionError::kDegenerateGeometry);
   const std::vector<Eigen::Vector3d> line = {{0.0, 0.0, 2.2}, {1.0, 0.0, 2.2}, {2.0, 0.0, 2.2}};
-  EXPECT_EQ(RangeStart(ExactRanges(Eigen::Vector3d(1.0, 2.0, 0.5), line, 0.01),
-                       Eigen::Vector3d::Zero())
-                .error(),
-            FusionError::kDegenerateGeometry);
+  EXPECT_EQ(
+      RangeStart(ExactRanges(Eigen::Vector3d(1.0, 2.0, 0.5), line, 0.01), Eigen::Vector3d::Zero())
+          .error(),
+      FusionError::kDegenerateGeometry);
   auto observations = ExactRanges(Eigen::Vector3d(1.0, 2.0, 0.5), plane, 0.01);
   EXPECT_EQ(LeastSquaresRanges(std::span<const RangeObservation>(observations.data(), 2),
                                Eigen::Vector3d::Zero())

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
 
 #include "core/random.h"
 
@@ -90,6 +91,22 @@ TEST(TrackingFilterTest, GatesOutliersAndRestarts) {
   // A gap longer than max_gap_s: a restart, even far away.
   EXPECT_TRUE(filter.Update(30 * kDt + config.max_gap_s + 0.1, Eigen::Vector3d(5.0, 0.0, 0.0), R));
   EXPECT_EQ(filter.position_W_m(), Eigen::Vector3d(5.0, 0.0, 0.0));
+}
+
+// A fix whose innovation covariance is not positive definite (a negative or NaN variance) is
+// refused and counted a rejection; a good one after it is used.
+TEST(TrackingFilterTest, RefusesACovarianceThatIsNotPositiveDefinite) {
+  TrackingFilter filter;
+  const Eigen::Matrix3d R = 0.02 * 0.02 * Eigen::Matrix3d::Identity();
+  ASSERT_TRUE(filter.Update(0.0, Eigen::Vector3d::Zero(), R));
+  Eigen::Matrix3d negative = R;
+  negative(2, 2) = -1.0;
+  EXPECT_FALSE(filter.Update(kDt, Eigen::Vector3d::Zero(), negative));
+  Eigen::Matrix3d not_a_number = R;
+  not_a_number(1, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(filter.Update(2 * kDt, Eigen::Vector3d::Zero(), not_a_number));
+  EXPECT_TRUE(filter.position_W_m().allFinite());
+  EXPECT_TRUE(filter.Update(3 * kDt, Eigen::Vector3d::Zero(), R));
 }
 
 }  // namespace
