@@ -13,6 +13,12 @@ namespace {
 // The trilateration's reason when not all three sensors had the joint tracked.
 constexpr const char* kIncompleteReason = "incomplete";
 
+// The methods' names (those of single sensors are made per sensor: SensorConstants).
+const std::string kTrilateration = "trilateration";
+const std::string kLeastSquares = "least_squares";
+const std::string kMultiview = "multiview";
+const std::string kFiltered = "filtered";
+
 // The reason a fusion result is no estimate: its error, or a value that is not finite.
 template <class T>
 std::string FailureName(const fusion::Expected<T>& result) {
@@ -152,9 +158,13 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
                        std::vector<FusedEstimate>& estimates) {
   ++counts_.cycles_fused;
   // An estimate made: counted and appended.
-  auto emit = [&](FusedEstimate&& estimate) {
+  // An estimate made: counted and made in place (its method name copied once: this runs for
+  // every estimate).
+  auto emit = [&](core::JointId joint, const std::string& method, core::TimeNs time_ns,
+                  const Eigen::Vector3d& p_W_m) {
     ++counts_.estimates;
-    estimates.push_back(std::move(estimate));
+    estimates.emplace_back(cycle, joint, method, time_ns,
+                           core::Vec3{p_W_m.x(), p_W_m.y(), p_W_m.z()});
   };
 
   // Each joint's views for multiview (the tracker's joints), their capture times and sensors.
@@ -199,15 +209,13 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
             side_);
       }();
       if (p_T && p_T.value().allFinite()) {
-        FusedEstimate estimate;
-        estimate.cycle = cycle;
-        estimate.joint = joint;
-        estimate.method = "trilateration";
-        estimate.time_ns = MeanTime(std::array<core::TimeNs, 3>{
-            tracked[0].capture_time_ns, tracked[1].capture_time_ns, tracked[2].capture_time_ns});
-        estimate.p_W_m = plane_.ToWorld({p_T.value().x(), p_T.value().y(), p_T.value().z()});
+        const core::Vec3 p_W = plane_.ToWorld({p_T.value().x(), p_T.value().y(), p_T.value().z()});
         ++counts_.trilaterations;
-        emit(std::move(estimate));
+        emit(joint, kTrilateration,
+             MeanTime(std::array<core::TimeNs, 3>{tracked[0].capture_time_ns,
+                                                  tracked[1].capture_time_ns,
+                                                  tracked[2].capture_time_ns}),
+             Eigen::Vector3d(p_W.x, p_W.y, p_W.z));
       } else {
         ++counts_.fusion_failures;
         CountFailure("trilateration", joint, FailureName(p_T));
@@ -236,13 +244,7 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
           CountFailure(method, joint, FailureName(p_W));
           return fusion::Expected<Eigen::Vector3d>(fusion::FusionError::kNonFiniteResult);
         }
-        FusedEstimate estimate;
-        estimate.cycle = cycle;
-        estimate.joint = joint;
-        estimate.method = method;
-        estimate.time_ns = entry.capture_time_ns;
-        estimate.p_W_m = {p_W.value().x(), p_W.value().y(), p_W.value().z()};
-        emit(std::move(estimate));
+        emit(joint, method, entry.capture_time_ns, p_W.value());
         return p_W;
       };
       const WireJoint& w = *entry.reading;
@@ -310,14 +312,7 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
       const auto fix = start ? fusion::LeastSquaresRanges(ranges, start.value())
                              : fusion::Expected<fusion::RangeFix>(start.error());
       if (fix && fix.value().p_W_m.allFinite()) {
-        FusedEstimate estimate;
-        estimate.cycle = cycle;
-        estimate.joint = joint;
-        estimate.method = "least_squares";
-        estimate.time_ns = MeanTime(range_times);
-        const Eigen::Vector3d& p = fix.value().p_W_m;
-        estimate.p_W_m = {p.x(), p.y(), p.z()};
-        emit(std::move(estimate));
+        emit(joint, kLeastSquares, MeanTime(range_times), fix.value().p_W_m);
       } else {
         if (fix || fix.error() != fusion::FusionError::kTooFewViews) ++counts_.fusion_failures;
         CountFailure("least_squares", joint, FailureName(fix));
@@ -371,10 +366,6 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
     multiview.min_views = multiview_.min_views;
     const auto fix = fusion::FuseViews(views, multiview);
     if (fix && fix.value().p_W_m.allFinite()) {
-      FusedEstimate estimate;
-      estimate.cycle = cycle;
-      estimate.joint = joint;
-      estimate.method = "multiview";
       // The views the consensus kept, in time order.
       std::vector<std::size_t>& order = order_scratch_;
       order.clear();
@@ -382,16 +373,13 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
         if ((fix.value().dropped >> i & 1U) == 0) order.push_back(i);
       }
       // Aligned views are all at the fusion time; otherwise the kept views' mean time.
-      if (aligned) {
-        estimate.time_ns = fusion_time_ns;
-      } else {
+      core::TimeNs time_ns = fusion_time_ns;
+      if (!aligned) {
         std::vector<core::TimeNs>& used_times = times_scratch_;
         used_times.clear();
         for (const std::size_t i : order) used_times.push_back(view_times[i]);
-        estimate.time_ns = MeanTime(used_times);
+        time_ns = MeanTime(used_times);
       }
-      const Eigen::Vector3d& p = fix.value().p_W_m;
-      estimate.p_W_m = {p.x(), p.y(), p.z()};
       // The tracking filter, time-aligned: each view the consensus kept updates it at its own
       // frame's capture time, in time order, with its own covariance (so views up to a frame
       // apart are not mixed as if simultaneous); its answer is its position at the estimate's
@@ -402,13 +390,8 @@ void CycleFusion::Fuse(std::int64_t cycle, const std::map<int, MeasurementMessag
         static_cast<void>(filter.Update(core::NsToSeconds(view_times[i]), taken_points_W_m[i],
                                         fusion::ViewCovariance(views[i])));
       }
-      const double time_s = core::NsToSeconds(estimate.time_ns);
-      FusedEstimate filtered = estimate;
-      filtered.method = "filtered";
-      const Eigen::Vector3d p_filtered = filter.PositionAt(time_s);
-      filtered.p_W_m = {p_filtered.x(), p_filtered.y(), p_filtered.z()};
-      emit(std::move(estimate));
-      emit(std::move(filtered));
+      emit(joint, kMultiview, time_ns, fix.value().p_W_m);
+      emit(joint, kFiltered, time_ns, filter.PositionAt(core::NsToSeconds(time_ns)));
     } else {
       // Too few views is no failure of the math (like the trilateration's "incomplete").
       if (fix || fix.error() != fusion::FusionError::kTooFewViews) ++counts_.fusion_failures;
