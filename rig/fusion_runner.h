@@ -31,6 +31,17 @@ class FusionRunner {
   virtual const CycleFusion& fusion() const = 0;
 };
 
+/// Moves `from`'s estimates to the end of `to` and empties `from`: by swapping when `to` is
+/// empty (no copy; `from` keeps `to`'s old storage for reuse), else one by one.
+inline void MoveEstimates(std::vector<FusedEstimate>& from, std::vector<FusedEstimate>& to) {
+  if (to.empty()) {
+    to.swap(from);
+  } else {
+    to.insert(to.end(), std::make_move_iterator(from.begin()), std::make_move_iterator(from.end()));
+  }
+  from.clear();
+}
+
 /// Makes the runner of a server's fusion (handed the fusion the server made of its config).
 using FusionRunnerFactory =
     std::function<std::unique_ptr<FusionRunner>(std::unique_ptr<CycleFusion> fusion)>;
@@ -43,13 +54,7 @@ class InlineFusion final : public FusionRunner {
     fusion_->Fuse(cycle, inputs, done_);
   }
   void TakeEstimates(std::vector<FusedEstimate>& estimates) override {
-    if (estimates.empty()) {
-      estimates.swap(done_);  // no copy; done_ reuses the caller's old storage
-    } else {
-      estimates.insert(estimates.end(), std::make_move_iterator(done_.begin()),
-                       std::make_move_iterator(done_.end()));
-    }
-    done_.clear();
+    MoveEstimates(done_, estimates);
   }
   void Wait() override {}
   FusionCounts counts() const override { return fusion_->counts(); }

@@ -222,15 +222,11 @@ core::Vec3 World::TruePoint(core::JointId joint) const {
 const core::Vec3* World::PoseChains(core::TimeNs true_time_ns) {
   // The time's slot: a multiplicative hash (Knuth's 2^64 / golden ratio) of the time, whose
   // top bits spread times that differ in any bits over the slots.
-  if (chain_cache_.empty()) {
-    chain_cache_.resize(kChainCacheSize);
-    chain_cache_filled_.assign(kChainCacheSize, false);
-  }
   constexpr int kSlotBits = std::countr_zero(kChainCacheSize);
   const std::size_t slot = static_cast<std::size_t>(
       (static_cast<std::uint64_t>(true_time_ns) * 0x9E3779B97F4A7C15ULL) >> (64 - kSlotBits));
   ChainPose& entry = chain_cache_[slot];
-  if (chain_cache_filled_[slot] && entry.time_ns == true_time_ns) return entry.points;
+  if (entry.filled && entry.time_ns == true_time_ns) return entry.points;
   const MannequinPose pose = walk_->PoseAt(true_time_ns, &chain_joints_);
   // Each chain body's position and orientation in W, as mj_kinematics composes them: the free
   // root from its pose; a child at its parent's position plus its offset turned by the
@@ -264,7 +260,7 @@ const core::Vec3* World::PoseChains(core::TimeNs true_time_ns) {
     mju_mulQuat(q, q, local);
     mju_normalize4(q);
   }
-  chain_cache_filled_[slot] = true;
+  entry.filled = true;
   entry.time_ns = true_time_ns;
   for (const core::JointId joint : tracked_points_) {
     const int body = point_body_[static_cast<int>(joint)];

@@ -121,12 +121,13 @@ class World {
   std::vector<double> chain_xpos_;  // mjtNum is double
   std::vector<double> chain_xquat_;
   struct ChainPose {
+    bool filled = false;
     core::TimeNs time_ns = 0;
     core::Vec3 points[7];
   };
   static constexpr std::size_t kChainCacheSize = 256;  // a power of 2
-  std::vector<ChainPose> chain_cache_;                 // by ChainCacheSlot of the time
-  std::vector<bool> chain_cache_filled_;
+  // By a hash of the time (PoseChains).
+  std::vector<ChainPose> chain_cache_ = std::vector<ChainPose>(kChainCacheSize);
 };
 
 }  // namespace trigait::sim

@@ -1,7 +1,6 @@
 #include "rig/os/fusion_thread.h"
 
 #include <algorithm>
-#include <iterator>
 
 namespace trigait::rig::os {
 
@@ -41,13 +40,7 @@ void FusionThread::TakeEstimates(std::vector<FusedEstimate>& estimates) {
   // Nothing new (the common case between two batches): no lock.
   if (!has_done_.load(std::memory_order_acquire)) return;
   std::lock_guard lock(mutex_);
-  if (estimates.empty()) {
-    estimates.swap(done_);  // no copy; done_ reuses the caller's old storage
-  } else {
-    estimates.insert(estimates.end(), std::make_move_iterator(done_.begin()),
-                     std::make_move_iterator(done_.end()));
-  }
-  done_.clear();
+  MoveEstimates(done_, estimates);
   has_done_.store(false, std::memory_order_release);
 }
 
@@ -89,12 +82,7 @@ void FusionThread::Run() {
     batch.clear();
     lock.lock();
     // Handed over by swapping (no copy under the lock) unless the loop left some untaken.
-    if (done_.empty()) {
-      done_.swap(estimates);
-    } else {
-      done_.insert(done_.end(), std::make_move_iterator(estimates.begin()),
-                   std::make_move_iterator(estimates.end()));
-    }
+    MoveEstimates(estimates, done_);
     has_done_.store(!done_.empty(), std::memory_order_release);
     counts_ = fusion_->counts();
     busy_ = false;
