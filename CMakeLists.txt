@@ -36,6 +36,10 @@ find_package(CLI11 REQUIRED)
 find_package(mujoco REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# gperftools' tcmalloc (minimal): the trigait program's allocator. Its per-thread caches make the
+# small blocks the simulation's loop allocates and its fusion thread frees cheap (glibc's malloc
+# takes an arena lock for each); measured in docs/architecture.md's performance section.
+pkg_check_modules(TCMALLOC REQUIRED IMPORTED_TARGET libtcmalloc_minimal)
 find_package(Threads REQUIRED)
 # OpenCV: the camera model's distortion (calib3d: undistortPoints), images (imgproc, imgcodecs).
 find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
@@ -84,6 +88,10 @@ target_compile_definitions(trigait_sim PUBLIC TRIGAIT_SOURCE_DATA_DIR="${CMAKE_S
 add_executable(trigait apps/trigait_main.cc)
 target_compile_options(trigait PRIVATE ${TRIGAIT_WARNINGS})
 target_link_libraries(trigait PRIVATE trigait_harness CLI11::CLI11)
+# (Not with sanitizers: they bring allocators of their own.)
+if(NOT TRIGAIT_SANITIZE)
+  target_link_libraries(trigait PRIVATE PkgConfig::TCMALLOC)
+endif()
 set_target_properties(trigait PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 if(TRIGAIT_BUILD_TESTS)
