@@ -45,8 +45,8 @@ find_package(Threads REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 # Random123 (header-only, librandom123-dev): the counter-based generator of the depth noise.
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
-# zlib: the wire format's CRC-32.
-find_package(ZLIB REQUIRED)
+# libdeflate: the wire format's CRC-32 (zlib's checksum, computed with PCLMUL).
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 # trigait_library(NAME FOLDER DEPS...): a static library of every .cc file in FOLDER (and
 # FOLDER/os for core).
@@ -75,7 +75,7 @@ target_include_directories(trigait_core SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
 trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
-                ZLIB::ZLIB)
+                PkgConfig::LIBDEFLATE)
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_netsim
