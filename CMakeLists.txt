@@ -117,6 +117,9 @@ if(TRIGAIT_BUILD_TESTS)
       gtest_discover_tests(${folder}_tests PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
     endif()
   endforeach()
+  # libxml2: the JUnit reports validated against tests/data/junit.xsd (harness tests only).
+  pkg_check_modules(LIBXML2 REQUIRED IMPORTED_TARGET libxml-2.0)
+  target_link_libraries(harness_tests PRIVATE PkgConfig::LIBXML2)
   # End-to-end scenario tests run the trigait binary (tests/scenario/CMakeLists.txt).
   add_subdirectory(tests/scenario)
 endif()

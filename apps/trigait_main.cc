@@ -1,5 +1,6 @@
 // trigait: run a scenario in simulation, or run the rig's server and clients as real processes.
-// Exit status: 0 all checks pass, 1 a check failed, 2 bad input (file, key, option), 3 an
+// Exit status: 0 all checks pass, 1 a check failed (or a metric regressed against --baseline;
+// for compare: a regression), 2 bad input (file, key, option), 3 an
 // internal error, 130 a run stopped by Ctrl-C or SIGTERM (its results cover what it simulated).
 #include <unistd.h>
 
@@ -15,7 +16,9 @@
 
 #include "harness/calibration_run.h"
 #include "harness/checks.h"
+#include "harness/compare.h"
 #include "harness/geometry_preview.h"
+#include "harness/junit.h"
 #include "harness/live_run.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
@@ -97,11 +100,72 @@ std::function<void(double, double)> ProgressOnTerminal() {
   };
 }
 
+// A results file named by itself or by its run's folder.
+std::string ResultsPath(const std::string& path) {
+  return std::filesystem::is_directory(path) ? path + "/results.json" : path;
+}
+
+// What `run` and `compare` write besides the table: --json and --junit.
+struct ReportFiles {
+  std::string baseline;    // run: the results file to compare against ("" none)
+  std::string tolerances;  // the rules ahead of the built-in ones ("" none)
+  std::string json;        // compare: the comparison as JSON
+  std::string junit;       // the checks and compared metrics as JUnit XML
+};
+
+// The tolerance rules: the file's, then the built-in ones.
+std::vector<trigait::harness::ToleranceRule> ToleranceRules(const ReportFiles& files) {
+  return files.tolerances.empty() ? trigait::harness::DefaultToleranceRules()
+                                  : trigait::harness::LoadToleranceRules(files.tolerances);
+}
+
+// `trigait compare BASELINE RESULTS`: 0 no regression, 1 a regression (named), 2 bad input.
+int Compare(const std::string& baseline_path, const std::string& results_path,
+            const ReportFiles& files) {
+  const auto rules = ToleranceRules(files);
+  const nlohmann::json baseline = trigait::harness::ReadResultsFile(ResultsPath(baseline_path));
+  const nlohmann::json results = trigait::harness::ReadResultsFile(ResultsPath(results_path));
+  trigait::harness::Comparison comparison =
+      trigait::harness::CompareResults(baseline, results, rules);
+  comparison.baseline_name = ResultsPath(baseline_path);
+  comparison.results_name = ResultsPath(results_path);
+  std::cout << trigait::harness::ComparisonTable(comparison);
+  if (!files.json.empty()) {
+    trigait::harness::WriteFileAtomically(
+        files.json, trigait::harness::ComparisonJson(comparison).dump(2) + "\n");
+  }
+  if (!files.junit.empty()) {
+    trigait::harness::WriteFileAtomically(
+        files.junit, trigait::harness::JUnitXml("trigait compare " + comparison.scenario,
+                                                {trigait::harness::ComparisonSuite(comparison)},
+                                                trigait::harness::JUnitTimestampNow()));
+  }
+  for (const std::string& line : trigait::harness::RegressionLines(comparison)) {
+    std::cerr << "regression: " << line << std::endl;
+  }
+  return comparison.regressed() ? kExitCheckFailed : kExitPass;
+}
+
 // `trigait run`: the whole rig against the simulated world and network.
 int Run(const std::string& scenario_path, const std::vector<std::string>& overrides,
-        std::string out_dir, const trigait::harness::RunOptions& options) {
+        std::string out_dir, const trigait::harness::RunOptions& options,
+        const ReportFiles& files) {
   const Scenario scenario = trigait::harness::WithOptions(
       trigait::harness::LoadScenario(scenario_path, overrides), options);
+  // The baseline and its rules read before the run: a bad one fails at once (exit 2).
+  std::optional<nlohmann::json> baseline;
+  std::vector<trigait::harness::ToleranceRule> rules;
+  if (!files.baseline.empty()) {
+    baseline = trigait::harness::ReadResultsFile(ResultsPath(files.baseline));
+    rules = ToleranceRules(files);
+    if (baseline->value("scenario", "") != scenario.name) {
+      throw std::invalid_argument(ResultsPath(files.baseline) + ": the baseline is of scenario '" +
+                                  baseline->value("scenario", "") + "', this run is of '" +
+                                  scenario.name + "'");
+    }
+  } else if (!files.tolerances.empty()) {
+    throw CLI::ValidationError("--tolerances", "needs --baseline FILE to compare against");
+  }
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
   PrepareOutputDir(out_dir);
   // No rows: an earlier run's CSV files in the folder would pass for this run's.
@@ -131,6 +195,26 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   trigait::harness::WriteFileAtomically(out_dir + "/results.json", results.dump(2) + "\n");
   std::cout << trigait::harness::GeometryPreviewWarnings(output.geometry_preview);
   std::cout << trigait::harness::SummaryTable(results, outcomes);
+
+  // Against the baseline: the table, comparison.json beside results.json.
+  std::optional<trigait::harness::Comparison> comparison;
+  if (baseline) {
+    comparison = trigait::harness::CompareResults(*baseline, results, rules);
+    comparison->baseline_name = ResultsPath(files.baseline);
+    comparison->results_name = out_dir + "/results.json";
+    std::cout << "\n" << trigait::harness::ComparisonTable(*comparison);
+    trigait::harness::WriteFileAtomically(
+        out_dir + "/comparison.json", trigait::harness::ComparisonJson(*comparison).dump(2) + "\n");
+  }
+  if (!files.junit.empty()) {
+    std::vector<trigait::harness::JUnitSuite> suites = {
+        trigait::harness::ChecksSuite(scenario.name, outcomes)};
+    suites.front().time_s = output.wall_s;
+    if (comparison) suites.push_back(trigait::harness::ComparisonSuite(*comparison));
+    trigait::harness::WriteFileAtomically(
+        files.junit, trigait::harness::JUnitXml("trigait run " + scenario.name, suites,
+                                                trigait::harness::JUnitTimestampNow()));
+  }
   std::cout << "\nresults: " << out_dir
             << (options.figures_only ? "/results.json (--figures-only: no CSV files)\n"
                                      : "/results.json, trajectories.csv, timing.csv, sync.csv\n");
@@ -166,6 +250,12 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
                 << outcome.check.metric << std::endl;
     }
     status = kExitCheckFailed;
+  }
+  if (comparison) {
+    for (const std::string& line : trigait::harness::RegressionLines(*comparison)) {
+      std::cerr << "regression: " << line << std::endl;
+      status = kExitCheckFailed;
+    }
   }
   return status;
 }
@@ -247,7 +337,32 @@ int main(int argc, char** argv) {
                   "Threads (default: the cores, " + std::to_string(cores) +
                       "); the results are the same for every count")
       ->check(CLI::Range(1, 64));
+  ReportFiles report_files;
+  run->add_option("--baseline", report_files.baseline,
+                  "Compare the results with this results.json (or run folder) at the end; a "
+                  "regression fails the run (exit 1)");
+  run->add_option("--tolerances", report_files.tolerances,
+                  "Tolerance rules (YAML) ahead of the built-in ones, for --baseline");
+  run->add_option("--junit", report_files.junit,
+                  "Write the checks (and with --baseline the compared metrics) as JUnit XML");
   add_set_option(run);
+
+  // trigait compare BASELINE RESULTS [--tolerances FILE] [--json FILE] [--junit FILE]
+  std::string baseline_path;
+  std::string results_path;
+  CLI::App* compare = app.add_subcommand(
+      "compare",
+      "Compare every metric of a results.json with a baseline's: exit 0 no regression, 1 a "
+      "regression, 2 bad input");
+  compare->add_option("baseline", baseline_path, "The baseline: results.json or a run folder")
+      ->required();
+  compare->add_option("results", results_path, "The results: results.json or a run folder")
+      ->required();
+  compare->add_option("--tolerances", report_files.tolerances,
+                      "Tolerance rules (YAML) ahead of the built-in ones");
+  compare->add_option("--json", report_files.json, "Write the comparison as JSON to this file");
+  compare->add_option("--junit", report_files.junit,
+                      "Write every compared metric as a JUnit XML test case");
 
   // trigait calibrate SCENARIO [--out DIR] [--seed N] [--duration S] [--reference NAME]
   //   [--set PATH=VALUE]...
@@ -315,7 +430,7 @@ int main(int argc, char** argv) {
       options.save_frames = save_frames;
       options.figures_only = figures_only;
       options.threads = threads;
-      return Run(scenario_path, overrides, out_dir, options);
+      return Run(scenario_path, overrides, out_dir, options, report_files);
     }
     if (*calibrate) {
       trigait::harness::RunOptions options;
@@ -324,6 +439,7 @@ int main(int argc, char** argv) {
       options.threads = threads;
       return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
+    if (*compare) return Compare(baseline_path, results_path, report_files);
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
       // The scene too (clip, line, script), and what the rig can see of it.

@@ -35,6 +35,14 @@ std::int64_t LineCount(const std::string& path) {
   return lines;
 }
 
+// Every file's bytes.
+std::string FileText(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
 // The shipped scenarios are regression tests: each runs for its full duration and must pass
 // every check in its file. A failure names each failing check with its value and bounds.
 class ShippedScenarioTest : public testing::TestWithParam<const char*> {};
@@ -42,9 +50,23 @@ class ShippedScenarioTest : public testing::TestWithParam<const char*> {};
 TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
   const std::string name = GetParam();
   const std::string out = OutDir("shipped_" + name);
-  const CommandResult run = RunTrigait("run " + Scenario(name + ".yaml") + " --out " + out);
+  // Against its accepted baseline (scripts/accept-baselines), with the JUnit report CI reads.
+  const std::string baseline = Scenario("baselines/" + name + ".json");
+  const CommandResult run =
+      RunTrigait("run " + Scenario(name + ".yaml") + " --out " + out + " --baseline " + baseline +
+                 " --junit " + out + "/junit.xml");
   const nlohmann::json results = ReadJson(out + "/results.json");
   ASSERT_TRUE(results.contains("checks")) << run.output;
+  // No metric regressed against the baseline (a regression names itself in the output; if it
+  // is meant, accept new baselines: scripts/accept-baselines NAME).
+  const nlohmann::json comparison = ReadJson(out + "/comparison.json");
+  EXPECT_FALSE(comparison.value("regressed", true)) << run.output;
+  EXPECT_GT(comparison["metrics"].size(), 100u);
+  const std::string junit_text = FileText(out + "/junit.xml");
+  const std::size_t cases = results["checks"].size() + comparison["metrics"].size();
+  EXPECT_NE(junit_text.find("tests=\"" + std::to_string(cases) + "\" failures=\"0\""),
+            std::string::npos)
+      << junit_text.substr(0, 400);
   // Every check of the file was evaluated (`trigait check` counts them) and passed.
   const CommandResult check = RunTrigait("check " + Scenario(name + ".yaml"));
   EXPECT_NE(check.output.find(std::to_string(results["checks"].size()) + " checks)"),
@@ -109,14 +131,6 @@ TEST(ScenarioTest, SameSeedSameResultsOtherSeedOtherResults) {
   EXPECT_EQ(a.dump(), b.dump()) << "seed 7 twice gave different results";
   EXPECT_NE(a["accuracy"].dump(), c["accuracy"].dump()) << "seeds 7 and 8 gave equal accuracy";
   EXPECT_NE(a["trace_hash"], c["trace_hash"]);
-}
-
-// Every file's bytes.
-std::string FileText(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return text.str();
 }
 
 // --threads changes the wall time alone: the results and every row are the same for 1, 2 and 3
@@ -508,6 +522,74 @@ TEST(ScenarioTest, CheckValidatesWithoutRunning) {
                                        "/tests/scenario/bad/missing_clip.yaml");
   EXPECT_EQ(bad.exit_status, 2) << bad.output;
   EXPECT_NE(bad.output.find("missing_clip.yaml:9: 'scene'"), std::string::npos) << bad.output;
+}
+
+// `trigait compare`: 0 for identical results, 1 for a regression (named), 2 for bad input.
+TEST(ScenarioTest, CompareExitsZeroOneOrTwo) {
+  const std::string baseline = Scenario("baselines/paper_walk.json");
+  const std::string out = OutDir("compare");
+  std::filesystem::create_directories(out);
+
+  const CommandResult same = RunTrigait("compare " + baseline + " " + baseline + " --json " + out +
+                                        "/same.json --junit " + out + "/same.xml");
+  EXPECT_EQ(same.exit_status, 0) << same.output;
+  EXPECT_NE(same.output.find(" 0 regressed"), std::string::npos) << same.output;
+  EXPECT_NE(same.output.find("no regression"), std::string::npos) << same.output;
+  const nlohmann::json same_json = ReadJson(out + "/same.json");
+  EXPECT_EQ(same_json["counts"]["identical"].get<std::size_t>(), same_json["metrics"].size());
+  EXPECT_TRUE(std::filesystem::exists(out + "/same.xml"));
+
+  // The filtered method's error 5 % worse.
+  nlohmann::json worse = ReadJson(baseline);
+  worse["accuracy"]["filtered"]["rmse_mm"] =
+      worse["accuracy"]["filtered"]["rmse_mm"].get<double>() * 1.05;
+  std::ofstream(out + "/worse.json") << worse.dump(2);
+  const CommandResult regressed =
+      RunTrigait("compare " + baseline + " " + out + "/worse.json --junit " + out + "/worse.xml");
+  EXPECT_EQ(regressed.exit_status, 1) << regressed.output;
+  EXPECT_NE(regressed.output.find("regression: accuracy.filtered.rmse_mm regressed"),
+            std::string::npos)
+      << regressed.output;
+  const std::string junit_text = FileText(out + "/worse.xml");
+  EXPECT_NE(junit_text.find("type=\"regression\""), std::string::npos);
+  // A looser rule in a tolerances file lets it through.
+  std::ofstream(out + "/loose.yaml") << "rules:\n  - metric: accuracy.filtered.rmse_mm\n"
+                                        "    better: lower\n    rel: 0.1\n";
+  const CommandResult loose = RunTrigait("compare " + baseline + " " + out +
+                                         "/worse.json --tolerances " + out + "/loose.yaml");
+  EXPECT_EQ(loose.exit_status, 0) << loose.output;
+
+  // Bad input: a missing file, a broken one, a bad rule, another scenario's results.
+  std::ofstream(out + "/broken.json") << "{\"scenario\": ";
+  std::ofstream(out + "/bad_rule.yaml") << "rules:\n  - metric: a\n    better: sideways\n";
+  nlohmann::json other = ReadJson(baseline);
+  other["scenario"] = "ideal";
+  std::ofstream(out + "/other.json") << other.dump();
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {baseline + " /nonexistent/results.json", "/nonexistent/results.json"},
+      {baseline + " " + out + "/broken.json", "broken.json: not valid JSON"},
+      {baseline + " " + baseline + " --tolerances " + out + "/bad_rule.yaml", "bad_rule.yaml:3"},
+      {baseline + " " + out + "/other.json", "of scenario 'paper_walk'"},
+  };
+  for (const auto& [arguments, expected] : bad) {
+    const CommandResult result = RunTrigait("compare " + arguments);
+    EXPECT_EQ(result.exit_status, 2) << arguments << "\n" << result.output;
+    EXPECT_NE(result.output.find(expected), std::string::npos) << result.output;
+  }
+}
+
+// A bad baseline fails a run at once (exit 2), before it simulates anything.
+TEST(ScenarioTest, ABadBaselineExitsTwoBeforeRunning) {
+  const std::string out = OutDir("bad_baseline");
+  const CommandResult missing = RunTrigait("run " + Scenario("paper_walk.yaml") + " --out " + out +
+                                           " --baseline /nonexistent/results.json");
+  EXPECT_EQ(missing.exit_status, 2) << missing.output;
+  EXPECT_NE(missing.output.find("/nonexistent/results.json"), std::string::npos) << missing.output;
+  const CommandResult other = RunTrigait("run " + Scenario("paper_walk.yaml") + " --out " + out +
+                                         " --baseline " + Scenario("baselines/ideal.json"));
+  EXPECT_EQ(other.exit_status, 2) << other.output;
+  EXPECT_NE(other.output.find("of scenario 'ideal'"), std::string::npos) << other.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/results.json")) << "it ran anyway";
 }
 
 TEST(ScenarioTest, MissingScenarioFileExitsTwo) {
