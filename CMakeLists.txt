@@ -74,11 +74,12 @@ trigait_library(trigait_core FOLDERS core core/os DEPS Threads::Threads)
 target_include_directories(trigait_core SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
+trigait_library(trigait_gait FOLDERS gait DEPS trigait_core trigait_fusion)
 trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
                 PkgConfig::LIBDEFLATE)
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
-trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_netsim
+trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_gait trigait_netsim
                 trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json opencv_core
                 opencv_imgproc opencv_imgcodecs)
 # The sim folder needs the project's data folder (mocap clip) at run time; its path is baked in
@@ -99,7 +100,7 @@ if(TRIGAIT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   # One test program per folder, from tests/<folder>/*_test.cc.
-  foreach(folder core fusion netsim rig sim harness)
+  foreach(folder core fusion netsim rig sim gait harness)
     file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${folder}/*_test.cc)
     if(test_sources)
       add_executable(${folder}_tests ${test_sources})

@@ -48,6 +48,89 @@ json AccuracyJson(const RunMetrics& metrics) {
   return accuracy;
 }
 
+// One gait parameter: the fused tracks', the ground truth's and the error (fused - truth, and
+// in % of the truth); a value a side cannot give is left out (or 0 with `all_keys`: the schema).
+json GaitParameterJson(const std::optional<double>& fused, const std::optional<double>& truth,
+                       int decimals, bool all_keys) {
+  json entry = json::object();
+  const auto put = [&](const char* key, const std::optional<double>& value, int places) {
+    if (value && std::isfinite(*value)) {
+      entry[key] = Round(*value, places);
+    } else if (all_keys) {
+      entry[key] = 0.0;
+    }
+  };
+  put("fused", fused, decimals);
+  put("truth", truth, decimals);
+  const bool both = fused && truth && std::isfinite(*fused) && std::isfinite(*truth);
+  put("error", both ? std::optional<double>(*fused - *truth) : std::nullopt, decimals);
+  put("error_pct",
+      both && *truth != 0.0 ? std::optional<double>(100.0 * (*fused - *truth) / std::abs(*truth))
+                            : std::nullopt,
+      3);
+  return entry;
+}
+
+json GaitEventsJson(const gait::GaitSummary& summary) {
+  return {{"passes", summary.passes},
+          {"turns_excluded", summary.turns_excluded},
+          {"excluded_s", Round(summary.excluded_s, 3)},
+          {"heel_strikes", summary.heel_strikes},
+          {"toe_offs", summary.toe_offs},
+          {"steps", summary.steps},
+          {"strides", summary.strides}};
+}
+
+// Gait parameters (gait/gait_analysis.h) from the most accurate fused method's tracks that has
+// steps, against the same analysis of the ground truth at the same times. With `all_keys`
+// every key, 0 where there is no value (the schema checks are validated against).
+json GaitJson(const RunMetrics& metrics, bool all_keys) {
+  std::optional<std::size_t> best;
+  double best_rmse = 0.0;
+  for (std::size_t i = 0; i < kGaitMethods.size(); ++i) {
+    const auto accuracy = metrics.accuracy.find(kGaitMethods[i]);
+    if (metrics.gait[i].fused.summary().steps == 0) continue;
+    const double rmse = accuracy != metrics.accuracy.end() ? accuracy->second.all.rmse() : 1e300;
+    if (!best || rmse < best_rmse) {
+      best = i;
+      best_rmse = rmse;
+    }
+  }
+  gait::GaitSummary fused;
+  gait::GaitSummary truth;
+  if (best) {
+    fused = metrics.gait[*best].fused.summary();
+    if (metrics.gait[*best].has_truth) truth = metrics.gait[*best].truth.summary();
+  }
+  json out;
+  if (best) out["method"] = kGaitMethods[*best];
+  out["cadence_steps_per_min"] =
+      GaitParameterJson(fused.cadence_steps_per_min, truth.cadence_steps_per_min, 3, all_keys);
+  out["step_length_m"] = GaitParameterJson(fused.step_length_m, truth.step_length_m, 4, all_keys);
+  out["stride_length_m"] =
+      GaitParameterJson(fused.stride_length_m, truth.stride_length_m, 4, all_keys);
+  out["step_width_m"] = GaitParameterJson(fused.step_width_m, truth.step_width_m, 4, all_keys);
+  out["speed_m_s"] = GaitParameterJson(fused.speed_m_s, truth.speed_m_s, 4, all_keys);
+  out["stance_pct"] = GaitParameterJson(fused.stance_pct, truth.stance_pct, 3, all_keys);
+  out["swing_pct"] = GaitParameterJson(fused.swing_pct, truth.swing_pct, 3, all_keys);
+  json per_side = json::object();
+  for (const gait::Side side : {gait::Side::kLeft, gait::Side::kRight}) {
+    const gait::SideSummary& f = fused.per_side[static_cast<std::size_t>(side)];
+    const gait::SideSummary& t = truth.per_side[static_cast<std::size_t>(side)];
+    per_side[gait::SideName(side)] = {
+        {"step_length_m", GaitParameterJson(f.step_length_m, t.step_length_m, 4, all_keys)},
+        {"step_time_s", GaitParameterJson(f.step_time_s, t.step_time_s, 4, all_keys)},
+        {"stride_length_m", GaitParameterJson(f.stride_length_m, t.stride_length_m, 4, all_keys)},
+        {"stance_pct", GaitParameterJson(f.stance_pct, t.stance_pct, 3, all_keys)},
+        {"swing_pct", GaitParameterJson(f.swing_pct, t.swing_pct, 3, all_keys)},
+        {"steps", f.steps},
+        {"strides", f.strides}};
+  }
+  out["per_side"] = per_side;
+  out["events"] = {{"fused", GaitEventsJson(fused)}, {"truth", GaitEventsJson(truth)}};
+  return out;
+}
+
 // The timing metric and the sync error (overall and per sensor).
 json TimingSectionJson(const RunOutput& output) {
   const RunMetrics& metrics = output.metrics;
@@ -126,6 +209,16 @@ json BuildResults(const RunOutput& output) {
 
   // Accuracy against ground truth, per method and joint.
   if (output.has_truth) results["accuracy"] = AccuracyJson(output.metrics);
+
+  // Gait parameters, when the scene's points include the hips and ankles (a walk).
+  const auto tracks = [&](core::JointId joint) {
+    return std::find(output.tracked_joints.begin(), output.tracked_joints.end(), joint) !=
+           output.tracked_joints.end();
+  };
+  if (tracks(core::JointId::kHipLeft) && tracks(core::JointId::kHipRight) &&
+      tracks(core::JointId::kAnkleLeft) && tracks(core::JointId::kAnkleRight)) {
+    results["gait"] = GaitJson(output.metrics, false);
+  }
 
   // What the rig could see of the scene, from ground truth (simulated runs).
   if (!output.geometry_preview.points.empty()) {
@@ -274,7 +367,10 @@ json ResultsSchema(const Scenario& scenario) {
     point.in_view_pct.assign(output.sensor_names.size(), 0.0);
     output.geometry_preview.points.push_back(point);
   }
-  return BuildResults(output);
+  json results = BuildResults(output);
+  // Gait from two samples has no steps, so none of its parameters: every key a run may have.
+  if (results.contains("gait")) results["gait"] = GaitJson(output.metrics, true);
+  return results;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {

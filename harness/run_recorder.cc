@@ -180,7 +180,82 @@ int RunRecorder::SensorIndex(const std::string& name) const {
   return -1;
 }
 
+void GaitTracks::EndCycle(std::int64_t next_cycle) {
+  if (joints == 0b1111U) {
+    fused_sample.time_s = truth_sample.time_s = time_sum_s / 4.0;
+    fused.Add(fused_sample);
+    if (cycle_truth) truth.Add(truth_sample);
+    has_truth = has_truth || cycle_truth;
+  }
+  cycle = next_cycle;
+  joints = 0;
+  cycle_truth = true;
+  time_sum_s = 0.0;
+}
+
+namespace {
+
+// The index of `method` in kGaitMethods, or -1 (by length first: this runs for every estimate).
+int GaitMethodIndex(const std::string& method) {
+  for (std::size_t i = 0; i < kGaitMethods.size(); ++i) {
+    if (method.size() == std::char_traits<char>::length(kGaitMethods[i]) &&
+        method == kGaitMethods[i]) {
+      return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+// The slot of `joint` in a gait sample: 0 hip left, 1 hip right, 2 ankle left, 3 ankle right;
+// -1 for the others.
+int GaitSlot(core::JointId joint) {
+  switch (joint) {
+    case core::JointId::kHipLeft:
+      return 0;
+    case core::JointId::kHipRight:
+      return 1;
+    case core::JointId::kAnkleLeft:
+      return 2;
+    case core::JointId::kAnkleRight:
+      return 3;
+    default:
+      return -1;
+  }
+}
+core::Vec3& GaitJoint(gait::GaitSample& sample, int slot) {
+  switch (slot) {
+    case 0:
+      return sample.hip_left_W_m;
+    case 1:
+      return sample.hip_right_W_m;
+    case 2:
+      return sample.ankle_left_W_m;
+    default:
+      return sample.ankle_right_W_m;
+  }
+}
+
+}  // namespace
+
 void RunRecorder::AddEstimate(const rig::FusedEstimate& estimate, const core::Vec3* truth_W_m) {
+  // Gait: the hips and ankles of the fused methods, gathered cycle by cycle.
+  if (const int slot = GaitSlot(estimate.joint); slot >= 0) {
+    if (const int index = GaitMethodIndex(estimate.method); index >= 0) {
+      GaitTracks& tracks = metrics_.gait[static_cast<std::size_t>(index)];
+      if (estimate.cycle != tracks.cycle) tracks.EndCycle(estimate.cycle);
+      const unsigned bit = 1U << static_cast<unsigned>(slot);
+      if ((tracks.joints & bit) == 0) {
+        tracks.joints |= bit;
+        GaitJoint(tracks.fused_sample, slot) = estimate.p_W_m;
+        if (truth_W_m != nullptr) {
+          GaitJoint(tracks.truth_sample, slot) = *truth_W_m;
+        } else {
+          tracks.cycle_truth = false;
+        }
+        tracks.time_sum_s += core::NsToSeconds(estimate.time_ns);
+      }
+    }
+  }
   // The figures: fused counts and, with a truth, the error statistics.
   // (A point some sensor reported is listed even when the trilateration never solved it.)
   metrics_.fused[estimate.joint] += estimate.method == "trilateration" ? 1 : 0;
@@ -265,6 +340,12 @@ void RunRecorder::AddSyncSample(int sensor_index, double true_time_s, double err
 void RunRecorder::Finish() {
   if (finished_) return;
   finished_ = true;
+  // The last cycle's gait samples, and what the analyses still hold.
+  for (GaitTracks& tracks : metrics_.gait) {
+    tracks.EndCycle(tracks.cycle + 1);
+    tracks.fused.Finish();
+    tracks.truth.Finish();
+  }
   for (auto& [file, open] : files_) {
     if (open.stream == nullptr) continue;
     const std::string partial = open.path + ".partial";

@@ -15,6 +15,7 @@
 #include "core/vec3.h"
 #include "fusion/error_stats.h"
 #include "fusion/quantile_sketch.h"
+#include "gait/gait_analysis.h"
 #include "rig/rig_server.h"
 
 namespace trigait::harness {
@@ -46,6 +47,28 @@ struct SyncFigures {
   fusion::QuantileSketch abs_error_ms{1e-3, 1e-6};
 };
 
+/// The fused methods whose tracks gait is analysed from (results.json's gait reports the most
+/// accurate of those present).
+inline constexpr std::array<const char*, 4> kGaitMethods = {"filtered", "multiview",
+                                                            "least_squares", "trilateration"};
+
+/// One method's tracks of the hips and ankles, cycle by cycle, into gait analysis, and the
+/// same of their ground truth (a cycle with all four joints makes a sample).
+struct GaitTracks {
+  gait::GaitAccumulator fused;
+  gait::GaitAccumulator truth;
+  bool has_truth = false;  ///< every sample had its truth
+  // The cycle being gathered: a bit per joint (hip left, hip right, ankle left, ankle right).
+  std::int64_t cycle = 0;
+  unsigned joints = 0;
+  bool cycle_truth = true;
+  double time_sum_s = 0.0;
+  gait::GaitSample fused_sample;
+  gait::GaitSample truth_sample;
+  /// Adds the cycle gathered (if complete) to the analyses and starts `next_cycle`.
+  void EndCycle(std::int64_t next_cycle);
+};
+
 /// The files a recorder writes, by kind.
 enum class RunFile { kTrajectories, kTiming, kSync };
 inline constexpr std::array<RunFile, 3> kAllRunFiles = {RunFile::kTrajectories, RunFile::kTiming,
@@ -67,6 +90,8 @@ struct RunMetrics {
   std::vector<SyncFigures> sync_per_sensor;
   /// Whether the rows went to files at all (no folder: the figures alone).
   bool rows_written = false;
+  /// Gait, per method of kGaitMethods (same order).
+  std::array<GaitTracks, kGaitMethods.size()> gait;
   /// Rows made, by file (whether or not they could be written).
   std::map<RunFile, std::int64_t> rows;
   /// Rows that could not be written (the disk was full, ...), by file; and why, once per file.

@@ -72,6 +72,31 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
   for (const auto& [joint, count] : results["fused"].items()) out << " " << joint << " " << count;
   out << "\n";
 
+  // Gait parameters: the fused tracks' beside the ground truth's.
+  if (results.contains("gait") && results["gait"].contains("method")) {
+    const json& gait = results["gait"];
+    const json& events = gait["events"]["fused"];
+    out << "\ngait (" << gait["method"].get<std::string>() << " tracks; "
+        << events.value("passes", 0) << " passes, " << events.value("turns_excluded", 0)
+        << " turns excluded, " << events.value("steps", 0) << " steps)\n";
+    out << "  parameter                   fused      truth      error\n";
+    for (const char* parameter : {"cadence_steps_per_min", "step_length_m", "stride_length_m",
+                                  "step_width_m", "speed_m_s", "stance_pct"}) {
+      const json& entry = gait[parameter];
+      // A value the run could not give is "-".
+      const auto cell = [&](const char* key) {
+        char text[32] = "         -";
+        if (entry.contains(key) && entry[key].is_number()) {
+          std::snprintf(text, sizeof text, "%10.4g", entry[key].get<double>());
+        }
+        return std::string(text);
+      };
+      std::snprintf(line, sizeof line, "  %-22s %s %s %s\n", parameter, cell("fused").c_str(),
+                    cell("truth").c_str(), cell("error").c_str());
+      out << line;
+    }
+  }
+
   // Timing, next to the paper's figures.
   const json& timing = results["timing"];
   std::snprintf(

@@ -131,3 +131,8 @@ checks:
   - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.5}
   - {name: sync error max, metric: timing.sync_error_ms.max, max: 0.5}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}
+  # Gait parameters of the most accurate fused method against the same analysis of the truth
+  # (issue 9's targets).
+  - {name: cadence within 2 % of the truth, metric: gait.cadence_steps_per_min.error_pct, min: -2, max: 2}
+  - {name: step length within 3 cm of the truth, metric: gait.step_length_m.error, min: -0.03, max: 0.03}
+  - {name: walking speed within 3 % of the truth, metric: gait.speed_m_s.error_pct, min: -3, max: 3}
