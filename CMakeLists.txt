@@ -85,6 +85,8 @@ trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion
 # The sim folder needs the project's data folder (mocap clip) at run time; its path is baked in
 # as the default and can be overridden with TRIGAIT_DATA_DIR.
 target_compile_definitions(trigait_sim PUBLIC TRIGAIT_SOURCE_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+# The report script (tools/report.py) the harness runs; TRIGAIT_TOOLS_DIR overrides it.
+target_compile_definitions(trigait_harness PRIVATE TRIGAIT_SOURCE_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools")
 
 add_executable(trigait apps/trigait_main.cc)
 target_compile_options(trigait PRIVATE ${TRIGAIT_WARNINGS})

@@ -20,6 +20,7 @@
 #include "harness/geometry_preview.h"
 #include "harness/junit.h"
 #include "harness/live_run.h"
+#include "harness/report.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
 #include "harness/simulation_run.h"
@@ -111,7 +112,16 @@ struct ReportFiles {
   std::string tolerances;  // the rules ahead of the built-in ones ("" none)
   std::string json;        // compare: the comparison as JSON
   std::string junit;       // the checks and compared metrics as JUnit XML
+  bool report = false;     // run: DIR/report.html at the end
 };
+
+// `trigait report RUN_DIR` (and `run --report`): 0 written, 2 bad input, 3 it could not be made.
+int Report(const std::string& run_dir) {
+  const trigait::harness::ReportOutcome outcome = trigait::harness::MakeReport(run_dir);
+  if (outcome.ok()) return kExitPass;
+  std::cerr << "error: no report for " << run_dir << ": " << outcome.error << std::endl;
+  return outcome.exit_status == 2 ? kExitBadInput : kExitInternal;
+}
 
 // The tolerance rules: the file's, then the built-in ones.
 std::vector<trigait::harness::ToleranceRule> ToleranceRules(const ReportFiles& files) {
@@ -223,6 +233,10 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
               << " frames)\n";
   }
 
+  // The report, from what the run wrote (an interrupted run's too; its failure fails the run
+  // with 3).
+  const bool report_failed = files.report && Report(out_dir) != kExitPass;
+
   if (output.interrupted) {
     std::cerr << "interrupted: the results cover " << output.simulated_s << " of "
               << scenario.duration_s << " simulated s" << std::endl;
@@ -257,6 +271,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
       status = kExitCheckFailed;
     }
   }
+  if (report_failed) status = kExitInternal;
   return status;
 }
 
@@ -345,7 +360,15 @@ int main(int argc, char** argv) {
                   "Tolerance rules (YAML) ahead of the built-in ones, for --baseline");
   run->add_option("--junit", report_files.junit,
                   "Write the checks (and with --baseline the compared metrics) as JUnit XML");
+  run->add_flag("--report", report_files.report,
+                "Write DIR/report.html at the end (trigait report DIR)");
   add_set_option(run);
+
+  // trigait report RUN_DIR
+  std::string report_dir;
+  CLI::App* report = app.add_subcommand(
+      "report", "Write RUN_DIR/report.html: the run's figures (the paper's) and tables");
+  report->add_option("run_dir", report_dir, "A trigait run's output folder")->required();
 
   // trigait compare BASELINE RESULTS [--tolerances FILE] [--json FILE] [--junit FILE]
   std::string baseline_path;
@@ -440,6 +463,7 @@ int main(int argc, char** argv) {
       return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
     if (*compare) return Compare(baseline_path, results_path, report_files);
+    if (*report) return Report(report_dir);
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
       // The scene too (clip, line, script), and what the rig can see of it.

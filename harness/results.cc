@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <tuple>
 
 #include "rig/rig_server.h"
@@ -131,6 +132,33 @@ json GaitJson(const RunMetrics& metrics, bool all_keys) {
   return out;
 }
 
+// The rig as the run saw it: each sensor's pose (the rig's, calibrated) and horizontal field
+// of view, and the scene's walking line or board (for the report's plan of the rig).
+json RigJson(const RunOutput& output) {
+  const auto xyz = [](const core::Vec3& p) {
+    return json::array({Round(p.x, 4), Round(p.y, 4), Round(p.z, 4)});
+  };
+  json sensors = json::object();
+  for (const core::SensorPlacement& placement : output.sensor_placements) {
+    const core::CameraIntrinsics& k = placement.intrinsics;
+    // Pinhole: 2 atan(w / 2 f) (the lens widens the edge a little).
+    const double fov_deg = 2.0 * std::atan(0.5 * k.width_px / k.fx_px) * 180.0 / std::numbers::pi;
+    sensors[placement.name] = {{"position_m", xyz(placement.p_WC_m)},
+                               {"yaw_deg", Round(placement.yaw_deg, 4)},
+                               {"pitch_deg", Round(placement.pitch_deg, 4)},
+                               {"roll_deg", Round(placement.roll_deg, 4)},
+                               {"horizontal_fov_deg", Round(fov_deg, 3)}};
+  }
+  json rig = {{"sensors", sensors}};
+  if (output.scene.kind == sim::SceneConfig::Kind::kWalk) {
+    rig["walking_line_m"] =
+        json::array({xyz(output.scene.walk.line_start_m), xyz(output.scene.walk.line_end_m)});
+  } else {
+    rig["board_m"] = xyz(output.scene.board.p_W_center_m);
+  }
+  return rig;
+}
+
 // The timing metric and the sync error (overall and per sensor).
 json TimingSectionJson(const RunOutput& output) {
   const RunMetrics& metrics = output.metrics;
@@ -209,6 +237,9 @@ json BuildResults(const RunOutput& output) {
 
   // Accuracy against ground truth, per method and joint.
   if (output.has_truth) results["accuracy"] = AccuracyJson(output.metrics);
+
+  // The rig and the scene, when the run has them (simulated runs; live runs name the sensors).
+  if (!output.sensor_placements.empty()) results["rig"] = RigJson(output);
 
   // Gait parameters, when the scene's points include the hips and ankles (a walk).
   const auto tracks = [&](core::JointId joint) {

@@ -37,7 +37,9 @@ RunOutput StartOutput(const Scenario& scenario) {
   output.seed = scenario.seed;
   for (const SensorSetup& sensor : scenario.sensors) {
     output.sensor_names.push_back(sensor.placement.name);
+    output.sensor_placements.push_back(sensor.placement);
   }
+  output.scene = scenario.scene;
   output.designed_interval_ms = core::NsToMs(
       rig::Schedule(scenario.schedule, static_cast<int>(scenario.sensors.size())).cycle_ns());
   // The subject's offsets depend on the scenario's seed only (not on a sensor).

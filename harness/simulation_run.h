@@ -45,6 +45,10 @@ struct RunOutput {
   /// simulated_s is what it covers.
   bool interrupted = false;
   std::vector<std::string> sensor_names;
+  /// The rig's sensor poses (what the rig is told: calibrated) and the scene, for the report's
+  /// plan of the rig (results.json `rig`).
+  std::vector<core::SensorPlacement> sensor_placements;
+  sim::SceneConfig scene;
   /// The points the world has (in "fused" even when never fused); empty in live runs.
   std::vector<core::JointId> tracked_joints;
   /// The designed interval between two datagrams of one client (the schedule's cycle), ms.

@@ -592,6 +592,73 @@ TEST(ScenarioTest, ABadBaselineExitsTwoBeforeRunning) {
   EXPECT_FALSE(std::filesystem::exists(out + "/results.json")) << "it ran anyway";
 }
 
+// The browser a test opens reports in: Debian's chromium (its headless shell, or the browser).
+std::string HeadlessBrowser() {
+  for (const char* name : {"chromium-headless-shell", "chromium"}) {
+    const CommandResult which = trigait_test::RunShell(std::string("command -v ") + name);
+    if (which.exit_status == 0) return name;
+  }
+  return "";
+}
+
+// The report's <body> as a real browser has it once the page loaded (its script counts the
+// images that loaded into data-images-loaded).
+std::string RenderedBody(const std::string& report_path) {
+  const std::string browser = HeadlessBrowser();
+  if (browser.empty()) {
+    ADD_FAILURE() << "no chromium-headless-shell or chromium (scripts/setup installs it)";
+    return "";
+  }
+  const CommandResult dom = trigait_test::RunShell(
+      browser +
+      " --headless --no-sandbox --disable-gpu --virtual-time-budget=10000 --dump-dom "
+      "file://" +
+      report_path + " 2>/dev/null");
+  const std::size_t body = dom.output.find("<body");
+  if (body == std::string::npos) return dom.output.substr(0, 300);
+  return dom.output.substr(body, dom.output.find('>', body) - body + 1);
+}
+
+// `trigait report`: a run's report.html, opened in a headless browser, renders with every image
+// loaded; a --figures-only run's has its tables and the plan; a malformed row is named.
+TEST(ScenarioTest, TheReportRendersInABrowserWithEveryImage) {
+  const std::string out = OutDir("report");
+  const CommandResult run =
+      RunTrigait("run " + Scenario("paper_walk.yaml") + " --duration 12 --out " + out);
+  ASSERT_TRUE(std::filesystem::exists(out + "/trajectories.csv")) << run.output;
+  const CommandResult report = RunTrigait("report " + out);
+  ASSERT_EQ(report.exit_status, 0) << report.output;
+  const std::string page = FileText(out + "/report.html");
+  for (const char* section : {"Checks", "Accuracy against ground truth", "Gait", "Beside the paper",
+                              "Plan of the rig", "Trajectories against the ground truth",
+                              "Error over time", "Timing", "Clock synchronization"}) {
+    EXPECT_NE(page.find(section), std::string::npos) << section;
+  }
+  EXPECT_EQ(page.find("src=\"http"), std::string::npos) << "not self-contained";
+  // 1 plan + 6 joints + error over time + histograms + 2 timing + sync = 12 images.
+  const std::string body = RenderedBody(out + "/report.html");
+  EXPECT_NE(body.find("data-images=\"12\""), std::string::npos) << body;
+  EXPECT_NE(body.find("data-images-loaded=\"12\""), std::string::npos) << body;
+
+  // A run without rows: the tables and the plan.
+  const std::string figures_only = OutDir("report_figures_only");
+  static_cast<void>(RunTrigait("run " + Scenario("paper_walk.yaml") +
+                               " --duration 3 --figures-only --report --out " + figures_only));
+  const std::string small_body = RenderedBody(figures_only + "/report.html");
+  EXPECT_NE(small_body.find("data-images-loaded=\"1\""), std::string::npos) << small_body;
+
+  // A malformed row: exit 2 naming the file and line; no report.html left half-written.
+  std::filesystem::remove(out + "/report.html");
+  std::ofstream(out + "/timing.csv", std::ios::app) << "k1,1,2\n";
+  const CommandResult bad = RunTrigait("report " + out);
+  EXPECT_EQ(bad.exit_status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("timing.csv:"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/report.html"));
+  const CommandResult missing = RunTrigait("report /nonexistent/run");
+  EXPECT_EQ(missing.exit_status, 2) << missing.output;
+  EXPECT_NE(missing.output.find("/nonexistent/run"), std::string::npos) << missing.output;
+}
+
 TEST(ScenarioTest, MissingScenarioFileExitsTwo) {
   const CommandResult run = RunTrigait("run /nonexistent/walk.yaml --out " + OutDir("missing"));
   EXPECT_EQ(run.exit_status, 2) << run.output;
