@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdint>
@@ -108,12 +109,23 @@ std::string ResultsPath(const std::string& path) {
 
 // What `run` and `compare` write besides the table: --json and --junit.
 struct ReportFiles {
-  std::string baseline;    // run: the results file to compare against ("" none)
-  std::string tolerances;  // the rules ahead of the built-in ones ("" none)
-  std::string json;        // compare: the comparison as JSON
-  std::string junit;       // the checks and compared metrics as JUnit XML
-  bool report = false;     // run: DIR/report.html at the end
+  std::string baseline;                 // run: the results file to compare against ("" none)
+  std::string tolerances;               // the rules ahead of the built-in ones ("" none)
+  std::string json;                     // compare: the comparison as JSON
+  std::string junit;                    // the checks and compared metrics as JUnit XML
+  bool report = false;                  // run: DIR/report.html at the end
+  std::string trc_method = "filtered";  // run: the method trajectories.trc holds
 };
+
+// The methods a run of `scenario` estimates with (the names trajectories.csv uses).
+std::vector<std::string> MethodNames(const Scenario& scenario) {
+  std::vector<std::string> names = {"trilateration", "least_squares", "multiview", "filtered"};
+  for (const auto& sensor : scenario.sensors) {
+    names.push_back("single_" + sensor.placement.name);
+    names.push_back("tracker_" + sensor.placement.name);
+  }
+  return names;
+}
 
 // `trigait report RUN_DIR` (and `run --report`): 0 written, 2 bad input, 3 it could not be made.
 int Report(const std::string& run_dir) {
@@ -176,6 +188,13 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   } else if (!files.tolerances.empty()) {
     throw CLI::ValidationError("--tolerances", "needs --baseline FILE to compare against");
   }
+  const auto methods = MethodNames(scenario);
+  if (std::find(methods.begin(), methods.end(), files.trc_method) == methods.end()) {
+    std::string known;
+    for (const std::string& method : methods) known += (known.empty() ? "" : ", ") + method;
+    throw CLI::ValidationError("--trc-method",
+                               "unknown method '" + files.trc_method + "' (one of " + known + ")");
+  }
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
   PrepareOutputDir(out_dir);
   // No rows: an earlier run's CSV files in the folder would pass for this run's.
@@ -194,6 +213,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   control.save_frames = options.save_frames;
   control.write_rows = !options.figures_only;
   control.threads = options.threads;
+  control.trc_method = files.trc_method;
   control.on_progress = ProgressOnTerminal();
   const trigait::harness::RunOutput output = trigait::harness::RunSimulation(scenario, control);
   if (control.on_progress && output.interrupted) std::fprintf(stderr, "\n");
@@ -360,6 +380,8 @@ int main(int argc, char** argv) {
                   "Tolerance rules (YAML) ahead of the built-in ones, for --baseline");
   run->add_option("--junit", report_files.junit,
                   "Write the checks (and with --baseline the compared metrics) as JUnit XML");
+  run->add_option("--trc-method", report_files.trc_method,
+                  "The fused method trajectories.trc holds, beside the truth (default filtered)");
   run->add_flag("--report", report_files.report,
                 "Write DIR/report.html at the end (trigait report DIR)");
   add_set_option(run);

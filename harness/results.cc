@@ -191,8 +191,7 @@ json TimingSectionJson(const RunOutput& output) {
 json FilesJson(const RunMetrics& metrics) {
   json files = json::object();
   for (const RunFile file : kAllRunFiles) {
-    std::string key = RunFileName(file);
-    key = key.substr(0, key.find('.'));
+    const std::string key = RunFileKey(file);
     const auto made = metrics.rows.find(file);
     const auto lost = metrics.lost_rows.find(file);
     json entry = {{"rows", made == metrics.rows.end() ? 0 : made->second},

@@ -23,9 +23,14 @@ const char* Header(RunFile file) {
       return "sensor,sequence,interval_ms,error_ms,receive_time_s\n";
     case RunFile::kSync:
       return "true_time_s,sensor,sync_error_ms\n";
+    case RunFile::kTrc:
+      return "";  // written at Finish (it counts the frames): WriteTrcWithHeader
   }
   return "";
 }
+
+// OpenSim's frame (Y up) from the world's (z up): X = x, Y = z, Z = -y (a rotation).
+core::Vec3 ToOpenSim(const core::Vec3& p_W_m) { return {p_W_m.x, p_W_m.z, -p_W_m.y}; }
 
 // One CSV row, built with std::to_chars (fixed decimals: the digits printf's %.Nf gives, at a
 // fifth of its cost, which was most of a render-free run).
@@ -71,6 +76,22 @@ const char* RunFileName(RunFile file) {
       return "timing.csv";
     case RunFile::kSync:
       return "sync.csv";
+    case RunFile::kTrc:
+      return "trajectories.trc";
+  }
+  return "";
+}
+
+const char* RunFileKey(RunFile file) {
+  switch (file) {
+    case RunFile::kTrajectories:
+      return "trajectories";
+    case RunFile::kTiming:
+      return "timing";
+    case RunFile::kSync:
+      return "sync";
+    case RunFile::kTrc:
+      return "trc";
   }
   return "";
 }
@@ -100,7 +121,11 @@ std::int64_t RunMetrics::lost_row_total() const {
 
 RunRecorder::RunRecorder(std::vector<std::string> sensor_names,
                          const std::vector<core::JointId>& points, const std::string& out_dir)
-    : sensor_names_(std::move(sensor_names)) {
+    : points_(points), sensor_names_(std::move(sensor_names)) {
+  trc_has_.assign(points_.size(), false);
+  trc_has_truth_.assign(points_.size(), false);
+  trc_fused_.resize(points_.size());
+  trc_truth_.resize(points_.size());
   // The figures: every point and sensor listed from the start.
   for (const core::JointId point : points) metrics_.fused[point] = 0;
   metrics_.timing_per_sensor.resize(sensor_names_.size());
@@ -237,7 +262,66 @@ core::Vec3& GaitJoint(gait::GaitSample& sample, int slot) {
 
 }  // namespace
 
+void RunRecorder::ConfigureTrc(const std::string& method, double rate_hz) {
+  trc_method_ = method;
+  trc_rate_hz_ = rate_hz;
+}
+
+void RunRecorder::EndTrcFrame(std::int64_t next_cycle) {
+  if (trc_estimates_ > 0) {
+    // Frame#, time (the mean of the estimates'), then per marker X, Y, Z in metres (OpenSim's
+    // frame), empty where the cycle has none; the fused markers, then the truth's.
+    ++trc_frames_;
+    std::string row;
+    char number[32];
+    const auto put = [&](double value, int decimals) {
+      const auto result =
+          std::to_chars(number, number + sizeof number, value, std::chars_format::fixed, decimals);
+      row.append(number, result.ptr);
+    };
+    row += std::to_string(trc_frames_);
+    row += '\t';
+    put(trc_time_sum_s_ / trc_estimates_, 6);
+    for (int truth = 0; truth < 2; ++truth) {
+      for (std::size_t i = 0; i < points_.size(); ++i) {
+        const bool has = truth == 1 ? trc_has_truth_[i] : trc_has_[i];
+        const core::Vec3 p = ToOpenSim(truth == 1 ? trc_truth_[i] : trc_fused_[i]);
+        for (const double value : {p.x, p.y, p.z}) {
+          row += '\t';
+          if (has) put(value, 5);
+        }
+      }
+    }
+    row += '\n';
+    WriteRow(RunFile::kTrc, row.data(), row.size());
+  }
+  trc_cycle_ = next_cycle;
+  trc_estimates_ = 0;
+  trc_time_sum_s_ = 0.0;
+  std::fill(trc_has_.begin(), trc_has_.end(), false);
+  std::fill(trc_has_truth_.begin(), trc_has_truth_.end(), false);
+}
+
 void RunRecorder::AddEstimate(const rig::FusedEstimate& estimate, const core::Vec3* truth_W_m) {
+  // trajectories.trc: the chosen method's estimates, gathered cycle by cycle.
+  if (estimate.method.size() == trc_method_.size() && estimate.method == trc_method_) {
+    const auto point = std::find(points_.begin(), points_.end(), estimate.joint);
+    if (point != points_.end()) {
+      if (estimate.cycle != trc_cycle_) EndTrcFrame(estimate.cycle);
+      const auto i = static_cast<std::size_t>(point - points_.begin());
+      if (!trc_has_[i]) {
+        trc_has_[i] = true;
+        trc_fused_[i] = estimate.p_W_m;
+        if (truth_W_m != nullptr) {
+          trc_has_truth_[i] = true;
+          trc_truth_[i] = *truth_W_m;
+        }
+        trc_time_sum_s_ += core::NsToSeconds(estimate.time_ns);
+        ++trc_estimates_;
+      }
+    }
+  }
+
   // Gait: the hips and ankles of the fused methods, gathered cycle by cycle.
   if (const int slot = GaitSlot(estimate.joint); slot >= 0) {
     if (const int index = GaitMethodIndex(estimate.method); index >= 0) {
@@ -340,7 +424,8 @@ void RunRecorder::AddSyncSample(int sensor_index, double true_time_s, double err
 void RunRecorder::Finish() {
   if (finished_) return;
   finished_ = true;
-  // The last cycle's gait samples, and what the analyses still hold.
+  // The last TRC frame; the last cycle's gait samples, and what the analyses still hold.
+  EndTrcFrame(trc_cycle_ + 1);
   for (GaitTracks& tracks : metrics_.gait) {
     tracks.EndCycle(tracks.cycle + 1);
     tracks.fused.Finish();
@@ -355,6 +440,20 @@ void RunRecorder::Finish() {
     const bool closed = std::fclose(open.stream) == 0;
     open.stream = nullptr;
     const std::string close_error = closed ? "" : std::strerror(errno);
+    // trajectories.trc gets its header now; one that failed is not left without it.
+    if (file == RunFile::kTrc) {
+      if (closed && !open.failed) {
+        WriteTrcWithHeader(open);
+        continue;
+      }
+      std::remove(partial.c_str());
+      if (!closed) {
+        open.failed = true;
+        MarkLost(file, "cannot close " + partial + ": " + close_error,
+                 metrics_.rows[file] - metrics_.lost_rows[file]);
+      }
+      continue;
+    }
     const bool renamed = std::rename(partial.c_str(), open.path.c_str()) == 0;
     if (!closed || !renamed) {
       open.failed = true;
@@ -364,6 +463,68 @@ void RunRecorder::Finish() {
       MarkLost(file, reason, metrics_.rows[file] - metrics_.lost_rows[file]);
     }
   }
+}
+
+void RunRecorder::WriteTrcWithHeader(OpenFile& open) {
+  // OpenSim's TRC header (as its TRCFileAdapter writes it: tab-separated, a blank line before
+  // the rows), then the rows the run wrote to the .partial file; renamed when whole.
+  const std::string rows_path = open.path + ".partial";
+  const std::string whole_path = open.path + ".whole.partial";
+  const auto fail = [&](const std::string& reason) {
+    open.failed = true;
+    MarkLost(RunFile::kTrc, reason,
+             metrics_.rows[RunFile::kTrc] - metrics_.lost_rows[RunFile::kTrc]);
+    std::remove(whole_path.c_str());
+    std::remove(rows_path.c_str());
+  };
+  std::FILE* rows = std::fopen(rows_path.c_str(), "rb");
+  std::FILE* whole = std::fopen(whole_path.c_str(), "wb");
+  if (rows == nullptr || whole == nullptr) {
+    if (rows != nullptr) std::fclose(rows);
+    if (whole != nullptr) std::fclose(whole);
+    fail("cannot open " + (rows == nullptr ? rows_path : whole_path) + ": " + std::strerror(errno));
+    return;
+  }
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%.6g", trc_rate_hz_);
+  const std::string frames = std::to_string(trc_frames_);
+  std::string header = "PathFileType\t4\t(X/Y/Z)\t" + std::string(RunFileName(RunFile::kTrc)) +
+                       "\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
+                       "OrigDataStartFrame\tOrigNumFrames\n" +
+                       rate + "\t" + rate + "\t" + frames + "\t" +
+                       std::to_string(2 * points_.size()) + "\tm\t" + rate + "\t1\t" + frames +
+                       "\nFrame#\tTime\t";
+  std::string axes = "\t\t";
+  std::size_t column = 0;
+  for (const char* prefix : {"", "truth_"}) {
+    for (const core::JointId point : points_) {
+      const std::string name = (*prefix != '\0' ? std::string(prefix) : trc_method_ + "_") +
+                               std::string(core::JointName(point));
+      header += name + "\t\t\t";
+      ++column;
+      for (const char axis : {'X', 'Y', 'Z'}) axes += axis + std::to_string(column) + "\t";
+    }
+  }
+  header += "\n" + axes + "\n\n";
+  bool ok = std::fwrite(header.data(), 1, header.size(), whole) == header.size();
+  char buffer[1 << 16];
+  std::size_t read = 0;
+  while (ok && (read = std::fread(buffer, 1, sizeof buffer, rows)) > 0) {
+    ok = std::fwrite(buffer, 1, read, whole) == read;
+  }
+  const std::string write_error = std::strerror(errno);
+  ok = ok && std::ferror(rows) == 0;
+  std::fclose(rows);
+  ok = std::fclose(whole) == 0 && ok;
+  if (!ok) {
+    fail("cannot write " + whole_path + ": " + write_error);
+    return;
+  }
+  if (std::rename(whole_path.c_str(), open.path.c_str()) != 0) {
+    fail("cannot rename " + whole_path + " to " + open.path + ": " + std::strerror(errno));
+    return;
+  }
+  std::remove(rows_path.c_str());
 }
 
 }  // namespace trigait::harness

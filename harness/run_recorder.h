@@ -70,11 +70,13 @@ struct GaitTracks {
 };
 
 /// The files a recorder writes, by kind.
-enum class RunFile { kTrajectories, kTiming, kSync };
-inline constexpr std::array<RunFile, 3> kAllRunFiles = {RunFile::kTrajectories, RunFile::kTiming,
-                                                        RunFile::kSync};
-/// "trajectories.csv", "timing.csv", "sync.csv".
+enum class RunFile { kTrajectories, kTiming, kSync, kTrc };
+inline constexpr std::array<RunFile, 4> kAllRunFiles = {RunFile::kTrajectories, RunFile::kTiming,
+                                                        RunFile::kSync, RunFile::kTrc};
+/// "trajectories.csv", "timing.csv", "sync.csv", "trajectories.trc".
 const char* RunFileName(RunFile file);
+/// The file's key in results.json `files`: "trajectories", "timing", "sync", "trc".
+const char* RunFileKey(RunFile file);
 
 /// Everything results.json reports of a run's rows, accumulated in constant memory.
 struct RunMetrics {
@@ -120,6 +122,10 @@ class RunRecorder {
   void AddEstimate(const rig::FusedEstimate& estimate, const core::Vec3* truth_W_m);
   /// One accepted measurement's reception record.
   void AddReception(const rig::ReceptionRecord& record);
+  /// trajectories.trc (OpenSim's marker format): one frame per fusion cycle of `method`'s
+  /// estimates (markers "<method>_<joint>"), beside the ground truth ("truth_<joint>"), at
+  /// `rate_hz` (the cycle rate). Default: filtered at 1 / 60 ms. Before the first estimate.
+  void ConfigureTrc(const std::string& method, double rate_hz);
   /// Client `sensor_index`'s synchronized clock minus the server's, sampled at `true_time_s`.
   void AddSyncSample(int sensor_index, double true_time_s, double error_ms);
 
@@ -149,6 +155,23 @@ class RunRecorder {
   // Counts `rows` of `file` as lost, keeping the first reason.
   void MarkLost(RunFile file, const std::string& reason, std::int64_t rows);
   int SensorIndex(const std::string& name) const;
+  // The TRC frame gathered so far to its file (if it has a marker), and a fresh one.
+  void EndTrcFrame(std::int64_t next_cycle);
+  // trajectories.trc's header (at Finish: it counts the frames) ahead of its rows.
+  void WriteTrcWithHeader(OpenFile& open);
+
+  // trajectories.trc: the method, the rate, the points (marker order) and the frame gathered.
+  std::string trc_method_ = "filtered";
+  double trc_rate_hz_ = 1.0 / 0.06;
+  std::vector<core::JointId> points_;
+  std::int64_t trc_cycle_ = 0;
+  std::int64_t trc_frames_ = 0;
+  std::vector<bool> trc_has_;
+  std::vector<core::Vec3> trc_fused_;
+  std::vector<core::Vec3> trc_truth_;
+  std::vector<bool> trc_has_truth_;
+  double trc_time_sum_s_ = 0.0;
+  int trc_estimates_ = 0;
 
   std::vector<std::string> sensor_names_;
   RunMetrics metrics_;

@@ -127,6 +127,7 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
                         fusion_thread);
   RunRecorder recorder(output.sensor_names, output.tracked_joints,
                        control.write_rows ? control.out_dir : std::string());
+  recorder.ConfigureTrc(control.trc_method, 1000.0 / output.designed_interval_ms);
   // (A cycle's estimates share a few times: the last four conversions are kept, a ring.)
   struct TimeConversion {
     bool valid = false;

@@ -124,6 +124,8 @@ struct RunControl {
   /// then say `written: false`), for long render-free runs and sweeps, whose hour of rows
   /// (3.5 million trajectory rows, 1.8 GB) no disk takes at 10,000x real time.
   bool write_rows = true;
+  /// The fused method whose estimates trajectories.trc holds (beside the ground truth).
+  std::string trc_method = "filtered";
   /// Threads for the run (1-64): with more than one, the sensors' frames are made ahead on
   /// threads - 1 workers, each with its own copy of the world (sim/frame_pool.h). The results
   /// are the same for every count; only wall_s changes.

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "harness/results.h"
+#include "sim/trc.h"
 
 namespace trigait::harness {
 namespace {
@@ -209,6 +210,62 @@ TEST(SimulationRunTest, AnUnbuildableSceneIsAScenarioError) {
     EXPECT_EQ(e.key(), "scene");
     EXPECT_NE(std::string(e.what()).find("motion/none.bvh"), std::string::npos) << e.what();
   }
+}
+
+// trajectories.trc (OpenSim's TRC): read back, it holds every cycle's filtered estimate of each
+// joint (OpenSim's frame: X = x, Y = z, Z = -y; metres) beside the truth, as trajectories.csv.
+TEST(SimulationRunTest, TheTrcFileReadsBackAsTheTrajectories) {
+  Scenario scenario = LoadShipped("paper_walk.yaml");
+  scenario.duration_s = 4.0;
+  RunControl control;
+  control.out_dir = FreshDir("trc");
+  const RunOutput output = RunSimulation(scenario, control);
+  const sim::TrcFile trc = sim::ReadTrc(control.out_dir + "/trajectories.trc");
+  EXPECT_EQ(trc.units, "m");
+  EXPECT_NEAR(trc.data_rate_hz, 1000.0 / 60.0, 1e-3);
+  ASSERT_EQ(trc.marker_names.size(), 12u);
+  EXPECT_EQ(trc.marker_names.front(), "filtered_hip_left");
+  EXPECT_EQ(trc.marker_names.back(), "truth_ankle_right");
+  EXPECT_EQ(static_cast<std::int64_t>(trc.frames.size()), output.metrics.rows.at(RunFile::kTrc));
+  ASSERT_GT(trc.frames.size(), 30u);
+
+  // Every filtered row of trajectories.csv is a marker of one frame (frames in time order).
+  std::ifstream csv(control.out_dir + "/trajectories.csv");
+  std::string line;
+  std::getline(csv, line);
+  int matched = 0;
+  while (std::getline(csv, line)) {
+    std::stringstream fields(line);
+    std::string time, joint, method, x, y, z, tx, ty, tz;
+    for (std::string* field : {&time, &joint, &method, &x, &y, &z, &tx, &ty, &tz}) {
+      std::getline(fields, *field, ',');
+    }
+    if (method != "filtered") continue;
+    const int marker = trc.MarkerIndex("filtered_" + joint);
+    const int truth = trc.MarkerIndex("truth_" + joint);
+    ASSERT_GE(marker, 0) << joint;
+    // The frame whose marker is this estimate (1e-5 m: the TRC's 5 decimals).
+    bool found = false;
+    for (const sim::TrcFrame& frame : trc.frames) {
+      const auto& p = frame.markers[static_cast<std::size_t>(marker)];
+      if (!p || std::abs(p->x - std::stod(x) / 1000) > 1e-5 ||
+          std::abs(p->y - std::stod(z) / 1000) > 1e-5 ||
+          std::abs(p->z + std::stod(y) / 1000) > 1e-5) {
+        continue;
+      }
+      const auto& t = frame.markers[static_cast<std::size_t>(truth)];
+      ASSERT_TRUE(t.has_value());
+      EXPECT_NEAR(t->x, std::stod(tx) / 1000, 1e-5);
+      EXPECT_NEAR(t->y, std::stod(tz) / 1000, 1e-5);
+      EXPECT_NEAR(t->z, -std::stod(ty) / 1000, 1e-5);
+      EXPECT_NEAR(frame.time_s, std::stod(time), 0.02);
+      found = true;
+      break;
+    }
+    EXPECT_TRUE(found) << line;
+    ++matched;
+  }
+  EXPECT_GT(matched, 150);
 }
 
 }  // namespace

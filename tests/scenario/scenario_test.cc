@@ -91,6 +91,9 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
   }
   EXPECT_EQ(results["files"]["trajectories"]["rows"].get<std::int64_t>(),
             results["server"]["estimates"].get<std::int64_t>());
+  // trajectories.trc: its 6 header lines (OpenSim's, with the blank one) and a row per frame.
+  EXPECT_EQ(LineCount(out + "/trajectories.trc"),
+            results["files"]["trc"]["rows"].get<std::int64_t>() + 6);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest,
