@@ -268,7 +268,10 @@ void RunRecorder::ConfigureTrc(const std::string& method, double rate_hz) {
 }
 
 void RunRecorder::EndTrcFrame(std::int64_t next_cycle) {
-  if (trc_estimates_ > 0) {
+  if (trc_estimates_ > 0 && !Writes(RunFile::kTrc)) {
+    ++trc_frames_;
+    WriteRow(RunFile::kTrc, nullptr, 0);  // counted, not formatted: no file
+  } else if (trc_estimates_ > 0) {
     // Frame#, time (the mean of the estimates'), then per marker X, Y, Z in metres (OpenSim's
     // frame), empty where the cycle has none; the fused markers, then the truth's.
     ++trc_frames_;
