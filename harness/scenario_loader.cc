@@ -3,13 +3,13 @@
 // mounting errors, checks); every value a component uses is validated by that component's own
 // Problems() (core/config_check.h), asked here with the file's line, so that `trigait check`
 // and `trigait run` accept exactly the same values.
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string_view>
 #include <utility>
@@ -20,6 +20,7 @@
 #include "harness/scenario_override.h"
 #include "harness/yaml_map.h"
 #include "rig/geometry_check.h"
+#include "sim/bvh.h"
 
 namespace trigait::harness {
 namespace {
@@ -140,6 +141,28 @@ void ReadScene(YamlMap& map, sim::SceneConfig& scene) {
   if (auto walk = map.Child("walk")) {
     sim::WalkConfig& w = scene.walk;
     walk->Read("clip", w.clip_path);
+    // The clip's joints by trigait's names, for a naming the known ones do not cover.
+    if (const YAML::Node joint_map = walk->Take("joint_map")) {
+      if (!joint_map.IsMap()) {
+        walk->Fail(walk->KeyPath("joint_map"), joint_map,
+                   "expected trigait's joint names mapped to the clip's, e.g. {LeftUpLeg: lThigh}");
+      }
+      const std::vector<std::string>& known = sim::CanonicalJointNames();
+      for (const auto& entry : joint_map) {
+        const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : "";
+        if (std::find(known.begin(), known.end(), name) == known.end()) {
+          std::string list;
+          for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+          walk->Fail(walk->KeyPath("joint_map." + name), entry.first,
+                     "'" + name + "' is not a joint trigait reads (one of " + list + ")");
+        }
+        if (!entry.second.IsScalar() || entry.second.Scalar().empty()) {
+          walk->Fail(walk->KeyPath("joint_map." + name), entry.second,
+                     "expected the clip's name of the joint");
+        }
+        w.joint_map[name] = entry.second.Scalar();
+      }
+    }
     walk->Read("subject_height_m", w.subject_height_m);
     walk->ReadVec3("line_start_m", w.line_start_m);
     walk->ReadVec3("line_end_m", w.line_end_m);
@@ -492,7 +515,8 @@ void ReadSensorModel(YamlMap& top, Scenario& scenario) {
   if (auto errors = model->Child("tracker_errors")) {
     // The ideal tracker reports the exact joint centres: errors on top would contradict it.
     if (tracker == 1) {
-      throw ScenarioError(errors->file(), errors->Line(errors->node()), "sensor_model.tracker_errors",
+      throw ScenarioError(errors->file(), errors->Line(errors->node()),
+                          "sensor_model.tracker_errors",
                           "the ideal tracker (sensor_model.tracker: ideal) has no errors; remove "
                           "this section or use tracker: occlusion");
     }

@@ -143,6 +143,105 @@ int BvhClip::FindJoint(const std::string& name) const {
   return -1;
 }
 
+const std::vector<std::string>& CanonicalJointNames() {
+  static const std::vector<std::string> names = {
+      "Hips",         "LHipJoint",      "LeftUpLeg",      "LeftLeg",         "LeftFoot",
+      "LeftToeBase",  "RHipJoint",      "RightUpLeg",     "RightLeg",        "RightFoot",
+      "RightToeBase", "LowerBack",      "Spine",          "Spine1",          "Neck",
+      "Neck1",        "Head",           "LeftShoulder",   "LeftArm",         "LeftForeArm",
+      "LeftHand",     "LeftFingerBase", "LeftHandIndex1", "LThumb",          "RightShoulder",
+      "RightArm",     "RightForeArm",   "RightHand",      "RightFingerBase", "RightHandIndex1",
+      "RThumb"};
+  return names;
+}
+
+int NormalizeJointNames(BvhClip& clip, const std::map<std::string, std::string>& joint_map) {
+  // Other namings, file name -> trigait's: CMU's ASF names, then the Daz/Poser-friendly
+  // conversion's (whose trunk has fewer joints: abdomen and chest stand for Spine and Spine1).
+  static const std::vector<std::pair<std::string, std::string>> kAliases = {
+      {"root", "Hips"},
+      {"lhipjoint", "LHipJoint"},
+      {"lfemur", "LeftUpLeg"},
+      {"ltibia", "LeftLeg"},
+      {"lfoot", "LeftFoot"},
+      {"ltoes", "LeftToeBase"},
+      {"rhipjoint", "RHipJoint"},
+      {"rfemur", "RightUpLeg"},
+      {"rtibia", "RightLeg"},
+      {"rfoot", "RightFoot"},
+      {"rtoes", "RightToeBase"},
+      {"lowerback", "LowerBack"},
+      {"upperback", "Spine"},
+      {"thorax", "Spine1"},
+      {"lowerneck", "Neck"},
+      {"upperneck", "Neck1"},
+      {"head", "Head"},
+      {"lclavicle", "LeftShoulder"},
+      {"lhumerus", "LeftArm"},
+      {"lradius", "LeftForeArm"},
+      {"lwrist", "LeftHand"},
+      {"lhand", "LeftFingerBase"},
+      {"lfingers", "LeftHandIndex1"},
+      {"lthumb", "LThumb"},
+      {"rclavicle", "RightShoulder"},
+      {"rhumerus", "RightArm"},
+      {"rradius", "RightForeArm"},
+      {"rwrist", "RightHand"},
+      {"rhand", "RightFingerBase"},
+      {"rfingers", "RightHandIndex1"},
+      {"rthumb", "RThumb"},
+      {"hip", "Hips"},
+      {"lButtock", "LHipJoint"},
+      {"lThigh", "LeftUpLeg"},
+      {"lShin", "LeftLeg"},
+      {"lFoot", "LeftFoot"},
+      {"rButtock", "RHipJoint"},
+      {"rThigh", "RightUpLeg"},
+      {"rShin", "RightLeg"},
+      {"rFoot", "RightFoot"},
+      {"abdomen", "Spine"},
+      {"chest", "Spine1"},
+      {"neck", "Neck"},
+      {"lCollar", "LeftShoulder"},
+      {"lShldr", "LeftArm"},
+      {"lForeArm", "LeftForeArm"},
+      {"lHand", "LeftHand"},
+      {"rCollar", "RightShoulder"},
+      {"rShldr", "RightArm"},
+      {"rForeArm", "RightForeArm"},
+      {"rHand", "RightHand"}};
+  int renamed = 0;
+  // Renames joint `index` (and its end site) to `name`.
+  const auto rename = [&](int index, const std::string& name) {
+    if (clip.FindJoint(name) >= 0) {
+      throw std::runtime_error("BVH joint '" + clip.joints[static_cast<std::size_t>(index)].name +
+                               "' cannot become '" + name + "': the clip has a joint of that name");
+    }
+    const std::string old_end = clip.joints[static_cast<std::size_t>(index)].name + "_End";
+    clip.joints[static_cast<std::size_t>(index)].name = name;
+    for (BvhJoint& joint : clip.joints) {
+      if (joint.end_site && joint.parent == index && joint.name == old_end)
+        joint.name = name + "_End";
+    }
+    ++renamed;
+  };
+  for (const auto& [canonical, file_name] : joint_map) {
+    const int index = clip.FindJoint(file_name);
+    if (index < 0) {
+      throw std::runtime_error("the joint map gives " + canonical + " as '" + file_name +
+                               "', which the clip has no joint of");
+    }
+    if (file_name != canonical) rename(index, canonical);
+  }
+  for (const auto& [file_name, canonical] : kAliases) {
+    if (clip.FindJoint(canonical) >= 0) continue;
+    const int index = clip.FindJoint(file_name);
+    if (index >= 0 && !clip.joints[static_cast<std::size_t>(index)].end_site)
+      rename(index, canonical);
+  }
+  return renamed;
+}
+
 std::vector<int> BvhClip::Children(int index) const {
   std::vector<int> children;
   for (std::size_t i = 0; i < joints.size(); ++i) {

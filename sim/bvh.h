@@ -4,6 +4,7 @@
 // composed in the order the channels are listed (for CMU's "Zrotation Yrotation Xrotation":
 // R = Rz(z) Ry(y) Rx(x)); a child's position in its parent's frame is offset + translation.
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,20 @@ BvhClip ParseBvh(const std::string& text, const std::string& source_name);
 /// Reads and parses the file at `path` (throws std::runtime_error naming the path if it cannot
 /// be read).
 BvhClip LoadBvh(const std::string& path);
+
+/// Gives the joints their names as trigait reads them (CMU's MotionBuilder-friendly BVH naming:
+/// Hips, LHipJoint, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase, ..., Spine1, LeftArm, ...):
+/// first every joint `joint_map` names (trigait's name -> the file's), then, for a name still
+/// missing, the other namings CMU's clips circulate with: the ASF names of the original
+/// subjects (root, lhipjoint, lfemur, ltibia, lfoot, ltoes, lowerback, upperback, thorax,
+/// lhumerus, ...) and the Daz/Poser-friendly conversion's (hip, lButtock, lThigh, lShin, lFoot,
+/// abdomen, chest, lShldr, ...). End sites follow their joints ("<name>_End"). Returns how many
+/// joints were renamed. Throws std::runtime_error naming the joint when the map names a joint
+/// the clip lacks or two joints would share a name.
+int NormalizeJointNames(BvhClip& clip, const std::map<std::string, std::string>& joint_map = {});
+
+/// The names trigait reads a clip's joints by (the keys a joint map may have).
+const std::vector<std::string>& CanonicalJointNames();
 
 /// Replaces single-frame spikes in rotation channels: a value that differs from both its
 /// neighbours by more than `threshold_deg` (angles compared modulo 360) while the neighbours

@@ -7,6 +7,7 @@
 // turn on the spot (counter-clockwise, smoothstep over turn_duration_s) while the legs keep
 // cycling. Nothing is scaled to fit: a line too short for the script is an error.
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@ namespace trigait::sim {
 struct WalkConfig {
   /// The BVH clip, relative to DataDir() (or absolute).
   std::string clip_path = "motion/cmu/07_04.bvh";
+  /// The clip's joints by trigait's names (NormalizeJointNames, sim/bvh.h): trigait's name ->
+  /// the file's, for a naming the known ones do not cover.
+  std::map<std::string, std::string> joint_map;
   /// Body height of the mannequin (the paper's subject: 176 cm).
   double subject_height_m = 1.76;
   /// The walking line on the floor (z = 0) in the world W (z up), metres. Default: 4 m along

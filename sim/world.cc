@@ -80,6 +80,7 @@ World::World(const SceneConfig& config) : config_(config) {
 
   // The walk: clip, mannequin, motion.
   BvhClip clip = LoadBvh(DataPath(config.walk.clip_path));
+  NormalizeJointNames(clip, config.walk.joint_map);
   RemoveSingleFrameSpikes(clip);
   mannequin_ = std::make_unique<Mannequin>(clip, config.walk.subject_height_m);
   walk_ = std::make_unique<WalkMotion>(clip, *mannequin_, config.walk);

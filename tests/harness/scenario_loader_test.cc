@@ -221,5 +221,26 @@ TEST(ScenarioLoaderTest, ValuesTheRunCannotUseAreRefusedAtLoad) {
             "--set)");
 }
 
+// scene.walk.joint_map: trigait's joint names to the clip's; a name trigait does not read is
+// named with the key.
+TEST(ScenarioLoaderTest, AJointMapNamesTrigaitsJoints) {
+  const Scenario scenario = ParseScenario(kFullScenario, "full.yaml",
+                                          {"scene.walk.joint_map={LeftUpLeg: lThigh, Hips: hip}"});
+  EXPECT_EQ(scenario.scene.walk.joint_map.at("LeftUpLeg"), "lThigh");
+  EXPECT_EQ(scenario.scene.walk.joint_map.at("Hips"), "hip");
+  try {
+    static_cast<void>(
+        ParseScenario(kFullScenario, "full.yaml", {"scene.walk.joint_map={Thigh: lThigh}"}));
+    FAIL() << "accepted an unknown joint";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("scene.walk.joint_map.Thigh"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("LeftUpLeg"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(static_cast<void>(
+                   ParseScenario(kFullScenario, "full.yaml", {"scene.walk.joint_map=[lThigh]"})),
+               ScenarioError);
+}
+
 }  // namespace
 }  // namespace trigait::harness

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "sim/data_paths.h"
 
@@ -130,6 +133,95 @@ TEST(BvhTest, WrapDeg) {
   EXPECT_DOUBLE_EQ(WrapDeg(-190.0), 170.0);
   EXPECT_DOUBLE_EQ(WrapDeg(180.0), 180.0);
   EXPECT_DOUBLE_EQ(WrapDeg(720.5), 0.5);
+}
+
+// 07_04 with its joints renamed (every "JOINT <name>" / "ROOT <name>" word).
+std::string Renamed(const std::vector<std::pair<std::string, std::string>>& renames) {
+  std::ifstream file(DataPath("motion/cmu/07_04.bvh"));
+  std::stringstream buffer;
+  buffer << file.rdbuf();
+  std::string text = buffer.str();
+  for (const auto& [from, to] : renames) {
+    for (const std::string keyword : {"JOINT ", "ROOT "}) {
+      const std::string before = keyword + from + "\n";
+      const std::string before_cr = keyword + from + "\r";
+      for (const std::string& pattern : {before, before_cr}) {
+        for (auto at = text.find(pattern); at != std::string::npos; at = text.find(pattern, at)) {
+          text.replace(at, keyword.size() + from.size(), keyword + to);
+          at += keyword.size() + to.size();
+        }
+      }
+    }
+  }
+  return text;
+}
+
+// The names of the original CMU subjects' ASF skeletons, as one conversion of the clips has them.
+const std::vector<std::pair<std::string, std::string>> kAsfNames = {
+    {"Hips", "root"},           {"LHipJoint", "lhipjoint"},
+    {"LeftUpLeg", "lfemur"},    {"LeftLeg", "ltibia"},
+    {"LeftFoot", "lfoot"},      {"LeftToeBase", "ltoes"},
+    {"RHipJoint", "rhipjoint"}, {"RightUpLeg", "rfemur"},
+    {"RightLeg", "rtibia"},     {"RightFoot", "rfoot"},
+    {"RightToeBase", "rtoes"},  {"LowerBack", "lowerback"},
+    {"Spine", "upperback"},     {"Spine1", "thorax"},
+    {"Neck", "lowerneck"},      {"Neck1", "upperneck"},
+    {"Head", "head"},           {"LeftShoulder", "lclavicle"},
+    {"LeftArm", "lhumerus"},    {"LeftForeArm", "lradius"},
+    {"LeftHand", "lwrist"},     {"RightShoulder", "rclavicle"},
+    {"RightArm", "rhumerus"},   {"RightForeArm", "rradius"},
+    {"RightHand", "rwrist"}};
+
+TEST(BvhTest, TheOtherNamingsOfTheCmuClipsReadAsTrigaitsNames) {
+  const BvhClip original = LoadBvh(DataPath("motion/cmu/07_04.bvh"));
+  BvhClip asf = ParseBvh(Renamed(kAsfNames), "07_04_asf.bvh");
+  ASSERT_EQ(asf.FindJoint("LeftUpLeg"), -1);
+  EXPECT_EQ(NormalizeJointNames(asf), static_cast<int>(kAsfNames.size()));
+  ASSERT_EQ(asf.joints.size(), original.joints.size());
+  for (std::size_t i = 0; i < asf.joints.size(); ++i) {
+    EXPECT_EQ(asf.joints[i].name, original.joints[i].name);
+    EXPECT_EQ(asf.joints[i].offset, original.joints[i].offset);
+  }
+  EXPECT_EQ(asf.frames, original.frames);
+  // The Daz/Poser-friendly names of the legs and hips.
+  BvhClip daz = ParseBvh(Renamed({{"Hips", "hip"},
+                                  {"LeftUpLeg", "lThigh"},
+                                  {"LeftLeg", "lShin"},
+                                  {"LeftFoot", "lFoot"},
+                                  {"RightUpLeg", "rThigh"},
+                                  {"RightLeg", "rShin"},
+                                  {"RightFoot", "rFoot"}}),
+                         "07_04_daz.bvh");
+  NormalizeJointNames(daz);
+  for (const char* name :
+       {"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot"}) {
+    EXPECT_GE(daz.FindJoint(name), 0) << name;
+  }
+}
+
+TEST(BvhTest, AJointMapNamesTheJointsOfAnyNaming) {
+  BvhClip clip = ParseBvh(Renamed({{"LeftUpLeg", "Oberschenkel_L"}, {"LeftToeBase", "Zeh_L"}}),
+                          "07_04_de.bvh");
+  EXPECT_EQ(NormalizeJointNames(clip, {{"LeftUpLeg", "Oberschenkel_L"}, {"LeftToeBase", "Zeh_L"}}),
+            2);
+  EXPECT_GE(clip.FindJoint("LeftUpLeg"), 0);
+  // The toe's end site follows it.
+  EXPECT_GE(clip.FindJoint("LeftToeBase_End"), 0);
+  // A map naming a joint the clip lacks says which.
+  BvhClip again = ParseBvh(Renamed({}), "07_04.bvh");
+  try {
+    NormalizeJointNames(again, {{"LeftUpLeg", "Thigh_L"}});
+    FAIL() << "accepted a joint the clip lacks";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'Thigh_L'"), std::string::npos) << e.what();
+  }
+  // Two joints cannot get one name.
+  try {
+    NormalizeJointNames(again, {{"LeftUpLeg", "LeftLeg"}});
+    FAIL() << "two joints named LeftUpLeg";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("LeftUpLeg"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

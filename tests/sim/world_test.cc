@@ -4,8 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "sim/data_paths.h"
 
 namespace trigait::sim {
 namespace {
@@ -287,6 +293,39 @@ TEST(WorldTest, SceneProblemsAreThoseOfItsKind) {
   scene.board.yaw_deg = 400.0;
   ASSERT_EQ(scene.Problems().size(), 1u);
   EXPECT_EQ(scene.Problems()[0].field, "board.yaw_deg");
+}
+
+// A clip in the ASF naming (sim/bvh.h: NormalizeJointNames) walks the same mannequin the same way.
+TEST_F(WalkWorldTest, AClipInAnotherNamingWalksTheSame) {
+  std::ifstream file(DataPath("motion/cmu/07_04.bvh"));
+  std::stringstream buffer;
+  buffer << file.rdbuf();
+  std::string text = buffer.str();
+  for (const auto& [from, to] :
+       std::vector<std::pair<std::string, std::string>>{{"ROOT Hips", "ROOT root"},
+                                                        {"JOINT LeftUpLeg", "JOINT lfemur"},
+                                                        {"JOINT LeftLeg", "JOINT ltibia"},
+                                                        {"JOINT LeftFoot", "JOINT lfoot"},
+                                                        {"JOINT RightUpLeg", "JOINT rfemur"},
+                                                        {"JOINT RightLeg", "JOINT rtibia"},
+                                                        {"JOINT RightFoot", "JOINT rfoot"}}) {
+    const auto at = text.find(from + "\n") != std::string::npos ? text.find(from + "\n")
+                                                                : text.find(from + "\r");
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  const auto path = std::filesystem::temp_directory_path() / "trigait_world_test_asf.bvh";
+  std::ofstream(path) << text;
+  SceneConfig config;
+  config.walk.clip_path = path.string();
+  World renamed(config);
+  for (const double t_s : {0.5, 7.3, 21.0}) {
+    for (const core::JointId joint : {core::JointId::kHipLeft, core::JointId::kAnkleRight}) {
+      const core::Vec3 a = world_->TruePointAt(joint, core::SecondsToNs(t_s));
+      const core::Vec3 b = renamed.TruePointAt(joint, core::SecondsToNs(t_s));
+      EXPECT_NEAR((a - b).Norm(), 0.0, 1e-9) << t_s;
+    }
+  }
 }
 
 }  // namespace
