@@ -117,16 +117,6 @@ struct ReportFiles {
   std::string trc_method = "filtered";  // run: the method trajectories.trc holds
 };
 
-// The methods a run of `scenario` estimates with (the names trajectories.csv uses).
-std::vector<std::string> MethodNames(const Scenario& scenario) {
-  std::vector<std::string> names = {"trilateration", "least_squares", "multiview", "filtered"};
-  for (const auto& sensor : scenario.sensors) {
-    names.push_back("single_" + sensor.placement.name);
-    names.push_back("tracker_" + sensor.placement.name);
-  }
-  return names;
-}
-
 // `trigait report RUN_DIR` (and `run --report`): 0 written, 2 bad input, 3 it could not be made.
 int Report(const std::string& run_dir) {
   const trigait::harness::ReportOutcome outcome = trigait::harness::MakeReport(run_dir);
@@ -188,7 +178,7 @@ int Run(const std::string& scenario_path, const std::vector<std::string>& overri
   } else if (!files.tolerances.empty()) {
     throw CLI::ValidationError("--tolerances", "needs --baseline FILE to compare against");
   }
-  const auto methods = MethodNames(scenario);
+  const auto methods = trigait::harness::MethodNames(scenario);
   if (std::find(methods.begin(), methods.end(), files.trc_method) == methods.end()) {
     std::string known;
     for (const std::string& method : methods) known += (known.empty() ? "" : ", ") + method;

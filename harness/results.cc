@@ -356,12 +356,7 @@ json ResultsSchema(const Scenario& scenario) {
   output.has_truth = true;
   output.has_network = true;
   RunRecorder recorder(output.sensor_names, output.tracked_joints, "");
-  std::vector<std::string> methods = {"trilateration", "least_squares", "multiview", "filtered"};
-  for (const std::string& sensor : output.sensor_names) {
-    methods.push_back("single_" + sensor);
-    methods.push_back("tracker_" + sensor);
-  }
-  for (const std::string& method : methods) {
+  for (const std::string& method : MethodNames(scenario)) {
     for (const core::JointId joint : output.tracked_joints) {
       rig::FusedEstimate estimate;
       estimate.method = method;
@@ -401,6 +396,15 @@ json ResultsSchema(const Scenario& scenario) {
   // Gait from two samples has no steps, so none of its parameters: every key a run may have.
   if (results.contains("gait")) results["gait"] = GaitJson(output.metrics, true);
   return results;
+}
+
+std::vector<std::string> MethodNames(const Scenario& scenario) {
+  std::vector<std::string> names = {"trilateration", "least_squares", "multiview", "filtered"};
+  for (const SensorSetup& sensor : scenario.sensors) {
+    names.push_back("single_" + sensor.placement.name);
+    names.push_back("tracker_" + sensor.placement.name);
+  }
+  return names;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {

@@ -4,6 +4,7 @@
 // scenario can have.
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "harness/scenario.h"
 #include "harness/simulation_run.h"
@@ -17,6 +18,10 @@ nlohmann::json BuildResults(const RunOutput& output);
 /// joints and failure reasons, with every number present. Built by BuildResults from a
 /// synthetic output holding one of everything, so it cannot drift from real results.
 nlohmann::json ResultsSchema(const Scenario& scenario);
+
+/// The methods a run of `scenario` makes estimates with, as results.json and the rows name them:
+/// trilateration, least_squares, multiview, filtered, then single_<sensor> and tracker_<sensor>.
+std::vector<std::string> MethodNames(const Scenario& scenario);
 
 /// `value` rounded to `decimals` decimals for output (files stay readable and free of noise
 /// digits); 0 for a value that is not finite (no NaN is ever written).

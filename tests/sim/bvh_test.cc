@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "clip_text.h"
 #include "sim/data_paths.h"
 
 namespace trigait::sim {
@@ -135,27 +136,6 @@ TEST(BvhTest, WrapDeg) {
   EXPECT_DOUBLE_EQ(WrapDeg(720.5), 0.5);
 }
 
-// 07_04 with its joints renamed (every "JOINT <name>" / "ROOT <name>" word).
-std::string Renamed(const std::vector<std::pair<std::string, std::string>>& renames) {
-  std::ifstream file(DataPath("motion/cmu/07_04.bvh"));
-  std::stringstream buffer;
-  buffer << file.rdbuf();
-  std::string text = buffer.str();
-  for (const auto& [from, to] : renames) {
-    for (const std::string keyword : {"JOINT ", "ROOT "}) {
-      const std::string before = keyword + from + "\n";
-      const std::string before_cr = keyword + from + "\r";
-      for (const std::string& pattern : {before, before_cr}) {
-        for (auto at = text.find(pattern); at != std::string::npos; at = text.find(pattern, at)) {
-          text.replace(at, keyword.size() + from.size(), keyword + to);
-          at += keyword.size() + to.size();
-        }
-      }
-    }
-  }
-  return text;
-}
-
 // The names of the original CMU subjects' ASF skeletons, as one conversion of the clips has them.
 const std::vector<std::pair<std::string, std::string>> kAsfNames = {
     {"Hips", "root"},           {"LHipJoint", "lhipjoint"},
@@ -174,7 +154,7 @@ const std::vector<std::pair<std::string, std::string>> kAsfNames = {
 
 TEST(BvhTest, TheOtherNamingsOfTheCmuClipsReadAsTrigaitsNames) {
   const BvhClip original = LoadBvh(DataPath("motion/cmu/07_04.bvh"));
-  BvhClip asf = ParseBvh(Renamed(kAsfNames), "07_04_asf.bvh");
+  BvhClip asf = ParseBvh(ClipRenamed(kAsfNames), "07_04_asf.bvh");
   ASSERT_EQ(asf.FindJoint("LeftUpLeg"), -1);
   EXPECT_EQ(NormalizeJointNames(asf), static_cast<int>(kAsfNames.size()));
   ASSERT_EQ(asf.joints.size(), original.joints.size());
@@ -184,13 +164,13 @@ TEST(BvhTest, TheOtherNamingsOfTheCmuClipsReadAsTrigaitsNames) {
   }
   EXPECT_EQ(asf.frames, original.frames);
   // The Daz/Poser-friendly names of the legs and hips.
-  BvhClip daz = ParseBvh(Renamed({{"Hips", "hip"},
-                                  {"LeftUpLeg", "lThigh"},
-                                  {"LeftLeg", "lShin"},
-                                  {"LeftFoot", "lFoot"},
-                                  {"RightUpLeg", "rThigh"},
-                                  {"RightLeg", "rShin"},
-                                  {"RightFoot", "rFoot"}}),
+  BvhClip daz = ParseBvh(ClipRenamed({{"Hips", "hip"},
+                                      {"LeftUpLeg", "lThigh"},
+                                      {"LeftLeg", "lShin"},
+                                      {"LeftFoot", "lFoot"},
+                                      {"RightUpLeg", "rThigh"},
+                                      {"RightLeg", "rShin"},
+                                      {"RightFoot", "rFoot"}}),
                          "07_04_daz.bvh");
   NormalizeJointNames(daz);
   for (const char* name :
@@ -200,7 +180,7 @@ TEST(BvhTest, TheOtherNamingsOfTheCmuClipsReadAsTrigaitsNames) {
 }
 
 TEST(BvhTest, AJointMapNamesTheJointsOfAnyNaming) {
-  BvhClip clip = ParseBvh(Renamed({{"LeftUpLeg", "Oberschenkel_L"}, {"LeftToeBase", "Zeh_L"}}),
+  BvhClip clip = ParseBvh(ClipRenamed({{"LeftUpLeg", "Oberschenkel_L"}, {"LeftToeBase", "Zeh_L"}}),
                           "07_04_de.bvh");
   EXPECT_EQ(NormalizeJointNames(clip, {{"LeftUpLeg", "Oberschenkel_L"}, {"LeftToeBase", "Zeh_L"}}),
             2);
@@ -208,7 +188,7 @@ TEST(BvhTest, AJointMapNamesTheJointsOfAnyNaming) {
   // The toe's end site follows it.
   EXPECT_GE(clip.FindJoint("LeftToeBase_End"), 0);
   // A map naming a joint the clip lacks says which.
-  BvhClip again = ParseBvh(Renamed({}), "07_04.bvh");
+  BvhClip again = ParseBvh(ClipRenamed({}), "07_04.bvh");
   try {
     NormalizeJointNames(again, {{"LeftUpLeg", "Thigh_L"}});
     FAIL() << "accepted a joint the clip lacks";

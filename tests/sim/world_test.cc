@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "clip_text.h"
 #include "sim/data_paths.h"
 
 namespace trigait::sim {
@@ -297,23 +298,14 @@ TEST(WorldTest, SceneProblemsAreThoseOfItsKind) {
 
 // A clip in the ASF naming (sim/bvh.h: NormalizeJointNames) walks the same mannequin the same way.
 TEST_F(WalkWorldTest, AClipInAnotherNamingWalksTheSame) {
-  std::ifstream file(DataPath("motion/cmu/07_04.bvh"));
-  std::stringstream buffer;
-  buffer << file.rdbuf();
-  std::string text = buffer.str();
-  for (const auto& [from, to] :
-       std::vector<std::pair<std::string, std::string>>{{"ROOT Hips", "ROOT root"},
-                                                        {"JOINT LeftUpLeg", "JOINT lfemur"},
-                                                        {"JOINT LeftLeg", "JOINT ltibia"},
-                                                        {"JOINT LeftFoot", "JOINT lfoot"},
-                                                        {"JOINT RightUpLeg", "JOINT rfemur"},
-                                                        {"JOINT RightLeg", "JOINT rtibia"},
-                                                        {"JOINT RightFoot", "JOINT rfoot"}}) {
-    const auto at = text.find(from + "\n") != std::string::npos ? text.find(from + "\n")
-                                                                : text.find(from + "\r");
-    ASSERT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-  }
+  const std::string text = ClipRenamed({{"Hips", "root"},
+                                        {"LeftUpLeg", "lfemur"},
+                                        {"LeftLeg", "ltibia"},
+                                        {"LeftFoot", "lfoot"},
+                                        {"RightUpLeg", "rfemur"},
+                                        {"RightLeg", "rtibia"},
+                                        {"RightFoot", "rfoot"}});
+  ASSERT_EQ(text.find("JOINT LeftUpLeg"), std::string::npos);
   const auto path = std::filesystem::temp_directory_path() / "trigait_world_test_asf.bvh";
   std::ofstream(path) << text;
   SceneConfig config;
