@@ -43,8 +43,12 @@ int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
   core::os::UdpTransport transport(loop, listen, 1 << 20);
 
   // Every estimate and reception goes to its file as it is made (no truth in a real run).
+  // The scene's joints (what the sensors track), so that trajectories.trc has their markers and
+  // the gait its tracks.
   RunOutput output = StartOutput(scenario);
-  RunRecorder recorder(output.sensor_names, {}, options.out_dir);
+  output.tracked_joints = sim::World::TrackedPointsOf(scenario.scene);
+  RunRecorder recorder(output.sensor_names, output.tracked_joints, options.out_dir);
+  recorder.ConfigureTrc("filtered", 1000.0 / output.designed_interval_ms);
   rig::RigServer server(scenario.ServerConfig(transport.local_endpoint()), loop, transport);
   server.on_estimate = [&](const rig::FusedEstimate& estimate) {
     recorder.AddEstimate(estimate, nullptr);

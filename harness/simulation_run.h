@@ -49,7 +49,7 @@ struct RunOutput {
   /// plan of the rig (results.json `rig`).
   std::vector<core::SensorPlacement> sensor_placements;
   sim::SceneConfig scene;
-  /// The points the world has (in "fused" even when never fused); empty in live runs.
+  /// The points the world has (in "fused" even when never fused); in live runs the scene's.
   std::vector<core::JointId> tracked_joints;
   /// The designed interval between two datagrams of one client (the schedule's cycle), ms.
   double designed_interval_ms = 0.0;
