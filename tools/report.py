@@ -36,7 +36,7 @@ except ImportError:
 
 # The fused methods in the order the report draws them (the paper's first).
 FUSED_METHODS = ["trilateration", "least_squares", "multiview", "filtered"]
-JOINTS = ["hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right"]
+JOINTS = ["hip_left", "hip_right", "knee_left", "knee_right", "ankle_left", "ankle_right", "target"]
 DPI = 90
 
 
@@ -145,13 +145,15 @@ def accuracy_section(results):
     accuracy = results.get("accuracy")
     if not accuracy:
         return ""
+    # The points this run has (the joints of a walk, the board's target).
+    joints = [j for j in JOINTS if any(j in f.get("per_joint", {}) for f in accuracy.values())]
     rows = []
     for method, figures in accuracy.items():
         per_joint = figures.get("per_joint", {})
         rows.append([method, number(figures["rmse_mm"]), figures["n"]]
-                    + [number(per_joint[j]["rmse_mm"]) if j in per_joint else "-" for j in JOINTS])
+                    + [number(per_joint[j]["rmse_mm"]) if j in per_joint else "-" for j in joints])
     return ("<h2>Accuracy against ground truth (RMSE, mm; the paper's Table III)</h2>"
-            + table(["method", "all", "n"] + JOINTS, rows))
+            + table(["method", "all", "n"] + joints, rows))
 
 
 def reference_section(results):
