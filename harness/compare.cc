@@ -11,7 +11,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/config_check.h"
 #include "harness/scenario.h"
 #include "harness/yaml_map.h"
 
