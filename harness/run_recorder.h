@@ -57,7 +57,7 @@ inline constexpr std::array<const char*, 4> kGaitMethods = {"filtered", "multivi
 struct GaitTracks {
   gait::GaitAccumulator fused;
   gait::GaitAccumulator truth;
-  bool has_truth = false;  ///< every sample had its truth
+  bool has_truth = false;  ///< some sample had its truth (all in a simulation, none live)
   // The cycle being gathered: a bit per joint (hip left, hip right, ankle left, ankle right).
   std::int64_t cycle = 0;
   unsigned joints = 0;

@@ -320,11 +320,11 @@ def timing_figures(results, timing):
     axis.legend(fontsize=8)
     axis.grid(True, alpha=0.3)
     out.append(png(figure))
-    timing_figures_ = results.get("timing", {})
+    summary = results.get("timing", {})
     table_rows = [[s, f.get("frames"), number(f.get("within_1ms_pct")), number(f.get("max_error_ms"))]
-                  for s, f in timing_figures_.get("per_sensor", {}).items()]
-    table_rows.append(["all", timing_figures_.get("frames"), number(timing_figures_.get("within_1ms_pct")),
-                       number(timing_figures_.get("max_error_ms"))])
+                  for s, f in summary.get("per_sensor", {}).items()]
+    table_rows.append(["all", summary.get("frames"), number(summary.get("within_1ms_pct")),
+                       number(summary.get("max_error_ms"))])
     out.append(table(["client", "frames", "within 1 ms (%)", "max error (ms)"], table_rows))
     return "\n".join(out)
 
