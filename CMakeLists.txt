@@ -77,7 +77,7 @@ trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
 trigait_library(trigait_gait FOLDERS gait DEPS trigait_core trigait_fusion)
 trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
                 PkgConfig::LIBDEFLATE)
-trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco
+trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco Eigen3::Eigen
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_gait trigait_netsim
                 trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json opencv_core

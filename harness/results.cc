@@ -159,6 +159,36 @@ json RigJson(const RunOutput& output) {
   return rig;
 }
 
+// The walk's motion: the gait cycle cut from the clip, and a marker recording's conversion.
+json MotionJson(const RunOutput::Motion& motion) {
+  const sim::GaitCycle& c = motion.cycle;
+  json out = {{"clip", motion.clip},
+              {"cycle_s", Round(c.duration_s, 6)},
+              {"cycle_match_deg", Round(c.match_error_deg, 3)},
+              {"clip_speed_m_s", Round(c.speed_m_per_s, 4)},
+              {"clip_step_length_m", Round(c.step_length_m, 4)},
+              {"path_step_length_m", Round(motion.path_step_length_m, 4)}};
+  if (motion.marker_recording) {
+    const sim::MarkerClipReport& m = motion.markers;
+    auto sides = [](const std::array<double, 2>& values) {
+      return json{{"left", Round(values[0], 4)}, {"right", Round(values[1], 4)}};
+    };
+    out["markers"] = {{"frames", m.frames},
+                      {"dropped_end_frames", m.dropped_end_frames},
+                      {"filled_samples", m.filled_samples},
+                      {"belt_speed_m_s", Round(m.belt_speed_m_per_s, 4)},
+                      {"up_axis", m.up_axis},
+                      {"pelvis_width_m", Round(m.pelvis_width_m, 4)},
+                      {"pelvis_depth_m", Round(m.pelvis_depth_m, 4)},
+                      {"thigh_length_m", sides(m.thigh_length_m)},
+                      {"shank_length_m", sides(m.shank_length_m)},
+                      {"knee_ankle_source",
+                       {{"left", m.knee_ankle_source[0]}, {"right", m.knee_ankle_source[1]}}},
+                      {"trunk_from_markers", m.has_trunk}};
+  }
+  return out;
+}
+
 // The timing metric and the sync error (overall and per sensor).
 json TimingSectionJson(const RunOutput& output) {
   const RunMetrics& metrics = output.metrics;
@@ -239,6 +269,7 @@ json BuildResults(const RunOutput& output) {
 
   // The rig and the scene, when the run has them (simulated runs; live runs name the sensors).
   if (!output.sensor_placements.empty()) results["rig"] = RigJson(output);
+  if (output.motion.present) results["motion"] = MotionJson(output.motion);
 
   // Gait parameters, when the scene's points include the hips and ankles (a walk).
   const auto tracks = [&](core::JointId joint) {
@@ -391,6 +422,12 @@ json ResultsSchema(const Scenario& scenario) {
     point.joint = joint;
     point.in_view_pct.assign(output.sensor_names.size(), 0.0);
     output.geometry_preview.points.push_back(point);
+  }
+  // A walk's motion (and a marker recording's conversion) without loading the clip.
+  if (scenario.scene.kind == sim::SceneConfig::Kind::kWalk) {
+    output.motion.present = true;
+    output.motion.clip = scenario.scene.walk.clip_path;
+    output.motion.marker_recording = scenario.scene.walk.is_marker_recording();
   }
   json results = BuildResults(output);
   // Gait from two samples has no steps, so none of its parameters: every key a run may have.

@@ -163,6 +163,38 @@ void ReadScene(YamlMap& map, sim::SceneConfig& scene) {
         w.joint_map[name] = entry.second.Scalar();
       }
     }
+    // A TRC recording's standing trial, and its markers by role.
+    walk->Read("static_trial", w.static_trial_path);
+    if (const YAML::Node markers = walk->Take("markers")) {
+      if (!markers.IsMap()) {
+        walk->Fail(walk->KeyPath("markers"), markers,
+                   "expected marker roles mapped to marker names, e.g. {r_heel: RHEE}");
+      }
+      const std::vector<std::string>& roles = sim::MarkerRoleNames();
+      for (const auto& entry : markers) {
+        const std::string role = entry.first.IsScalar() ? entry.first.Scalar() : "";
+        const std::string path = walk->KeyPath("markers." + role);
+        if (std::find(roles.begin(), roles.end(), role) == roles.end()) {
+          std::string list;
+          for (const std::string& r : roles) list += (list.empty() ? "" : ", ") + r;
+          walk->Fail(path, entry.first,
+                     "'" + role + "' is not a marker role (one of " + list + ")");
+        }
+        std::vector<std::string> names;
+        if (entry.second.IsScalar()) names.push_back(entry.second.Scalar());
+        if (entry.second.IsSequence()) {
+          for (const auto& item : entry.second) {
+            if (!item.IsScalar()) walk->Fail(path, item, "expected a marker name");
+            names.push_back(item.Scalar());
+          }
+        }
+        if (names.empty() || std::any_of(names.begin(), names.end(),
+                                         [](const std::string& n) { return n.empty(); })) {
+          walk->Fail(path, entry.second, "expected a marker name or a list of them");
+        }
+        w.markers[role] = names;
+      }
+    }
     walk->Read("subject_height_m", w.subject_height_m);
     walk->ReadVec3("line_start_m", w.line_start_m);
     walk->ReadVec3("line_end_m", w.line_end_m);

@@ -102,6 +102,14 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
     throw std::invalid_argument("the renderer's image size is not the sensors'");
   }
   output.tracked_joints = world.tracked_points();
+  if (const sim::WalkMotion* walk = world.walk()) {
+    output.motion.present = true;
+    output.motion.clip = walk->config().clip_path;
+    output.motion.cycle = walk->cycle();
+    output.motion.path_step_length_m = walk->path_step_length_m();
+    output.motion.marker_recording = walk->config().is_marker_recording();
+    output.motion.markers = world.marker_report();
+  }
   // The geometry preview first: it poses the world at its own times (SetTime is absolute).
   output.geometry_preview = PreviewGeometry(scenario, world);
 

@@ -53,6 +53,17 @@ struct RunOutput {
   std::vector<core::JointId> tracked_joints;
   /// The designed interval between two datagrams of one client (the schedule's cycle), ms.
   double designed_interval_ms = 0.0;
+  /// The walk's motion as the world made it (results.json `motion`; simulated walks only):
+  /// the gait cycle cut from the clip, and what a TRC marker recording's conversion found.
+  struct Motion {
+    bool present = false;
+    std::string clip;
+    sim::GaitCycle cycle;
+    double path_step_length_m = 0.0;
+    bool marker_recording = false;
+    sim::MarkerClipReport markers;
+  };
+  Motion motion;
 
   /// What the run's rows (estimates, receptions, sync samples) add up to; the rows themselves
   /// were streamed to their files (RunControl::out_dir) as they came.

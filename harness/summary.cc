@@ -72,6 +72,25 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
   for (const auto& [joint, count] : results["fused"].items()) out << " " << joint << " " << count;
   out << "\n";
 
+  // The motion: the gait cycle cut from the clip (and what a marker recording gave).
+  if (results.contains("motion")) {
+    const json& motion = results["motion"];
+    out << "motion: " << motion["clip"].get<std::string>() << ", a "
+        << Format(motion["cycle_s"].get<double>()) << " s gait cycle at "
+        << Format(motion["clip_speed_m_s"].get<double>()) << " m/s, steps of "
+        << Format(motion["path_step_length_m"].get<double>()) << " m on the line\n";
+    if (motion.contains("markers")) {
+      const json& m = motion["markers"];
+      out << "  markers: " << m["frames"].get<int>() << " frames ("
+          << m["filled_samples"].get<int>() << " samples filled, "
+          << m["dropped_end_frames"].get<int>() << " end frames dropped), up "
+          << m["up_axis"].get<std::string>() << ", treadmill belt "
+          << Format(m["belt_speed_m_s"].get<double>())
+          << " m/s taken out; knees and ankles from the "
+          << m["knee_ankle_source"]["left"].get<std::string>() << "\n";
+    }
+  }
+
   // Gait parameters: the fused tracks' beside the ground truth's.
   if (results.contains("gait") && results["gait"].contains("method")) {
     const json& gait = results["gait"];

@@ -1,6 +1,7 @@
 #include "sim/walk_motion.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -67,10 +68,28 @@ std::string Fixed(double value, int digits) {
 
 }  // namespace
 
+bool WalkConfig::is_marker_recording() const {
+  std::string ending = clip_path.size() >= 4 ? clip_path.substr(clip_path.size() - 4) : "";
+  for (char& c : ending) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ending == ".trc";
+}
+
 core::ConfigProblems WalkConfig::Problems() const {
   core::ConfigCheck check;
   check.Require(!clip_path.empty(), "clip", "needs a motion clip file")
-      .Range("subject_height_m", subject_height_m, 1.0, 2.5);
+      .Require(!is_marker_recording() || joint_map.empty(), "joint_map",
+               "is for a BVH clip; a TRC recording names its markers in markers")
+      .Require(is_marker_recording() || static_trial_path.empty(), "static_trial",
+               "is for a TRC marker recording, and the clip is not one")
+      .Require(is_marker_recording() || markers.empty(), "markers",
+               "are for a TRC marker recording, and the clip is not one");
+  const std::vector<std::string>& roles = MarkerRoleNames();
+  for (const auto& [role, names] : markers) {
+    check.Require(std::find(roles.begin(), roles.end(), role) != roles.end(), "markers." + role,
+                  "is not a marker role trigait reads");
+    check.Require(!names.empty(), "markers." + role, "needs at least one marker name");
+  }
+  check.Range("subject_height_m", subject_height_m, 1.0, 2.5);
   // The line: finite ends, at least 1 mm apart on the floor.
   const auto within_limit = [](const core::Vec3& p) {
     return p.IsFinite() && std::abs(p.x) <= 1000.0 && std::abs(p.y) <= 1000.0 &&

@@ -16,16 +16,25 @@
 #include "core/vec3.h"
 #include "sim/bvh.h"
 #include "sim/mannequin.h"
+#include "sim/marker_motion.h"
 
 namespace trigait::sim {
 
 /// The walking scene's configuration.
 struct WalkConfig {
-  /// The BVH clip, relative to DataDir() (or absolute).
+  /// The motion: a BVH clip or a TRC marker recording (by its ".trc" ending; converted by
+  /// ClipFromMarkers, sim/marker_motion.h), relative to DataDir() (or absolute).
   std::string clip_path = "motion/cmu/07_04.bvh";
-  /// The clip's joints by trigait's names (NormalizeJointNames, sim/bvh.h): trigait's name ->
+  /// A BVH clip's joints by trigait's names (NormalizeJointNames, sim/bvh.h): trigait's name ->
   /// the file's, for a naming the known ones do not cover.
   std::map<std::string, std::string> joint_map;
+  /// For a TRC recording: the standing trial that gives the knee and ankle landmarks when the
+  /// walking trial lacks them (empty: none), and markers by role for a naming trigait does not
+  /// know (MarkerRoleNames).
+  std::string static_trial_path;
+  MarkerRoles markers;
+  /// Whether the motion is a TRC marker recording.
+  bool is_marker_recording() const;
   /// Body height of the mannequin (the paper's subject: 176 cm).
   double subject_height_m = 1.76;
   /// The walking line on the floor (z = 0) in the world W (z up), metres. Default: 4 m along
@@ -50,10 +59,11 @@ struct WalkConfig {
   /// otherwise the walk cannot be built (an error).
   bool fit_script_to_line = true;
 
-  /// A clip path, a subject of 1.0-2.5 m, a line of at least 1 mm with finite ends within
-  /// 1000 m, a script of 1-1000 non-zero step counts of at most 1000 steps each, a turn of
-  /// 0-60 s, a start offset of 0-1e6 s. (Whether the script fits on the line depends on the
-  /// clip's step length: WalkMotion checks that.)
+  /// A clip path (a joint map for a BVH clip only; a static trial and markers for a TRC
+  /// recording only; marker roles MarkerRoleNames lists), a subject of 1.0-2.5 m, a line of at
+  /// least 1 mm with finite ends within 1000 m, a script of 1-1000 non-zero step counts of at most
+  /// 1000 steps each, a turn of 0-60 s, a start offset of 0-1e6 s. (Whether the script fits on the
+  /// line depends on the clip's step length: WalkMotion checks that.)
   core::ConfigProblems Problems() const;
 };
 

@@ -8,10 +8,12 @@
 #include <cstring>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "sim/data_paths.h"
+#include "sim/trc.h"
 
 namespace trigait::sim {
 namespace {
@@ -79,7 +81,22 @@ World::World(const SceneConfig& config) : config_(config) {
   }
 
   // The walk: clip, mannequin, motion.
-  BvhClip clip = LoadBvh(DataPath(config.walk.clip_path));
+  BvhClip clip;
+  if (config.walk.is_marker_recording()) {
+    // A marker recording (and its standing trial) becomes a clip.
+    const std::string walk_path = DataPath(config.walk.clip_path);
+    const TrcFile walk_trial = ReadTrc(walk_path);
+    std::optional<TrcFile> static_trial;
+    std::string static_path;
+    if (!config.walk.static_trial_path.empty()) {
+      static_path = DataPath(config.walk.static_trial_path);
+      static_trial = ReadTrc(static_path);
+    }
+    clip = ClipFromMarkers(walk_trial, walk_path, static_trial ? &*static_trial : nullptr,
+                           static_path, config.walk.markers, &marker_report_);
+  } else {
+    clip = LoadBvh(DataPath(config.walk.clip_path));
+  }
   NormalizeJointNames(clip, config.walk.joint_map);
   RemoveSingleFrameSpikes(clip);
   mannequin_ = std::make_unique<Mannequin>(clip, config.walk.subject_height_m);

@@ -90,6 +90,8 @@ class World {
   const SceneConfig& config() const { return config_; }
   /// The walk (nullptr for the board scene).
   const WalkMotion* walk() const { return walk_.get(); }
+  /// What the conversion of a TRC marker recording found (empty for a BVH clip or the board).
+  const MarkerClipReport& marker_report() const { return marker_report_; }
   const Mannequin* mannequin() const { return mannequin_.get(); }
 
  private:
@@ -103,6 +105,7 @@ class World {
   SceneConfig config_;
   std::unique_ptr<Mannequin> mannequin_;
   std::unique_ptr<WalkMotion> walk_;
+  MarkerClipReport marker_report_;
   std::string mjcf_;
   mjModel* model_ = nullptr;
   mjData* data_ = nullptr;

@@ -242,5 +242,42 @@ TEST(ScenarioLoaderTest, AJointMapNamesTrigaitsJoints) {
                ScenarioError);
 }
 
+// A TRC marker recording: its standing trial and markers by role (a name or a list); a role
+// trigait does not read is named with the key; a joint map is for BVH clips only, and a static
+// trial and markers for TRC recordings only.
+TEST(ScenarioLoaderTest, AMarkerRecordingNamesItsMarkersByRole) {
+  const Scenario scenario =
+      ParseScenario(kFullScenario, "full.yaml",
+                    {"scene.walk.clip=lab/walk.trc", "scene.walk.static_trial=lab/static.trc",
+                     "scene.walk.markers={r_heel: RCAL, l_wrist: [LWRA, LWRB]}"});
+  EXPECT_TRUE(scenario.scene.walk.is_marker_recording());
+  EXPECT_EQ(scenario.scene.walk.static_trial_path, "lab/static.trc");
+  EXPECT_EQ(scenario.scene.walk.markers.at("r_heel"), std::vector<std::string>{"RCAL"});
+  EXPECT_EQ(scenario.scene.walk.markers.at("l_wrist"), (std::vector<std::string>{"LWRA", "LWRB"}));
+  const auto error = [](const std::vector<std::string>& sets) -> std::string {
+    try {
+      static_cast<void>(ParseScenario(kFullScenario, "full.yaml", sets));
+    } catch (const ScenarioError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string unknown =
+      error({"scene.walk.clip=lab/walk.trc", "scene.walk.markers={r_calcaneus: RCAL}"});
+  EXPECT_NE(unknown.find("scene.walk.markers.r_calcaneus"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("r_heel"), std::string::npos) << unknown;
+  EXPECT_NE(error({"scene.walk.clip=lab/walk.trc", "scene.walk.markers={r_heel: []}"})
+                .find("scene.walk.markers.r_heel"),
+            std::string::npos);
+  const std::string map_on_trc =
+      error({"scene.walk.clip=lab/walk.trc", "scene.walk.joint_map={LeftUpLeg: lThigh}"});
+  EXPECT_NE(map_on_trc.find("joint_map"), std::string::npos) << map_on_trc;
+  EXPECT_NE(map_on_trc.find("is for a BVH clip"), std::string::npos) << map_on_trc;
+  const std::string static_on_bvh = error({"scene.walk.static_trial=lab/static.trc"});
+  EXPECT_NE(static_on_bvh.find("static_trial"), std::string::npos) << static_on_bvh;
+  EXPECT_NE(static_on_bvh.find("is for a TRC marker recording"), std::string::npos)
+      << static_on_bvh;
+}
+
 }  // namespace
 }  // namespace trigait::harness

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -235,9 +236,8 @@ TEST(ScenarioTest, DepthEdgeModelsAreReadAndCheckedAtTheirKey) {
   EXPECT_DOUBLE_EQ(noise.edge_filter.ab_std_dev_threshold, 0.1);
   EXPECT_DOUBLE_EQ(noise.edge_filter.ab_avg_min, 40.0);
   EXPECT_DOUBLE_EQ(noise.edge_filter.ab_sum_at_1m, 900.0);
-  EXPECT_EQ(ErrorOf(std::string(kRig) +
-                    "sensor_model:\n  depth_noise: true\n  flying_pixels:\n    "
-                    "max_other_share: 2\n"),
+  EXPECT_EQ(ErrorOf(std::string(kRig) + "sensor_model:\n  depth_noise: true\n  flying_pixels:\n    "
+                                        "max_other_share: 2\n"),
             "test.yaml:9: 'sensor_model.flying_pixels.max_other_share': must be between 0 and "
             "1, got 2");
   EXPECT_NE(ErrorOf(std::string(kRig) + "sensor_model:\n  edge_filter: {far_mm: 2}\n")
@@ -307,8 +307,7 @@ TEST(ScenarioTest, ARigRunsWithACalibrationFile) {
     - {name: k3, position_m: [2.3, 4.6, 1.35], yaw_deg: 270}
 )";
   const Scenario plain = ParseScenario(with_error, "test.yaml");
-  const Scenario calibrated =
-      ParseScenario(with_error, "test.yaml", {"rig.calibration=" + path});
+  const Scenario calibrated = ParseScenario(with_error, "test.yaml", {"rig.calibration=" + path});
   EXPECT_EQ(calibrated.calibration_file, path);
   const core::SensorPlacement told = calibrated.sensors[1].placement;
   EXPECT_DOUBLE_EQ(told.p_WC_m.y, 0.03);
@@ -356,9 +355,9 @@ TEST(ScenarioTest, ARigRunsWithACalibrationFile) {
 // (3 sensors + 1 fusion slot: slots of 33.333 / 4 ms), refuses an explicit slot_ms and sensors
 // with different frame periods, naming them.
 TEST(ScenarioTest, TheFusionRateSetsTheCycleToTheFramePeriod) {
-  EXPECT_FALSE(ParseScenario(std::string(kRig) + "fusion: {multiview: {time_align: false}}\n",
-                             "test.yaml")
-                   .multiview.time_align);
+  EXPECT_FALSE(
+      ParseScenario(std::string(kRig) + "fusion: {multiview: {time_align: false}}\n", "test.yaml")
+          .multiview.time_align);
   const Scenario cycle = ParseScenario(kRig, "test.yaml");
   EXPECT_EQ(cycle.fusion_rate, Scenario::FusionRate::kCycle);
   EXPECT_DOUBLE_EQ(cycle.schedule.slot_ms, 15.0);
@@ -548,8 +547,14 @@ TEST(ScenarioTest, LoadScenarioReportsAMissingFile) {
 // Each shipped scenario loads with every check and reference figure of its file (read here
 // with yaml-cpp directly), in the file's order.
 TEST(ScenarioTest, ShippedScenariosLoad) {
-  for (const char* name : {"paper_walk.yaml", "paper_walk_level.yaml", "paper_static.yaml",
-                           "ideal.yaml", "rig5_walk.yaml"}) {
+  // Every scenarios/*.yaml (at least the six shipped when this was written).
+  std::vector<std::string> names;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios")) {
+    if (entry.path().extension() == ".yaml") names.push_back(entry.path().filename().string());
+  }
+  EXPECT_GE(names.size(), 6u);
+  for (const std::string& name : names) {
     const std::string path = std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name;
     const Scenario scenario = LoadScenario(path);
     const YAML::Node file = YAML::LoadFile(path);

@@ -1,6 +1,7 @@
 // End-to-end: the trigait binary on the scenario files, as a user or CI runs it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -43,9 +44,19 @@ std::string FileText(const std::string& path) {
   return text.str();
 }
 
+// Every shipped scenario: the names of scenarios/*.yaml (so a new one cannot be left out).
+std::vector<std::string> ShippedScenarioNames() {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(Scenario(""))) {
+    if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 // The shipped scenarios are regression tests: each runs for its full duration and must pass
 // every check in its file. A failure names each failing check with its value and bounds.
-class ShippedScenarioTest : public testing::TestWithParam<const char*> {};
+class ShippedScenarioTest : public testing::TestWithParam<std::string> {};
 
 TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
   const std::string name = GetParam();
@@ -96,11 +107,9 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
             results["files"]["trc"]["rows"].get<std::int64_t>() + 6);
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest,
-                         testing::Values("paper_walk", "paper_walk_level", "paper_static", "ideal",
-                                         "rig5_walk"),
-                         [](const testing::TestParamInfo<const char*>& param_info) {
-                           return std::string(param_info.param);
+INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest, testing::ValuesIn(ShippedScenarioNames()),
+                         [](const testing::TestParamInfo<std::string>& param_info) {
+                           return param_info.param;
                          });
 
 // A run whose checks partly fail exits 1 and names exactly the failing ones. (Ideal for 5 s
