@@ -180,6 +180,33 @@ def gait_section(results):
             + table(["parameter", "fused", "truth", "error", "error %"], rows))
 
 
+def motion_section(results):
+    """The walk's motion: the gait cycle cut from the clip, and a marker recording's conversion."""
+    motion = results.get("motion")
+    if not motion:
+        return ""
+    rows = [["clip", str(motion.get("clip"))],
+            ["gait cycle (s)", number(motion.get("cycle_s"))],
+            ["cycle start/end mismatch (deg RMS)", number(motion.get("cycle_match_deg"))],
+            ["the clip's speed (m/s)", number(motion.get("clip_speed_m_s"))],
+            ["the clip's step (m)", number(motion.get("clip_step_length_m"))],
+            ["step on the walking line (m)", number(motion.get("path_step_length_m"))]]
+    markers = motion.get("markers")
+    if markers:
+        sides = lambda key: f"{number(markers[key]['left'])} / {number(markers[key]['right'])}"
+        rows += [["marker frames (filled samples, dropped end frames)",
+                  f"{markers['frames']} ({markers['filled_samples']}, {markers['dropped_end_frames']})"],
+                 ["the file's up axis", markers["up_axis"]],
+                 ["treadmill belt taken out (m/s)", number(markers["belt_speed_m_s"])],
+                 ["pelvis width / depth (m)",
+                  f"{number(markers['pelvis_width_m'])} / {number(markers['pelvis_depth_m'])}"],
+                 ["thigh length left / right (m)", sides("thigh_length_m")],
+                 ["shank length left / right (m)", sides("shank_length_m")],
+                 ["knees and ankles from", markers["knee_ankle_source"]["left"]],
+                 ["trunk and arms from markers", "yes" if markers["trunk_from_markers"] else "no"]]
+    return "<h2>Motion</h2>" + table(["", "value"], rows)
+
+
 def plan_figure(results, trajectories):
     """The rig seen from above: sensors with their horizontal field of view out to 4.5 m, the
     walking line (or board) and the joints' true paths."""
@@ -407,7 +434,8 @@ def main(argv):
                + ("" if trajectories is not None else
                   "; no rows (a --figures-only run): tables and the plan only"))
     sections = [checks_section(results), accuracy_section(results), gait_section(results),
-                reference_section(results), plan_figure(results, trajectories),
+                reference_section(results), motion_section(results),
+                plan_figure(results, trajectories),
                 trajectory_figures(results, trajectories), error_figures(trajectories),
                 timing_figures(results, timing), sync_figure(sync)]
     page = PAGE.format(title=html.escape(title), summary=html.escape(summary),

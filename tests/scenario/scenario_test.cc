@@ -641,9 +641,10 @@ TEST(ScenarioTest, TheReportRendersInABrowserWithEveryImage) {
   const CommandResult report = RunTrigait("report " + out);
   ASSERT_EQ(report.exit_status, 0) << report.output;
   const std::string page = FileText(out + "/report.html");
-  for (const char* section : {"Checks", "Accuracy against ground truth", "Gait", "Beside the paper",
-                              "Plan of the rig", "Trajectories against the ground truth",
-                              "Error over time", "Timing", "Clock synchronization"}) {
+  for (const char* section :
+       {"Checks", "Accuracy against ground truth", "Gait", "Beside the paper", "<h2>Motion</h2>",
+        "gait cycle (s)", "Plan of the rig", "Trajectories against the ground truth",
+        "Error over time", "Timing", "Clock synchronization"}) {
     EXPECT_NE(page.find(section), std::string::npos) << section;
   }
   EXPECT_EQ(page.find("src=\"http"), std::string::npos) << "not self-contained";

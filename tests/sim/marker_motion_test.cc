@@ -466,6 +466,52 @@ TEST_F(OpenSimTrialTest, KneeFlexionMatchesOpenSimsInverseKinematics) {
   }
 }
 
+// The standing trial's problems name it: a landmark it lacks, a cluster marker it lacks, a
+// cluster whose markers lie on a line.
+TEST_F(OpenSimTrialTest, TheStandingTrialsProblemsNameIt) {
+  const auto message = [&](const TrcFile& standing) -> std::string {
+    try {
+      static_cast<void>(ClipFromMarkers(*walk_, "walk1.trc", &standing, "static.trc", {}));
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  TrcFile no_medial = *static_;
+  no_medial.marker_names[static_cast<std::size_t>(no_medial.MarkerIndex("R.Knee.Med"))] = "X";
+  EXPECT_NE(message(no_medial).find("static.trc: no marker for r_knee_medial"), std::string::npos)
+      << message(no_medial);
+  TrcFile no_cluster = *static_;
+  no_cluster.marker_names[static_cast<std::size_t>(no_cluster.MarkerIndex("L.Shank.Rear"))] = "X";
+  EXPECT_NE(message(no_cluster)
+                .find("static.trc: no marker L.Shank.Rear of the walking trial's "
+                      "l_shank_cluster"),
+            std::string::npos)
+      << message(no_cluster);
+  // The right thigh's three markers put on one line in every standing frame.
+  TrcFile collinear = *static_;
+  const int upper = collinear.MarkerIndex("R.Thigh.Upper");
+  const int front = collinear.MarkerIndex("R.Thigh.Front");
+  const int rear = collinear.MarkerIndex("R.Thigh.Rear");
+  for (TrcFrame& frame : collinear.frames) {
+    auto& m = frame.markers;
+    const core::Vec3 a = *m[static_cast<std::size_t>(upper)];
+    const core::Vec3 b = *m[static_cast<std::size_t>(front)];
+    m[static_cast<std::size_t>(rear)] = a + 2.0 * (b - a);
+  }
+  EXPECT_NE(message(collinear).find("r_thigh_cluster's markers lie on a line"), std::string::npos)
+      << message(collinear);
+  // Without the standing trial: the walking trial has no knee markers.
+  try {
+    static_cast<void>(ClipFromMarkers(*walk_, "walk1.trc", nullptr, "", {}));
+    ADD_FAILURE();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("and no static trial with them (scene.walk.static_trial)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // The recording drives the walk: a gait cycle of the trial's stride (its force plates give
 // ~1.24 s) at a walking speed.
 TEST_F(OpenSimTrialTest, DrivesAWalk) {
