@@ -348,6 +348,8 @@ json BuildResults(const RunOutput& output) {
                                        {"sync_requests", c.sync_requests},
                                        {"sync_responses", c.sync_responses},
                                        {"sync_samples_rejected", c.sync_samples_rejected},
+                                       {"sync_unsynchronized", c.sync_unsynchronized},
+                                       {"sync_kisses", c.sync_kisses},
                                        {"rejected", c.rejected}};
   }
   results["clients"] = clients;

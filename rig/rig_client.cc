@@ -42,6 +42,8 @@ RigClient::RigClient(ClientConfig config, core::EventLoop& loop, core::Transport
       driver_(driver),
       schedule_(config_.schedule, config_.client_count),
       sync_(config_.sync) {
+  sync_server_ = config_.sync_server.host.empty() ? config_.server : config_.sync_server;
+  poll_interval_s_ = config_.sync.poll_interval_s;
   // The driver may leave out the pixels the measurement never reads.
   driver_.SetDepthDemand(DepthDemandOf(config_.measurement));
 }
@@ -70,43 +72,71 @@ void RigClient::Stop() {
 
 void RigClient::SendSyncRequest() {
   sync_timer_ = 0;
-  if (!running_) return;
-  // T1 is the client clock at send; remember it to match the echo.
+  if (!running_ || sync_denied_) return;
+  // An NTP request (mode 3); T1 is the client clock at send, remembered with the transmit
+  // timestamp the answer must echo.
   const core::TimeNs t1 = loop_.clock().NowNs();
-  outstanding_t1_.push_back(t1);
-  while (outstanding_t1_.size() > static_cast<std::size_t>(config_.max_outstanding_sync)) {
-    outstanding_t1_.pop_front();
+  const auto poll_log2_s = static_cast<std::int8_t>(
+      std::clamp(std::lround(std::log2(std::max(poll_interval_s_, 1e-3))), -10L, 17L));
+  const NtpPacket request = NtpClientRequest(t1, poll_log2_s);
+  outstanding_.push_back({request.transmit_timestamp, t1});
+  while (outstanding_.size() > static_cast<std::size_t>(config_.max_outstanding_sync)) {
+    outstanding_.pop_front();
   }
   ++stats_.sync_requests;
-  if (!transport_.SendTo(config_.server, Encode(SyncRequest{t1}))) ++stats_.send_failures;
+  const auto bytes = EncodeNtp(request);
+  if (!transport_.SendTo(sync_server_, bytes)) ++stats_.send_failures;
   // Next request: within the burst, then every poll interval.
   if (burst_remaining_ > 0) --burst_remaining_;
-  const core::TimeNs wait_ns = burst_remaining_ > 0
-                                   ? core::MsToNs(config_.sync.burst_interval_ms)
-                                   : core::SecondsToNs(config_.sync.poll_interval_s);
+  const core::TimeNs wait_ns = burst_remaining_ > 0 ? core::MsToNs(config_.sync.burst_interval_ms)
+                                                    : core::SecondsToNs(poll_interval_s_);
   sync_timer_ = loop_.CallAfter(wait_ns, [this] { SendSyncRequest(); });
 }
 
 void RigClient::OnDatagram(const core::Datagram& datagram) {
   if (!running_) return;
-  // Only sync responses are expected, and only to requests still outstanding.
+  // Only NTP answers are expected (from the sync server), and only to requests still
+  // outstanding: their origin timestamp is a transmit timestamp this client sent.
   const DecodeResult decoded = Decode(datagram.payload);
-  const SyncResponse* response =
-      decoded.ok() ? std::get_if<SyncResponse>(&decoded.message()) : nullptr;
-  if (response == nullptr) {
+  const NtpPacket* reply = decoded.ok() ? std::get_if<NtpPacket>(&decoded.message()) : nullptr;
+  if (reply == nullptr || CheckNtpReply(*reply) == NtpReplyVerdict::kNotAServer) {
     ++stats_.rejected;
     return;
   }
-  const auto match = std::find(outstanding_t1_.begin(), outstanding_t1_.end(), response->t1_ns);
-  if (match == outstanding_t1_.end()) {
+  const auto match = std::find_if(
+      outstanding_.begin(), outstanding_.end(),
+      [&](const Outstanding& o) { return o.transmit_timestamp == reply->origin_timestamp; });
+  if (match == outstanding_.end()) {
     ++stats_.rejected;
     return;
   }
-  outstanding_t1_.erase(match);
+  const core::TimeNs t1 = match->t1_ns;
+  outstanding_.erase(match);
+  // A server without time, or a kiss of death: no sample (RATE: poll half as often; DENY,
+  // RSTR: stop asking).
+  switch (CheckNtpReply(*reply)) {
+    case NtpReplyVerdict::kKissOfDeath: {
+      ++stats_.sync_kisses;
+      const std::string code = NtpKissCode(*reply);
+      if (code == "DENY" || code == "RSTR") sync_denied_ = true;
+      if (code == "RATE") {
+        poll_interval_s_ = std::min(2.0 * poll_interval_s_, 1024.0);
+        burst_remaining_ = 0;  // no more of the burst either
+      }
+      return;
+    }
+    case NtpReplyVerdict::kUnsynchronized:
+      ++stats_.sync_unsynchronized;
+      return;
+    case NtpReplyVerdict::kNotAServer:
+    case NtpReplyVerdict::kUsable:
+      break;
+  }
   ++stats_.sync_responses;
-  // T4 is the datagram's receive time on this host.
-  if (!sync_.AddSample(response->t1_ns, response->t2_ns, response->t3_ns,
-                       datagram.receive_time_ns)) {
+  // T2, T3 in the era nearest T1; T4 is the datagram's receive time on this host.
+  const core::TimeNs t2 = UnixNsFromNtp(reply->receive_timestamp, t1);
+  const core::TimeNs t3 = UnixNsFromNtp(reply->transmit_timestamp, t1);
+  if (!sync_.AddSample(t1, t2, t3, datagram.receive_time_ns)) {
     ++stats_.sync_samples_rejected;
   }
   if (!sync_.synchronized()) return;

@@ -27,6 +27,9 @@ struct ClientConfig {
   int client_count = 3;
   /// Where the server listens.
   core::Endpoint server;
+  /// The NTP server the clock syncs to (rig/ntp.h); an empty host: the rig's server, which
+  /// answers NTP on its port. Any NTPv4 server will do (chronyd, ntpd, ...).
+  core::Endpoint sync_server;
   ScheduleConfig schedule;
   ClockSyncConfig sync;
   MeasurementConfig measurement;
@@ -74,8 +77,12 @@ class RigClient {
     std::uint64_t sync_responses = 0;  ///< Responses matched to a request and fed to the filter.
     std::uint64_t rejected = 0;        ///< Datagrams dropped: malformed, unexpected, unmatched.
     std::uint64_t sync_samples_rejected = 0;  ///< Matched responses the delay filter rejected.
-    std::uint64_t send_failures = 0;          ///< SendTo returned false.
-    std::uint64_t late_skipped = 0;  ///< Slots missed because the timer fired past the fusion.
+    /// NTP answers of a server without time (leap 3, stratum 16+), and kisses of death
+    /// (stratum 0: RATE doubles the poll interval, DENY and RSTR stop the sync).
+    std::uint64_t sync_unsynchronized = 0;
+    std::uint64_t sync_kisses = 0;
+    std::uint64_t send_failures = 0;  ///< SendTo returned false.
+    std::uint64_t late_skipped = 0;   ///< Slots missed because the timer fired past the fusion.
     /// Slots whose newest frame had been sent already (a cycle shorter than the frame period,
     /// e.g. fusion.rate frame with a device clock slower than the synchronized clock).
     std::uint64_t frames_repeated = 0;
@@ -95,7 +102,15 @@ class RigClient {
   Schedule schedule_;
   ClockSyncEstimator sync_;
   bool running_ = false;
-  std::deque<core::TimeNs> outstanding_t1_;
+  // Requests waiting for their answer: the transmit timestamp as sent and its exact time.
+  struct Outstanding {
+    std::uint64_t transmit_timestamp = 0;
+    core::TimeNs t1_ns = 0;
+  };
+  std::deque<Outstanding> outstanding_;
+  core::Endpoint sync_server_;  // config_.sync_server, or the server
+  double poll_interval_s_ = 0;  // grows on a RATE kiss
+  bool sync_denied_ = false;    // a DENY or RSTR kiss: no more requests
   core::TimerId sync_timer_ = 0;
   core::TimerId send_timer_ = 0;
   std::int64_t next_cycle_ = 0;  // the cycle send_timer_ is for

@@ -99,10 +99,17 @@ void RigServer::OnDatagram(const core::Datagram& datagram) {
     ++stats_.rejected_malformed;
     return;
   }
-  // Sync: answer at once with t2 = arrival, t3 = now (server clock = synchronized clock).
-  if (const auto* request = std::get_if<SyncRequest>(&decoded.message())) {
-    const SyncResponse response{request->t1_ns, datagram.receive_time_ns, loop_.clock().NowNs()};
-    if (transport_.SendTo(datagram.source, Encode(response))) {
+  // Sync (NTP): answer a client at once with t2 = arrival, t3 = now (server clock = the
+  // synchronized clock); any other NTP mode is not for a server.
+  if (const auto* request = std::get_if<NtpPacket>(&decoded.message())) {
+    const std::optional<NtpPacket> reply =
+        NtpServerReply(*request, datagram.receive_time_ns, loop_.clock().NowNs(), config_.ntp);
+    if (!reply) {
+      ++stats_.rejected_malformed;
+      return;
+    }
+    const auto bytes = EncodeNtp(*reply);
+    if (transport_.SendTo(datagram.source, bytes)) {
       ++stats_.sync_answered;
     } else {
       ++stats_.send_failures;
@@ -113,7 +120,6 @@ void RigServer::OnDatagram(const core::Datagram& datagram) {
     OnMeasurement(std::move(*measurement), datagram.receive_time_ns);
     return;
   }
-  // A SyncResponse is never addressed to a server.
   ++stats_.rejected_malformed;
 }
 

@@ -1,11 +1,11 @@
 #pragma once
-// The rig's server: answers clock-sync requests at any time (its clock is the synchronized
-// clock), collects each cycle's measurements, and at the cycle's fusion time fuses them
-// (CycleFusion, rig/cycle_fusion.h: every method, per joint) through a FusionRunner
-// (rig/fusion_runner.h: on its loop's thread, or on one the application gives it); measures the
-// arrival timing of every accepted measurement (the paper's timing metric: interval minus
-// design). It keeps neither: each estimate and reception record goes to its callback, so a
-// server of any uptime runs in flat memory (the harness streams them to files).
+// The rig's server: answers NTPv4 clock-sync requests on its port at any time, from any NTP
+// client (its clock is the synchronized clock; rig/ntp.h), collects each cycle's measurements, and
+// at the cycle's fusion time fuses them (CycleFusion, rig/cycle_fusion.h: every method, per joint)
+// through a FusionRunner (rig/fusion_runner.h: on its loop's thread, or on one the application
+// gives it); measures the arrival timing of every accepted measurement (the paper's timing metric:
+// interval minus design). It keeps neither: each estimate and reception record goes to its
+// callback, so a server of any uptime runs in flat memory (the harness streams them to files).
 // Touches the world only through the EventLoop (and its clock) and the Transport.
 #include <array>
 #include <cstdint>
@@ -49,6 +49,8 @@ struct ServerConfig {
   MultiviewModel multiview;
   /// The "filtered" method's tracking filter (fusion/tracking_filter.h).
   fusion::TrackingFilterConfig filter;
+  /// What the server says of itself in its NTP answers (rig/ntp.h).
+  NtpServerIdentity ntp;
 
   /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
   /// (fields prefixed "schedule.").

@@ -14,8 +14,6 @@
 namespace trigait::rig {
 namespace {
 
-constexpr std::size_t kSyncRequestBody = 8;
-constexpr std::size_t kSyncResponseBody = 24;
 constexpr std::size_t kMeasurementFixedBody = 2 + 8 + 8 + 4 + 8 + 8 + 2;
 constexpr std::size_t kWireJointBytes = 1 + 1 + 2 + 8 + 8 + 8 + 8;
 
@@ -72,18 +70,6 @@ std::optional<Message> DecodeBody(MessageType type, std::span<const std::uint8_t
                                   DecodeError& error) {
   Reader r(body);
   switch (type) {
-    case MessageType::kSyncRequest: {
-      if (body.size() != kSyncRequestBody) break;
-      return SyncRequest{r.I64()};
-    }
-    case MessageType::kSyncResponse: {
-      if (body.size() != kSyncResponseBody) break;
-      SyncResponse m;
-      m.t1_ns = r.I64();
-      m.t2_ns = r.I64();
-      m.t3_ns = r.I64();
-      return m;
-    }
     case MessageType::kMeasurement: {
       if (body.size() < kMeasurementFixedBody) break;
       MeasurementMessage m;
@@ -158,18 +144,15 @@ std::uint32_t Crc32(std::span<const std::uint8_t> bytes) {
 }
 
 std::vector<std::uint8_t> Encode(const Message& message) {
+  // Clock sync: an NTP packet as it is.
+  if (const auto* ntp = std::get_if<NtpPacket>(&message)) {
+    const auto bytes = EncodeNtp(*ntp);
+    return {bytes.begin(), bytes.end()};
+  }
   // The body, field by field.
   Writer body;
-  MessageType type = MessageType::kSyncRequest;
-  if (const auto* request = std::get_if<SyncRequest>(&message)) {
-    type = MessageType::kSyncRequest;
-    body.I64(request->t1_ns);
-  } else if (const auto* response = std::get_if<SyncResponse>(&message)) {
-    type = MessageType::kSyncResponse;
-    body.I64(response->t1_ns);
-    body.I64(response->t2_ns);
-    body.I64(response->t3_ns);
-  } else {
+  MessageType type = MessageType::kMeasurement;
+  {
     const auto& m = std::get<MeasurementMessage>(message);
     if (m.joints.size() > kWireMaxJoints) {
       throw std::invalid_argument("wire format: a measurement carries at most 64 joints, got " +
@@ -210,11 +193,16 @@ DecodeResult Decode(std::span<const std::uint8_t> bytes) {
   // Magic first (as far as it is there), then the rest of the header.
   Reader header(bytes);
   if (bytes.size() < 4) return {DecodeError::kTruncated};
-  if (header.U32() != kWireMagic) return {DecodeError::kBadMagic};
+  const std::uint32_t magic = header.U32();
+  // Clock sync: NTP (whose first byte is never the magic's).
+  if (magic != kWireMagic && LooksLikeNtp(bytes)) return {Message{*DecodeNtp(bytes)}};
+  if (magic != kWireMagic) return {DecodeError::kBadMagic};
   if (bytes.size() < kWireHeaderBytes) return {DecodeError::kTruncated};
   if (header.U8() != kWireVersion) return {DecodeError::kBadVersion};
   const std::uint8_t type_value = header.U8();
-  if (type_value < 1 || type_value > 3) return {DecodeError::kUnknownType};
+  if (type_value != static_cast<std::uint8_t>(MessageType::kMeasurement)) {
+    return {DecodeError::kUnknownType};
+  }
   const std::uint32_t body_length = header.U32();
   if (body_length > kWireMaxBodyBytes) return {DecodeError::kBadLength};
   const std::size_t total = kWireHeaderBytes + body_length + kWireTrailerBytes;

@@ -1,5 +1,7 @@
 #pragma once
-// The rig's datagrams, byte for byte. Every message is
+// The rig's datagrams, byte for byte. Clock sync is NTPv4 (rig/ntp.h: a 48-byte NTP packet, mode
+// 3 from a client, mode 4 from the server), recognized by its first byte (version 3 or 4; the
+// rig's own datagrams start with "T", version bits 2). Every other message is
 //   offset 0  magic        u32  0x54524754 ("TGRT" on the wire)
 //          4  version      u8   kWireVersion
 //          5  type         u8   MessageType
@@ -10,13 +12,12 @@
 // All integers little-endian, written byte by byte (never a struct memcpy); float64 as the
 // little-endian bytes of its IEEE-754 bit pattern; signed integers two's complement.
 // Bodies:
-//   SyncRequest  (8):  t1 i64
-//   SyncResponse (24): t1 i64 (echoed), t2 i64, t3 i64
 //   Measurement  (40 + 36 n): sensor_index u16, cycle i64, frame_sequence u64,
 //                device_timestamp_ticks u32, capture_time_ns i64, send_time_ns i64,
 //                joint_count u16, then per joint: joint u8, state u8, patch_valid_px u16,
 //                depth_m f64, theta1_rad f64, theta2_rad f64, tracker_depth_m f64.
-// Version 2 added tracker_depth_m (version 1 datagrams are refused as bad_version).
+// Version 2 added tracker_depth_m; version 3 moved the clock sync to NTPv4 (types 1 and 2, the
+// old sync request and response, are gone). Older versions are refused as bad_version.
 // Decoding checks, in order: truncated header, magic, version, type, body_length against the
 // limit and against the datagram size, checksum, the body's exact length, field values
 // (joint ids and states in range, no joint twice, finite depths >= 0 and |theta| < pi/2).
@@ -28,11 +29,12 @@
 
 #include "core/time.h"
 #include "rig/measurement.h"
+#include "rig/ntp.h"
 
 namespace trigait::rig {
 
 inline constexpr std::uint32_t kWireMagic = 0x54524754;
-inline constexpr std::uint8_t kWireVersion = 2;
+inline constexpr std::uint8_t kWireVersion = 3;
 inline constexpr std::size_t kWireHeaderBytes = 10;
 inline constexpr std::size_t kWireTrailerBytes = 4;
 /// The largest body a decoder accepts (bounded by the transport's payload limit).
@@ -40,22 +42,7 @@ inline constexpr std::size_t kWireMaxBodyBytes = 60'000;
 /// The most joints one Measurement carries.
 inline constexpr std::size_t kWireMaxJoints = 64;
 
-enum class MessageType : std::uint8_t { kSyncRequest = 1, kSyncResponse = 2, kMeasurement = 3 };
-
-/// A client asks for the server's time; t1 is the client clock at send.
-struct SyncRequest {
-  core::TimeNs t1_ns = 0;
-  friend bool operator==(const SyncRequest&, const SyncRequest&) = default;
-};
-
-/// The server's answer: t1 echoed, t2 = when the request arrived, t3 = when this was sent
-/// (server clock).
-struct SyncResponse {
-  core::TimeNs t1_ns = 0;
-  core::TimeNs t2_ns = 0;
-  core::TimeNs t3_ns = 0;
-  friend bool operator==(const SyncResponse&, const SyncResponse&) = default;
-};
+enum class MessageType : std::uint8_t { kMeasurement = 3 };
 
 /// One joint on the wire (the JointMeasurement of a client).
 struct WireJoint {
@@ -83,7 +70,7 @@ struct MeasurementMessage {
   friend bool operator==(const MeasurementMessage&, const MeasurementMessage&) = default;
 };
 
-using Message = std::variant<SyncRequest, SyncResponse, MeasurementMessage>;
+using Message = std::variant<NtpPacket, MeasurementMessage>;
 
 /// Why a datagram could not be decoded.
 enum class DecodeError {
@@ -110,7 +97,8 @@ struct DecodeResult {
 /// Encodes a message. Throws std::invalid_argument for a Measurement with more than
 /// kWireMaxJoints joints (which the decoder would reject).
 std::vector<std::uint8_t> Encode(const Message& message);
-/// Decodes any byte string; never crashes, never reads out of bounds.
+/// Decodes any byte string (an NTP packet as its header: rig/ntp.h); never crashes, never reads
+/// out of bounds.
 DecodeResult Decode(std::span<const std::uint8_t> bytes);
 
 /// CRC-32 (IEEE 802.3) of `bytes`; Crc32("123456789") == 0xCBF43926.

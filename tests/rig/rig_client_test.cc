@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <stdexcept>
+#include <string>
 #include <variant>
 
 #include "rig/rig_server.h"
@@ -128,8 +130,9 @@ TEST(RigClientTest, StrayDatagramsAreRejected) {
   f.world.RunFor(200 * kNsPerMs);
   testing::FakeTransport stranger(f.network, {"stranger", 1}, f.server_clock);
   stranger.SendTo({"k2", 5000}, std::vector<std::uint8_t>{0, 1, 2});
-  stranger.SendTo({"k2", 5000}, Encode(SyncResponse{123, 5, 6}));  // no such request
-  stranger.SendTo({"k2", 5000}, Encode(SyncRequest{1}));           // clients answer nothing
+  // An answer to no request of the client's, and a request (clients answer nothing).
+  stranger.SendTo({"k2", 5000}, Encode(*NtpServerReply(NtpClientRequest(123, 0), 5, 6)));
+  stranger.SendTo({"k2", 5000}, Encode(NtpClientRequest(1, 0)));
   f.world.RunFor(kNsPerMs);
   EXPECT_EQ(f.client->stats().rejected, 3u);
   EXPECT_TRUE(f.client->synchronized());
@@ -249,6 +252,70 @@ TEST(RigClientTest, AnswersToForgottenSyncRequestsAreRejected) {
   EXPECT_EQ(stats.rejected, 6u);
   EXPECT_TRUE(f.client->synchronized());  // from the two matched answers
   EXPECT_EQ(f.client->sync().accepted() + f.client->sync().rejected(), 2u);
+}
+
+// What an NTP server may answer besides time: leap 3 (unsynchronized) and stratum 16 are no
+// samples; a RATE kiss doubles the poll interval; a DENY kiss stops the requests. A tampering
+// link turns the server's answers into each in turn.
+TEST(RigClientTest, UnsynchronizedAnswersAndKissesOfDeathAreHonoured) {
+  for (const std::string kind : {"leap3", "stratum16", "RATE", "DENY"}) {
+    ClientFixture f;
+    f.network.tamper = [&](const core::Endpoint&, const core::Endpoint& to,
+                           std::vector<std::uint8_t>& bytes) {
+      if (to.host != "k2") return true;
+      std::optional<NtpPacket> reply = DecodeNtp(bytes);
+      if (!reply) return true;
+      if (kind == "leap3") reply->leap = kNtpLeapUnsynchronized;
+      if (kind == "stratum16") reply->stratum = 16;
+      if (kind == "RATE" || kind == "DENY") {
+        reply->stratum = 0;
+        reply->reference_id = kind == "RATE" ? 0x52415445 : 0x44454E59;
+      }
+      const auto encoded = EncodeNtp(*reply);
+      bytes.assign(encoded.begin(), encoded.end());
+      return true;
+    };
+    f.world.RunFor(10'000 * kNsPerMs);
+    const RigClient::Stats stats = f.client->stats();
+    EXPECT_FALSE(f.client->synchronized()) << kind;
+    EXPECT_EQ(stats.sync_responses, 0u) << kind;
+    EXPECT_EQ(stats.sent, 0u) << kind;
+    if (kind == "leap3" || kind == "stratum16") {
+      // The burst of 8, then one per second: 8 + 9 in 10 s, every answer refused.
+      EXPECT_EQ(stats.sync_requests, 17u) << kind;
+      EXPECT_EQ(stats.sync_unsynchronized, 17u) << kind;
+    } else if (kind == "RATE") {
+      // The first kiss ends the burst, each doubles the interval: requests at 0, 20 ms (armed
+      // before the kiss), 2.02 s, 6.02 s (the next at 22 s).
+      EXPECT_EQ(stats.sync_kisses, stats.sync_requests) << kind;
+      EXPECT_EQ(stats.sync_requests, 4u) << kind;
+    } else {
+      // The first answer is the last: no more requests after it.
+      EXPECT_EQ(stats.sync_kisses, 1u) << kind;
+      EXPECT_EQ(stats.sync_requests, 1u) << kind;
+    }
+  }
+}
+
+// The clock may sync to another NTP server than the rig's (ClientConfig::sync_server): here a
+// second RigServer on another host, whose clock is the same as the first's.
+TEST(RigClientTest, SyncsToTheNtpServerItIsGiven) {
+  ClientConfig config;
+  config.sync_server = {"timeserver", 123};
+  ClientFixture f(config);
+  testing::FakeTransport time_transport{f.network, {"timeserver", 123}, f.server_clock};
+  ServerConfig time_config;
+  time_config.geometry = f.geometry;
+  time_config.ntp.stratum = 2;
+  RigServer time_server(time_config, f.server_loop, time_transport);
+  time_server.Start();
+  // The burst (the first request left before this server started), as in
+  // BurstSynchronizesThenSendsInItsSlot.
+  f.world.RunFor(141 * kNsPerMs + 200 * kNsPerUs);
+  EXPECT_TRUE(f.client->synchronized());
+  EXPECT_EQ(time_server.stats().sync_answered, 7u);
+  EXPECT_EQ(f.server->stats().sync_answered, 0u);
+  EXPECT_LE(std::abs(f.client->SyncedNowNs() - f.server_clock.NowNs()), 5 * kNsPerUs);
 }
 
 TEST(RigClientTest, RejectsBadConfiguration) {

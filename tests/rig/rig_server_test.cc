@@ -80,19 +80,33 @@ void FuseOneExactTrackerCycle(ServerFixture& f,
   f.RunUntilServer(s.FusionTime(cycle) + 1);
 }
 
-TEST(RigServerTest, AnswersSyncRequestsWithArrivalAndSendTimes) {
+// The server answers NTP (mode 3) with a mode 4 packet: the request's transmit timestamp as
+// origin, arrival and departure as receive and transmit, stratum 10 and reference 127.127.1.1
+// (a server of its local clock, as chrony's `local`), leap 0, the request's version and poll.
+TEST(RigServerTest, AnswersNtpRequestsWithArrivalAndSendTimes) {
   ServerFixture f;
   f.world.RunFor(5 * kNsPerMs);
   const TimeNs sent_server_time = f.ServerNow();
-  f.Send(SyncRequest{424242});
+  NtpPacket request = NtpClientRequest(424242, 3);
+  request.version = 3;  // an NTPv3 client gets a version 3 answer
+  f.Send(request);
   f.world.RunFor(kNsPerMs);
   ASSERT_EQ(f.peer_inbox.size(), 1u);
+  ASSERT_EQ(f.peer_inbox[0].payload.size(), kNtpPacketBytes);
   const DecodeResult decoded = Decode(f.peer_inbox[0].payload);
   ASSERT_TRUE(decoded.ok());
-  const auto& response = std::get<SyncResponse>(decoded.message());
-  EXPECT_EQ(response.t1_ns, 424242);
-  EXPECT_EQ(response.t2_ns, sent_server_time + 100'000);  // the fake link's 100 us
-  EXPECT_EQ(response.t3_ns, response.t2_ns);              // answered at once
+  const auto& reply = std::get<NtpPacket>(decoded.message());
+  EXPECT_EQ(reply.mode, kNtpModeServer);
+  EXPECT_EQ(reply.version, 3);
+  EXPECT_EQ(reply.leap, 0);
+  EXPECT_EQ(reply.stratum, 10);
+  EXPECT_EQ(reply.poll_log2_s, 3);
+  EXPECT_EQ(reply.reference_id, kNtpLocalClockReferenceId);
+  EXPECT_EQ(reply.origin_timestamp, request.transmit_timestamp);
+  EXPECT_EQ(UnixNsFromNtp(reply.receive_timestamp, sent_server_time),
+            sent_server_time + 100'000);                         // the fake link's 100 us
+  EXPECT_EQ(reply.transmit_timestamp, reply.receive_timestamp);  // answered at once
+  EXPECT_EQ(CheckNtpReply(reply), NtpReplyVerdict::kUsable);
   EXPECT_EQ(f.server->stats().sync_answered, 1u);
   EXPECT_EQ(f.server->rejected_total(), 0u);
 }
@@ -193,12 +207,13 @@ TEST(RigServerTest, EveryRejectionPathIsCounted) {
   const Schedule& s = f.server->schedule();
   const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
   f.RunUntilServer(s.SlotStart(cycle, 0));
-  // Malformed: garbage, a truncated datagram, and a SyncResponse (never sent to a server).
+  // Malformed: garbage, a truncated datagram, and an NTP server's answer (mode 4: never for a
+  // server).
   f.SendBytes({1, 2, 3});
   auto truncated = Encode(ExactMessage(f.geometry, 0, cycle, 0));
   truncated.resize(truncated.size() - 1);
   f.SendBytes(truncated);
-  f.Send(SyncResponse{1, 2, 3});
+  f.Send(*NtpServerReply(NtpClientRequest(1, 0), 2, 3));
   // Unknown sensor.
   f.Send(ExactMessage(f.geometry, 0, cycle, 0));
   MeasurementMessage unknown = ExactMessage(f.geometry, 0, cycle, 0);

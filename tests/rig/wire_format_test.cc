@@ -33,10 +33,9 @@ MeasurementMessage SampleMeasurement() {
   return m;
 }
 
-std::vector<Message> SampleMessages() {
-  return {SyncRequest{987654321}, SyncResponse{-1, 2, std::numeric_limits<std::int64_t>::max()},
-          SampleMeasurement(), MeasurementMessage{}};
-}
+// The rig's own (checksummed) datagrams; the clock sync's NTP packets are tested in
+// ntp_test.cc.
+std::vector<Message> SampleMessages() { return {SampleMeasurement(), MeasurementMessage{}}; }
 
 TEST(WireFormatTest, Crc32MatchesTheStandardCheckValue) {
   const std::string_view check = "123456789";
@@ -54,12 +53,27 @@ TEST(WireFormatTest, RoundTripsEveryMessageType) {
   }
 }
 
+// NTP packets go through Encode and Decode as they are (48 bytes, rig/ntp.h).
+TEST(WireFormatTest, ClockSyncIsNtp) {
+  NtpPacket request = NtpClientRequest(1'700'000'000'123'456'789, 0);
+  const auto bytes = Encode(Message{request});
+  ASSERT_EQ(bytes.size(), kNtpPacketBytes);
+  EXPECT_EQ(bytes[0], 0xE3);  // leap 3, version 4, mode 3
+  const DecodeResult decoded = Decode(bytes);
+  ASSERT_TRUE(decoded.ok());
+  EXPECT_EQ(std::get<NtpPacket>(decoded.message()), request);
+  // The rig's datagrams are never taken for NTP: their first byte has version bits 2.
+  EXPECT_FALSE(LooksLikeNtp(Encode(SampleMeasurement())));
+}
+
 TEST(WireFormatTest, LayoutIsExplicitLittleEndian) {
-  const auto bytes = Encode(SyncRequest{0x0102030405060708LL});
-  ASSERT_EQ(bytes.size(), kWireHeaderBytes + 8 + kWireTrailerBytes);
-  // "TGRT", version, type, body length 8, then t1 least significant byte first.
-  const std::vector<std::uint8_t> head = {
-      'T', 'G', 'R', 'T', kWireVersion, 1, 8, 0, 0, 0, 8, 7, 6, 5, 4, 3, 2, 1};
+  MeasurementMessage empty;
+  empty.sensor_index = 0x0102;
+  const auto bytes = Encode(empty);
+  ASSERT_EQ(bytes.size(), kWireHeaderBytes + 40 + kWireTrailerBytes);
+  // "TGRT", version, type 3, body length 40, then the sensor index least significant byte
+  // first.
+  const std::vector<std::uint8_t> head = {'T', 'G', 'R', 'T', kWireVersion, 3, 40, 0, 0, 0, 2, 1};
   EXPECT_TRUE(std::equal(head.begin(), head.end(), bytes.begin()));
   // The trailer is the CRC-32 of everything before it, little-endian.
   const std::uint32_t crc = Crc32(std::span(bytes).first(bytes.size() - 4));
@@ -99,7 +113,7 @@ TEST(WireFormatTest, EverySingleBitFlipIsRejected) {
 }
 
 TEST(WireFormatTest, HeaderErrorsAreTyped) {
-  auto bytes = Encode(SyncRequest{1});
+  auto bytes = Encode(MeasurementMessage{});
   auto bad = bytes;
   bad[0] = 'X';
   EXPECT_EQ(Decode(bad).error(), DecodeError::kBadMagic);
@@ -108,8 +122,12 @@ TEST(WireFormatTest, HeaderErrorsAreTyped) {
   EXPECT_EQ(Decode(bad).error(), DecodeError::kBadVersion);
   bad[4] = 1;  // version 1 (no tracker depth) is refused too
   EXPECT_EQ(Decode(bad).error(), DecodeError::kBadVersion);
+  bad[4] = 2;  // and version 2 (sync in its own messages)
+  EXPECT_EQ(Decode(bad).error(), DecodeError::kBadVersion);
   bad = bytes;
   bad[5] = 9;
+  EXPECT_EQ(Decode(bad).error(), DecodeError::kUnknownType);
+  bad[5] = 1;  // version 2's sync request is no type of version 3
   EXPECT_EQ(Decode(bad).error(), DecodeError::kUnknownType);
   bad = bytes;
   bad[9] = 0x7F;  // body length over the limit
@@ -150,11 +168,6 @@ TEST(WireFormatTest, BadFieldValuesAreRejectedEvenWithAValidChecksum) {
   bad = bytes;
   bad[joint0 - 2] = 5;
   EXPECT_EQ(Decode(Reframe(bad)).error(), DecodeError::kBadLength);
-  // A sync request whose body is not 8 bytes.
-  auto request = Encode(SyncRequest{5});
-  request[6] = 7;
-  request.erase(request.begin() + 17);
-  EXPECT_EQ(Decode(Reframe(request)).error(), DecodeError::kBadLength);
   // Angles of 90 degrees or more.
   MeasurementMessage m = SampleMeasurement();
   m.joints[0].theta1_rad = 1.6;
@@ -182,7 +195,8 @@ TEST(WireFormatTest, RandomBytesAndRandomMutationsNeverCrash) {
       bytes[2] = 'R';
       bytes[3] = 'T';
     }
-    EXPECT_FALSE(Decode(bytes).ok());
+    // (Random bytes that look like NTP decode as an NTP header: ntp_test.cc.)
+    EXPECT_EQ(Decode(bytes).ok(), LooksLikeNtp(bytes));
   }
   for (int trial = 0; trial < 20000; ++trial) {
     auto bytes = valid;
@@ -192,7 +206,11 @@ TEST(WireFormatTest, RandomBytesAndRandomMutationsNeverCrash) {
     }
     if (trial % 2 == 0) bytes = Reframe(bytes);  // valid checksum: exercises the body checks
     const DecodeResult result = Decode(bytes);
-    if (result.ok()) {
+    if (result.ok() && std::holds_alternative<NtpPacket>(result.message())) {
+      // A first byte edited into NTP's: the header of the first 48 bytes.
+      const auto header = Encode(result.message());
+      EXPECT_TRUE(std::equal(header.begin(), header.end(), bytes.begin()));
+    } else if (result.ok()) {
       ++decoded_ok;
       EXPECT_EQ(Encode(result.message()), bytes);
     }
