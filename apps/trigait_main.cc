@@ -21,6 +21,7 @@
 #include "harness/geometry_preview.h"
 #include "harness/junit.h"
 #include "harness/live_run.h"
+#include "harness/ntp_query.h"
 #include "harness/report.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
@@ -426,6 +427,14 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::Range(0.1, 86400.0));
   server->add_option("--listen", listen_text, "Address:port to listen on (default: scenario)");
+  double server_clock_offset_ms = 0.0;
+  double server_clock_drift_ppm = 0.0;
+  server->add_option("--clock-offset-ms", server_clock_offset_ms,
+                     "Offset injected into the server's clock, ms (tests: what NTP clients see)");
+  server
+      ->add_option("--clock-drift-ppm", server_clock_drift_ppm,
+                   "Rate error injected into the server's clock, ppm (tests)")
+      ->check(CLI::Range(-1000.0, 1000.0));
   add_set_option(server);
 
   // trigait client --scenario F --sensor NAME [--server A:P] [--bind A:P] [--duration S]
@@ -438,9 +447,38 @@ int main(int argc, char** argv) {
       ->required();
   client->add_option("--server", server_text, "Server address:port (default: scenario)");
   client->add_option("--bind", bind_text, "Own address:port (default: scenario)");
+  std::string sync_server_text;
+  client->add_option("--sync-server", sync_server_text,
+                     "The NTP server to sync the clock to, HOST:PORT (default: the rig's server)");
   CLI::Option* client_duration = client->add_option("--duration", duration_s, "Stop after S s")
                                      ->check(CLI::Range(0.1, 86400.0));
   add_set_option(client);
+
+  // trigait ntp query HOST:PORT [--count N] [--interval S] [--timeout S] [--json]
+  CLI::App* ntp =
+      app.add_subcommand("ntp", "NTP tools: measure an NTP server as the rig's client does");
+  ntp->require_subcommand(1);
+  CLI::App* ntp_query = ntp->add_subcommand(
+      "query", "Measure an NTP server's offset, delay and stratum (as ntpdate -q or chronyd -Q)");
+  std::string ntp_server_text;
+  trigait::harness::NtpQueryOptions ntp_options;
+  bool ntp_json = false;
+  ntp_query->add_option("server", ntp_server_text, "The NTP server, HOST:PORT (IPv4)")->required();
+  ntp_query->add_option("--count", ntp_options.count, "Requests (default 4)")
+      ->check(CLI::Range(1, 10000));
+  ntp_query->add_option("--interval", ntp_options.interval_s, "Between requests, s (default 0.25)")
+      ->check(CLI::Range(0.001, 60.0));
+  ntp_query
+      ->add_option("--timeout", ntp_options.timeout_s,
+                   "Wait for answers after the last request, s (default 2)")
+      ->check(CLI::Range(0.01, 60.0));
+  ntp_query->add_option("--clock-offset-ms", ntp_options.clock_offset_ms,
+                        "Offset injected into this side's clock, ms (tests)");
+  ntp_query
+      ->add_option("--clock-drift-ppm", ntp_options.clock_drift_ppm,
+                   "Rate error injected into this side's clock, ppm (tests)")
+      ->check(CLI::Range(-1000.0, 1000.0));
+  ntp_query->add_flag("--json", ntp_json, "Print the result as JSON");
 
   // trigait check SCENARIO: load and validate only.
   bool check_json = false;
@@ -475,6 +513,26 @@ int main(int argc, char** argv) {
       return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
     if (*compare) return Compare(baseline_path, results_path, report_files);
+    if (*ntp) {
+      ntp_options.server = EndpointOption("server", ntp_server_text).value();
+      const trigait::harness::NtpQueryResult result = trigait::harness::QueryNtpServer(ntp_options);
+      if (ntp_json) {
+        std::cout << trigait::harness::NtpQueryJson(ntp_options, result).dump(2) << "\n";
+      } else {
+        std::cout << trigait::harness::NtpQueryText(ntp_options, result);
+      }
+      if (result.answered == 0) {
+        std::cerr << "error: no time from " << ntp_options.server.ToString() << ": " << result.sent
+                  << " requests, "
+                  << (result.kisses + result.unsynchronized > 0
+                          ? "every answer without time"
+                          : "no answer within " + std::to_string(ntp_options.timeout_s) +
+                                " s of the last")
+                  << std::endl;
+        return kExitBadInput;
+      }
+      return kExitPass;
+    }
     if (*report) return Report(report_dir);
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
@@ -500,12 +558,15 @@ int main(int argc, char** argv) {
       options.out_dir = out_dir;
       options.duration_s = duration_s;
       options.listen = EndpointOption("--listen", listen_text);
+      options.clock_offset_ms = server_clock_offset_ms;
+      options.clock_drift_ppm = server_clock_drift_ppm;
       return trigait::harness::RunLiveServer(scenario, options);
     }
     trigait::harness::LiveClientOptions options;
     options.sensor_name = sensor_name;
     options.server = EndpointOption("--server", server_text);
     options.bind = EndpointOption("--bind", bind_text, /*allow_any_port=*/true);
+    options.sync_server = EndpointOption("--sync-server", sync_server_text);
     if (*client_duration) options.duration_s = duration_s;
     return trigait::harness::RunLiveClient(scenario, options);
   } catch (const trigait::harness::ScenarioError& e) {

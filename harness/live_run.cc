@@ -1,5 +1,6 @@
 #include "harness/live_run.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -35,7 +36,8 @@ class ProcessClock : public core::Clock {
 }  // namespace
 
 int RunLiveServer(const Scenario& scenario, const LiveServerOptions& options) {
-  core::os::SteadyClock clock;
+  const core::os::SteadyClock clock = core::os::SteadyClock::RealtimeAligned(
+      std::llround(options.clock_offset_ms * 1e6), options.clock_drift_ppm);
   core::os::PollEventLoop loop(clock);
   loop.EnableSignalStop();
   const core::Endpoint listen = options.listen.value_or(scenario.server_address);
@@ -96,7 +98,7 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
   }
   const SensorSetup& setup = scenario.sensors[static_cast<std::size_t>(index)];
 
-  core::os::SteadyClock clock;
+  const core::os::SteadyClock clock = core::os::SteadyClock::RealtimeAligned();
   core::os::PollEventLoop loop(clock);
   loop.EnableSignalStop();
   core::os::UdpTransport transport(loop, options.bind.value_or(setup.address));
@@ -114,12 +116,16 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
       sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed));
   sensor.SetInterference(InterferenceOn(scenario, index));
 
-  const rig::ClientConfig config =
+  rig::ClientConfig config =
       scenario.ClientConfig(index, options.server.value_or(scenario.server_address));
+  if (options.sync_server) config.sync_server = *options.sync_server;
   rig::RigClient client(config, loop, transport, sensor);
   client.Start();
   std::cout << "trigait client " << setup.placement.name << " on "
             << transport.local_endpoint().ToString() << " -> " << config.server.ToString()
+            << (config.sync_server.host.empty()
+                    ? ""
+                    : ", clock synced to " + config.sync_server.ToString())
             << std::endl;
   if (options.duration_s) {
     loop.RunUntil(clock.NowNs() + core::SecondsToNs(*options.duration_s));

@@ -310,6 +310,7 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_stale", s.rejected_stale},
                        {"rejected_future", s.rejected_future},
                        {"fusion_failures", s.fusion_failures},
+                       {"sync_answered", s.sync_answered},
                        {"estimates", s.estimates},
                        {"swaps_repaired", s.swaps_repaired}};
   // What the simulated network did with every datagram (nothing it drops is silent).

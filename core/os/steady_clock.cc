@@ -15,6 +15,15 @@ SteadyClock::SteadyClock(TimeNs offset_ns, double drift_ppm)
   }
 }
 
+SteadyClock SteadyClock::RealtimeAligned(TimeNs extra_offset_ns, double drift_ppm) {
+  static_cast<void>(SteadyClock(0, drift_ppm));  // validates the drift
+  // Chosen so that NowNs() now reads realtime + extra: offset = real - raw - drift raw + extra.
+  const TimeNs raw_ns = RawSteadyNs();
+  const TimeNs real_ns = RawRealtimeNs();
+  const TimeNs drift_ns = std::llround(drift_ppm * 1e-6 * static_cast<double>(raw_ns));
+  return SteadyClock(real_ns - raw_ns - drift_ns + extra_offset_ns, drift_ppm);
+}
+
 TimeNs SteadyClock::RawSteadyNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())

@@ -20,6 +20,12 @@ class SteadyClock : public Clock {
   /// The current time on this clock, ns. Monotonic (never decreases).
   TimeNs NowNs() const override;
 
+  /// A steady clock that reads the realtime clock's time (ns since 1970: what NTP servers
+  /// serve) when made, plus `extra_offset_ns`, and runs `drift_ppm` fast from then on: monotonic,
+  /// never stepped, in the time base of the realtime clock (for NTP with real servers). Throws
+  /// as the constructor.
+  static SteadyClock RealtimeAligned(TimeNs extra_offset_ns = 0, double drift_ppm = 0.0);
+
   /// Maps a raw steady-clock reading (RawSteadyNs) to this clock's time base.
   TimeNs FromRawSteadyNs(TimeNs raw_steady_ns) const;
 

@@ -18,3 +18,9 @@ gtest_discover_tests(scenario_tests PROPERTIES LABELS scenario TIMEOUT 900 DISCO
 trigait_end_to_end_test(live)
 gtest_discover_tests(live_tests PROPERTIES LABELS scenario RUN_SERIAL TRUE TIMEOUT 120
                      DISCOVERY_TIMEOUT 60)
+
+# Interop with Debian's chrony 4.3 (chronyd taken out of its package in the test's set-up; it
+# never touches the clock): real time again, so alone.
+trigait_end_to_end_test(interop)
+gtest_discover_tests(interop_tests PROPERTIES LABELS interop RUN_SERIAL TRUE TIMEOUT 180
+                     DISCOVERY_TIMEOUT 60)

@@ -29,58 +29,14 @@
 namespace {
 
 using trigait_test::CommandResult;
+using trigait_test::FreeLoopbackPort;
 using trigait_test::OutDir;
+using trigait_test::ReadCsv;
 using trigait_test::ReadJson;
 using trigait_test::RunShell;
 using trigait_test::Scenario;
 
 const char* const kSensors[] = {"k1", "k2", "k3"};
-
-// A UDP port on 127.0.0.1 that no socket holds: the kernel's choice for port 0, released for the
-// server (its --listen takes no port 0). Another program could take it in between, but would
-// have to bind that one port within microseconds; a fixed port collides with any other copy of
-// this test. Returns 0 on failure.
-int FreeLoopbackPort() {
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return 0;
-  sockaddr_in address;
-  std::memset(&address, 0, sizeof(address));
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  address.sin_port = 0;
-  socklen_t length = sizeof(address);
-  int port = 0;
-  if (bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0 &&
-      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) == 0) {
-    port = ntohs(address.sin_port);
-  }
-  close(fd);
-  return port;
-}
-
-// The rows of a CSV file with a header line, each as column name -> text.
-std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
-  std::vector<std::map<std::string, std::string>> rows;
-  std::ifstream file(path);
-  EXPECT_TRUE(file.good()) << "missing " << path;
-  auto split = [](const std::string& line) {
-    std::vector<std::string> fields;
-    std::stringstream stream(line);
-    std::string field;
-    while (std::getline(stream, field, ',')) fields.push_back(field);
-    return fields;
-  };
-  std::string line;
-  if (!std::getline(file, line)) return rows;
-  const std::vector<std::string> header = split(line);
-  while (std::getline(file, line)) {
-    const std::vector<std::string> fields = split(line);
-    std::map<std::string, std::string> row;
-    for (std::size_t i = 0; i < header.size() && i < fields.size(); ++i) row[header[i]] = fields[i];
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
 
 // A json count, 0 where the path is absent (results.json leaves out zero tracking states).
 std::int64_t CountAt(const nlohmann::json& object, const std::vector<std::string>& path) {
@@ -246,8 +202,8 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
     estimates_total += multiview;
     // The least squares: with three sensors, wherever the trilateration found a point.
     const std::int64_t least_squares = estimates("least_squares", joint);
-    EXPECT_GE(least_squares + FailuresOf(failures, "least_squares", joint), fused)
-        << joint << "\n" << output;
+    EXPECT_GE(least_squares + FailuresOf(failures, "least_squares", joint), fused) << joint << "\n"
+                                                                                   << output;
     estimates_total += least_squares;
     // The tracking filter: one estimate with every multiview one.
     EXPECT_EQ(estimates("filtered", joint), multiview) << joint << "\n" << output;

@@ -1,16 +1,24 @@
 // What the end-to-end tests share: running the trigait binary and reading what it wrote.
 #pragma once
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <spawn.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace trigait_test {
 
@@ -70,6 +78,52 @@ inline nlohmann::json ReadJson(const std::string& path) {
   EXPECT_TRUE(file.good()) << "missing " << path;
   if (!file.good()) return nlohmann::json::object();
   return nlohmann::json::parse(file);
+}
+
+// A UDP port on 127.0.0.1 that no socket holds: the kernel's choice for port 0, released for the
+// server (its --listen takes no port 0). Another program could take it in between, but would
+// have to bind that one port within microseconds; a fixed port collides with any other copy of
+// this test. Returns 0 on failure.
+inline int FreeLoopbackPort() {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return 0;
+  sockaddr_in address;
+  std::memset(&address, 0, sizeof(address));
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  address.sin_port = 0;
+  socklen_t length = sizeof(address);
+  int port = 0;
+  if (bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0 &&
+      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) == 0) {
+    port = ntohs(address.sin_port);
+  }
+  close(fd);
+  return port;
+}
+
+// The rows of a CSV file with a header line, each as column name -> text.
+inline std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
+  std::vector<std::map<std::string, std::string>> rows;
+  std::ifstream file(path);
+  EXPECT_TRUE(file.good()) << "missing " << path;
+  auto split = [](const std::string& line) {
+    std::vector<std::string> fields;
+    std::stringstream stream(line);
+    std::string field;
+    while (std::getline(stream, field, ',')) fields.push_back(field);
+    return fields;
+  };
+  std::string line;
+  if (!std::getline(file, line)) return rows;
+  const std::vector<std::string> header = split(line);
+  while (std::getline(file, line)) {
+    const std::vector<std::string> fields = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < fields.size(); ++i) row[header[i]] = fields[i];
+    rows.push_back(std::move(row));
+  }
+  return rows;
 }
 
 }  // namespace trigait_test
