@@ -522,13 +522,16 @@ int main(int argc, char** argv) {
         std::cout << trigait::harness::NtpQueryText(ntp_options, result);
       }
       if (result.answered == 0) {
-        std::cerr << "error: no time from " << ntp_options.server.ToString() << ": " << result.sent
-                  << " requests, "
-                  << (result.kisses + result.unsynchronized > 0
-                          ? "every answer without time"
-                          : "no answer within " + std::to_string(ntp_options.timeout_s) +
-                                " s of the last")
-                  << std::endl;
+        std::ostringstream why;
+        why << "error: no time from " << ntp_options.server.ToString() << ": " << result.sent
+            << " requests, ";
+        if (result.kisses + result.unsynchronized > 0) {
+          why << "every answer without time (" << result.unsynchronized << " unsynchronized, "
+              << result.kisses << " kisses of death)";
+        } else {
+          why << "no answer within " << ntp_options.timeout_s << " s of the last";
+        }
+        std::cerr << why.str() << std::endl;
         return kExitBadInput;
       }
       return kExitPass;

@@ -212,4 +212,33 @@ TEST_F(ChronyInteropTest, AClientSyncedToChronydFeedsTheServer) {
   EXPECT_GE(accepted, sent - 2) << run.output;  // loopback; at most the last ones after the end
 }
 
+// Without chrony: `trigait ntp query` against `trigait server` (stratum 10, 127.127.1.1, the
+// machine's own time), and against a port where nothing answers (exit 2, saying so).
+TEST(NtpQueryTest, QueriesTrigaitsServerAndNamesSilence) {
+  const int port = FreeLoopbackPort();
+  const std::string out = OutDir("ntp_query_server");
+  RunShell(std::string(TRIGAIT_BINARY) + " server --scenario " + Scenario("ideal.yaml") +
+           " --out " + out + " --duration 4 --listen 127.0.0.1:" + std::to_string(port) + " > " +
+           out + ".log 2>&1 &");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  CommandResult run;
+  const nlohmann::json result =
+      QueryJson("127.0.0.1:" + std::to_string(port) + " --count 4 --interval 0.05", &run);
+  ASSERT_EQ(run.exit_status, 0) << run.output;
+  EXPECT_EQ(result["answered"], 4);
+  EXPECT_EQ(result["stratum"], 10);
+  EXPECT_EQ(result["reference_id"], "127.127.1.1");
+  EXPECT_LT(std::abs(result["offset_ms"].get<double>()), 0.5) << run.output;
+  ASSERT_EQ(result["samples"].size(), 4u);
+
+  const CommandResult silent = RunTrigait(
+      "ntp query 127.0.0.1:" + std::to_string(FreeLoopbackPort()) + " --count 2 --timeout 0.2");
+  EXPECT_EQ(silent.exit_status, 2);
+  EXPECT_NE(silent.output.find("no answer within 0.2 s of the last"), std::string::npos)
+      << silent.output;
+  const CommandResult bad = RunTrigait("ntp query localhost");
+  EXPECT_EQ(bad.exit_status, 2);
+  EXPECT_NE(bad.output.find("expected address:port"), std::string::npos) << bad.output;
+}
+
 }  // namespace
