@@ -87,7 +87,8 @@ bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeN
     const double predicted =
         a_ns_ + drift_ * static_cast<double>(sample.mid_host_ns - ref_host_ns_);
     const double measured = 0.5 * static_cast<double>(sample.offset2_ns - 2 * base_offset_ns_);
-    sample.far = std::abs(measured - predicted) > config_.step_threshold_ms * 1e6;
+    const double step_ns = std::max(config_.step_threshold_ms * 1e6, 6.0 * filter.spread_ns);
+    sample.far = std::abs(measured - predicted) > step_ns;
     consecutive_far_ = sample.far ? consecutive_far_ + 1 : 0;
   }
 
@@ -117,6 +118,7 @@ ClockSyncEstimator::DelayFilter ClockSyncEstimator::MakeDelayFilter(core::TimeNs
   const double lower_quartile_ns = delays[(delays.size() - 1) / 4];
   const double spread_ns = lower_quartile_ns - delays.front();
   filter.min_ns = delays.front();
+  filter.spread_ns = spread_ns;
   filter.threshold_ns = lower_quartile_ns + std::max(config_.reject_excess_floor_ms * 1e6,
                                                      config_.reject_excess_factor * spread_ns);
   filter.weight_floor_ns = std::max(config_.weight_floor_us * 1e3, 0.5 * spread_ns);
@@ -224,6 +226,9 @@ void ClockSyncEstimator::Fit() {
       fit.slope_se <= config_.max_drift_standard_error_ppm * 1e-6) {
     const double max_drift = config_.max_drift_ppm * 1e-6;
     slope = std::clamp(fit.slope, -max_drift, max_drift);
+    // A clamped slope is not the samples' own: through the whole window's centroid it would be
+    // off by the residual drift times the window's age. Anchor it to the recent samples.
+    if (slope != fit.slope) fit = fit_line(-config_.offset_only_window_s * 1e9);
   } else {
     fit = fit_line(-config_.offset_only_window_s * 1e9);
   }

@@ -50,11 +50,16 @@ struct ClockSyncConfig {
   double min_drift_span_s = 1.0;
   double max_drift_standard_error_ppm = 25.0;
   double offset_only_window_s = 0.5;
-  /// The fitted drift is clamped to +/- this (ntpd's slew limit).
-  double max_drift_ppm = 500.0;
-  /// A persistent error of more than this over step_after_samples low-delay samples in a row
-  /// restarts the estimator (the server clock stepped, or the client's did).
-  double step_threshold_ms = 5.0;
+  /// The fitted drift is clamped to +/- this: beyond any two clocks the loader accepts (each
+  /// within +/-1000 ppm, so 2000 ppm apart). (ntpd's 500 ppm is a limit on slewing a kernel
+  /// clock; this estimator slews nothing, and a clamp below the true drift leaves the residual
+  /// drift times the window's age as offset error: 3.4 ms p99 at 1000 ppm, measured.) When it
+  /// clamps, the offset is anchored to the samples of the last offset_only_window_s.
+  double max_drift_ppm = 2500.0;
+  /// A persistent error of more than max(this, 6 x the window's delay spread) over
+  /// step_after_samples low-delay samples in a row restarts the estimator (the server clock
+  /// stepped, or the client's did). (At 5 ms a 4 ms step was fitted as drift for ~15 s.)
+  double step_threshold_ms = 1.0;
   int step_after_samples = 3;
 
   /// Every field in its range; window_size and burst_count at least min_samples (a burst of
@@ -112,6 +117,7 @@ class ClockSyncEstimator {
   /// when >= 0): minimum, rejection threshold and weight floor, nanoseconds.
   struct DelayFilter {
     double min_ns = 0.0;
+    double spread_ns = 0.0;  ///< lower quartile minus minimum: the ordinary jitter
     double threshold_ns = 0.0;
     double weight_floor_ns = 0.0;
   };

@@ -139,6 +139,15 @@ void RigClient::OnDatagram(const core::Datagram& datagram) {
   if (!sync_.AddSample(t1, t2, t3, datagram.receive_time_ns)) {
     ++stats_.sync_samples_rejected;
   }
+  // The estimator restarted (a clock stepped): a new burst, so it synchronizes again at once
+  // rather than after min_samples polls.
+  if (sync_.restarts() != restarts_seen_) {
+    restarts_seen_ = sync_.restarts();
+    burst_remaining_ = config_.sync.burst_count;
+    if (sync_timer_ != 0) loop_.Cancel(sync_timer_);
+    sync_timer_ = loop_.CallAfter(core::MsToNs(config_.sync.burst_interval_ms),
+                                  [this] { SendSyncRequest(); });
+  }
   if (!sync_.synchronized()) return;
   // The estimate moved: re-aim a pending send at the same cycle, or start sending.
   if (send_timer_ != 0) {

@@ -111,6 +111,7 @@ class RigClient {
   core::Endpoint sync_server_;  // config_.sync_server, or the server
   double poll_interval_s_ = 0;  // grows on a RATE kiss
   bool sync_denied_ = false;    // a DENY or RSTR kiss: no more requests
+  std::uint64_t restarts_seen_ = 0;  // the estimator restarts answered with a new burst
   core::TimerId sync_timer_ = 0;
   core::TimerId send_timer_ = 0;
   std::int64_t next_cycle_ = 0;  // the cycle send_timer_ is for
