@@ -177,6 +177,7 @@ std::vector<ToleranceRule> DefaultToleranceRules() {
       Rule("clients.*.sync_samples_rejected", Better::kLower, 2.0, 0.10),
       Rule("clients.*.sync_unsynchronized", Better::kLower, 2.0, 0.10),
       Rule("clients.*.sync_kisses", Better::kLower, 2.0, 0.10),
+      Rule("clients.*.time_to_sync_ms", Better::kLower, 5.0, 0.10),
       // What was measured and fused: 1 %.
       Rule("fused.*", Better::kHigher, 0.0, 0.01),
       Rule("server.estimates", Better::kHigher, 0.0, 0.01),

@@ -351,6 +351,7 @@ json BuildResults(const RunOutput& output) {
                                        {"sync_samples_rejected", c.sync_samples_rejected},
                                        {"sync_unsynchronized", c.sync_unsynchronized},
                                        {"sync_kisses", c.sync_kisses},
+                                       {"time_to_sync_ms", Round(c.time_to_sync_ms, 3)},
                                        {"rejected", c.rejected}};
   }
   results["clients"] = clients;

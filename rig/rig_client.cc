@@ -57,6 +57,7 @@ void RigClient::Start() {
   running_ = true;
   transport_.SetReceiveHandler([this](const core::Datagram& datagram) { OnDatagram(datagram); });
   // The burst, then the regular polls (SendSyncRequest re-arms itself).
+  start_ns_ = loop_.clock().NowNs();
   burst_remaining_ = config_.sync.burst_count;
   SendSyncRequest();
 }
@@ -149,6 +150,9 @@ void RigClient::OnDatagram(const core::Datagram& datagram) {
                                   [this] { SendSyncRequest(); });
   }
   if (!sync_.synchronized()) return;
+  if (stats_.time_to_sync_ms < 0.0) {
+    stats_.time_to_sync_ms = core::NsToMs(loop_.clock().NowNs() - start_ns_);
+  }
   // The estimate moved: re-aim a pending send at the same cycle, or start sending.
   if (send_timer_ != 0) {
     loop_.Cancel(send_timer_);

@@ -86,6 +86,9 @@ class RigClient {
     /// Slots whose newest frame had been sent already (a cycle shorter than the frame period,
     /// e.g. fusion.rate frame with a device clock slower than the synchronized clock).
     std::uint64_t frames_repeated = 0;
+    /// From Start() to the first usable sync (synchronized), on this client's clock, ms; -1
+    /// before it.
+    double time_to_sync_ms = -1.0;
   };
   Stats stats() const { return stats_; }
 
@@ -111,7 +114,8 @@ class RigClient {
   core::Endpoint sync_server_;  // config_.sync_server, or the server
   double poll_interval_s_ = 0;  // grows on a RATE kiss
   bool sync_denied_ = false;    // a DENY or RSTR kiss: no more requests
-  std::uint64_t restarts_seen_ = 0;  // the estimator restarts answered with a new burst
+  std::uint64_t restarts_seen_ = 0;
+  core::TimeNs start_ns_ = 0;  // when Start() ran (this client's clock)  // the estimator restarts answered with a new burst
   core::TimerId sync_timer_ = 0;
   core::TimerId send_timer_ = 0;
   std::int64_t next_cycle_ = 0;  // the cycle send_timer_ is for

@@ -41,7 +41,10 @@ network:
   link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 0.0}   # a quiet switched LAN
 
 schedule: {fusion_slots: 1}   # the paper: 15 ms slots (the default), 3 client slots + 1 fusion slot = 60 ms
-sync: {burst_count: 8, burst_interval_ms: 20, poll_interval_s: 1.0, window_size: 16}
+# The clock sync (NTPv4, docs/timing.md): on the LAN, 20 exchanges a second per client (48-byte
+# packets, ~2 KB/s) after a 1 s burst of 100, and a 512-exchange window (~25 s): sync error p99
+# 0.026 ms where 1 s polls and a 16-exchange window gave 0.148 ms (docs/timing.md).
+sync: {burst_count: 100, burst_interval_ms: 10, poll_interval_s: 0.05, window_size: 512}
 measurement: {patch_px: 20, depth_source: depth_patch}   # the paper's D: 20x20 patch mean
 
 scene:
@@ -92,8 +95,8 @@ reference:
 # Regression guards, as paper_walk's: the values measured when they were set (seed 1) plus about
 # a seventh. Single sensors 200-211 mm; trilateration 411 mm; multiview 50.6 mm (hips 43.8-44.1,
 # knees 44.9-48.0, ankles 59.7-60.0; 984-1002 fused per joint); filtered 49.3 mm. The clients,
-# clocks and network are paper_walk's, so is the timing: 97.2 % within 1 ms, the largest error
-# per sensor 11.7 / 2.4 / 2.9 ms. The recording's gait cycle (1.233 s) matches the force plates'
+# clocks, network and sync are paper_walk's, so is the timing: 99.77 % within 1 ms, the largest
+# error per sensor 1.8 / 0.9 / 1.2 ms. The recording's gait cycle (1.233 s) matches the force plates'
 # stride of the trial (~1.24 s, data/SOURCES.md).
 checks:
   - {name: fused positions per joint, metric: fused.min, min: 950}

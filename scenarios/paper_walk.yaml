@@ -57,7 +57,10 @@ network:
   link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 0.0}   # a quiet switched LAN
 
 schedule: {fusion_slots: 1}   # the paper: 15 ms slots (the default), 3 client slots + 1 fusion slot = 60 ms
-sync: {burst_count: 8, burst_interval_ms: 20, poll_interval_s: 1.0, window_size: 16}
+# The clock sync (NTPv4, docs/timing.md): on the LAN, 20 exchanges a second per client (48-byte
+# packets, ~2 KB/s) after a 1 s burst of 100, and a 512-exchange window (~25 s): sync error p99
+# 0.026 ms where 1 s polls and a 16-exchange window gave 0.148 ms (docs/timing.md).
+sync: {burst_count: 100, burst_interval_ms: 10, poll_interval_s: 0.05, window_size: 512}
 measurement: {patch_px: 20, depth_source: depth_patch}   # the paper's D: 20x20 patch mean
 
 scene:
@@ -107,8 +110,9 @@ reference:
 # the simulated Kinect on) plus about a seventh (single sensors 205-214 mm; trilateration
 # 408 mm: hips 477-501, knees 442-468, ankles 231-234 (issue 8: 408.1 -> 408.5); multiview 50.5 mm: hips 42.7-47.6,
 # knees 45.4-48.7, ankles 58.0-58.2, 1029-1031 fused per joint; filtered 47.9 mm). The timing
-# guards likewise: 97.2 % within 1 ms (the paper: 98.37 %), the largest error per sensor 11.7 / 2.4 /
-# 2.9 ms (the paper: 8 / 1 / 4), the sync error p50 0.024, p99 0.148, max 0.232 ms.
+# guards likewise: 99.77 % within 1 ms (the paper: 98.37 %; 97.2 % with the earlier 1 s polls),
+# the largest error per sensor 1.8 / 0.9 / 1.2 ms (the paper: 8 / 1 / 4; the paper's Windows
+# timers are not modelled yet).
 checks:
   - {name: fused positions per joint, metric: fused.min, min: 950}
   - {name: k1 alone, metric: accuracy.single_k1.rmse_mm, max: 235}
@@ -127,9 +131,10 @@ checks:
   - {name: k1 largest timing error, metric: timing.per_sensor.k1.max_error_ms, max: 15}
   - {name: k2 largest timing error, metric: timing.per_sensor.k2.max_error_ms, max: 4}
   - {name: k3 largest timing error, metric: timing.per_sensor.k3.max_error_ms, max: 4}
-  - {name: sync error p50, metric: timing.sync_error_ms.p50, max: 0.05}
-  - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.5}
-  - {name: sync error max, metric: timing.sync_error_ms.max, max: 0.5}
+  # Issue 10's target: sync error p99 at most 0.05 ms (measured 0.026; p50 0.0047, max 0.065).
+  - {name: sync error p50, metric: timing.sync_error_ms.p50, max: 0.01}
+  - {name: sync error p99, metric: timing.sync_error_ms.p99, max: 0.05}
+  - {name: sync error max, metric: timing.sync_error_ms.max, max: 0.1}
   - {name: no rejected datagrams, metric: rejected_datagrams, max: 0}
   # Gait parameters of the most accurate fused method against the same analysis of the truth
   # (issue 9's targets).

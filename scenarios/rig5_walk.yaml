@@ -58,7 +58,10 @@ network:
   link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 0.0}   # a quiet switched LAN
 
 schedule: {fusion_slots: 1}   # 15 ms slots (the default): 5 client slots + 1 fusion slot = 90 ms
-sync: {burst_count: 8, burst_interval_ms: 20, poll_interval_s: 1.0, window_size: 16}
+# The clock sync (NTPv4, docs/timing.md): on the LAN, 20 exchanges a second per client (48-byte
+# packets, ~2 KB/s) after a 1 s burst of 100, and a 512-exchange window (~25 s): sync error p99
+# 0.026 ms where 1 s polls and a 16-exchange window gave 0.148 ms (docs/timing.md).
+sync: {burst_count: 100, burst_interval_ms: 10, poll_interval_s: 0.05, window_size: 512}
 measurement: {patch_px: 20, depth_source: depth_patch}   # the paper's D: 20x20 patch mean
 
 scene:
