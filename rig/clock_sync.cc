@@ -82,12 +82,20 @@ bool ClockSyncEstimator::AddSample(core::TimeNs t1, core::TimeNs t2, core::TimeN
   const DelayFilter filter = MakeDelayFilter(sample.delay_ns);
   const bool low_delay = static_cast<double>(sample.delay_ns) <= filter.threshold_ns;
 
-  // The step detector: a low-delay sample far from the current model.
+  // The step detector: a low-delay sample far from the current model. Before the model has its
+  // drift, an untracked drift may put a sample up to max_drift_ppm times its distance from the
+  // model's reference off the offset-only model (1000 ppm: 1 ms a second): no step, and
+  // restarting for it would never let the drift be fitted.
   if (synchronized_ && low_delay) {
     const double predicted =
         a_ns_ + drift_ * static_cast<double>(sample.mid_host_ns - ref_host_ns_);
     const double measured = 0.5 * static_cast<double>(sample.offset2_ns - 2 * base_offset_ns_);
-    const double step_ns = std::max(config_.step_threshold_ms * 1e6, 6.0 * filter.spread_ns);
+    const double drift_allowance_ns =
+        drift_fitted_ ? 0.0
+                      : config_.max_drift_ppm * 1e-6 *
+                            std::abs(static_cast<double>(sample.mid_host_ns - ref_host_ns_));
+    const double step_ns =
+        std::max(config_.step_threshold_ms * 1e6, 6.0 * filter.spread_ns) + drift_allowance_ns;
     sample.far = std::abs(measured - predicted) > step_ns;
     consecutive_far_ = sample.far ? consecutive_far_ + 1 : 0;
   }
@@ -133,6 +141,7 @@ void ClockSyncEstimator::Restart() {
   base_offset_ns_ = window_.back().offset2_ns / 2;
   ref_host_ns_ = window_.back().mid_host_ns;
   synchronized_ = false;
+  drift_fitted_ = false;
   consecutive_far_ = 0;
   ++restarts_;
 }
@@ -222,8 +231,9 @@ void ClockSyncEstimator::Fit() {
   // the drift of their age.
   LineFit fit = fit_line(-std::numeric_limits<double>::infinity());
   double slope = 0.0;
-  if (fit.span >= config_.min_drift_span_s * 1e9 &&
-      fit.slope_se <= config_.max_drift_standard_error_ppm * 1e-6) {
+  const bool drift_used = fit.span >= config_.min_drift_span_s * 1e9 &&
+                          fit.slope_se <= config_.max_drift_standard_error_ppm * 1e-6;
+  if (drift_used) {
     const double max_drift = config_.max_drift_ppm * 1e-6;
     slope = std::clamp(fit.slope, -max_drift, max_drift);
     // A clamped slope is not the samples' own: through the whole window's centroid it would be
@@ -236,6 +246,7 @@ void ClockSyncEstimator::Fit() {
   const double y_mean = fit.y_mean;
   const int selected = fit.count;
   drift_ = slope;
+  drift_fitted_ = drift_used;
   ref_host_ns_ = ref;
   a_ns_ = y_mean - slope * x_mean;
   if (selected >= config_.min_samples) synchronized_ = true;

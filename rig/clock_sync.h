@@ -132,6 +132,7 @@ class ClockSyncEstimator {
   core::TimeNs ref_host_ns_ = 0;
   double a_ns_ = 0.0;
   double drift_ = 0.0;
+  bool drift_fitted_ = false;  // the fit uses a drift (else offset only)
   bool synchronized_ = false;
   int consecutive_far_ = 0;
   core::TimeNs last_delay_ns_ = 0;

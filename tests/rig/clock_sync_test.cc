@@ -188,6 +188,37 @@ TEST(ClockSyncTest, PersistentStepRestartsTheEstimator) {
   EXPECT_LE(std::abs(link.TrueError(e, t)), 1);
 }
 
+// Every drift the loader accepts is tracked: a client 1000 ppm slow against a server 1000 ppm
+// fast (2000 ppm apart) is followed without a restart, to the nanosecond on an exact link once
+// the drift is fitted (the clamp, 2500 ppm, is beyond it; at the former 500 ppm the residual
+// drift times the window's age was milliseconds of error).
+TEST(ClockSyncTest, TwoThousandPpmIsTracked) {
+  Link link{0, -2000.0};
+  ClockSyncEstimator e;
+  TimeNs t = kNsPerS;
+  for (int i = 0; i < 8; ++i, t += 20 * kNsPerMs) link.Exchange(e, t, 200'000, 200'000);
+  for (int i = 0; i < 10; ++i, t += kNsPerS) link.Exchange(e, t, 200'000, 200'000);
+  EXPECT_EQ(e.restarts(), 0u);
+  EXPECT_NEAR(e.drift_ppm(), 2000.0 / (1.0 - 2000e-6), 0.01);
+  EXPECT_LE(std::abs(link.TrueError(e, t)), 2);
+}
+
+// A step of 4 ms (below the former 5 ms threshold) restarts the estimator after three samples
+// instead of being fitted as drift, once the drift is known.
+TEST(ClockSyncTest, AFourMillisecondStepIsAStep) {
+  Link link{0, 30.0};
+  ClockSyncEstimator e;
+  TimeNs t = kNsPerS;
+  for (int i = 0; i < 8; ++i, t += 20 * kNsPerMs) link.Exchange(e, t, 200'000, 200'000);
+  for (int i = 0; i < 4; ++i, t += kNsPerS) link.Exchange(e, t, 200'000, 200'000);
+  ASSERT_TRUE(e.synchronized());
+  link.client_offset_ns = -4 * kNsPerMs;
+  for (int i = 0; i < 3; ++i, t += kNsPerS) link.Exchange(e, t, 200'000, 200'000);
+  EXPECT_EQ(e.restarts(), 1u);
+  for (int i = 0; i < 2; ++i, t += kNsPerS) link.Exchange(e, t, 200'000, 200'000);
+  EXPECT_LE(std::abs(link.TrueError(e, t)), 100 * kNsPerUs);
+}
+
 TEST(ClockSyncTest, ToHostInvertsToSyncedWithDrift) {
   const Link link{3 * kNsPerS, -150.0};
   ClockSyncEstimator e;
