@@ -76,6 +76,13 @@ struct Scenario {
   std::string calibration_file;
 
   netsim::ClockConfig server_clock;
+  /// After a fused cycle, in pct percent of cycles, the server's loop is busy for a time
+  /// uniform in [min, max] ms: the paper's server wrote its output file after fusing, which
+  /// "delayed frames by 2-7 ms" now and then (a buffered write blocks when it flushes). 0, 0:
+  /// never.
+  double server_output_write_ms_min = 0.0;
+  double server_output_write_ms_max = 0.0;
+  double server_output_write_pct = 100.0;
   core::Endpoint server_address{"127.0.0.1", 7600};
   netsim::LinkConfig link;
 

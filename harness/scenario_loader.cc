@@ -54,6 +54,10 @@ void ReadClock(YamlMap& map, netsim::ClockConfig& clock) {
   map.Read("stall_pct", clock.stall_pct);
   map.Read("stall_ms_mean", clock.stall_ms_mean);
   map.Read("stall_ms_std", clock.stall_ms_std);
+  map.Read("coarse_timer_tick_us", clock.coarse_timer_tick_us);
+  map.Read("coarse_tick_pct", clock.coarse_tick_pct);
+  map.Read("coarse_tick_period_s", clock.coarse_tick_period_s);
+  map.Read("receive_stamp_in_loop", clock.receive_stamp_in_loop);
   map.RejectUnknown();
   map.Check(clock.Problems());
 }
@@ -598,6 +602,20 @@ Scenario ReadScenarioTree(const YAML::Node& root, const std::string& source_name
   if (auto server = top.Child("server")) {
     ReadEndpoint(*server, "address", scenario.server_address);
     if (auto clock = server->Child("clock")) ReadClock(*clock, scenario.server_clock);
+    // The paper's server wrote its output file after each fusion, blocking its loop 2-7 ms.
+    if (auto write = server->Child("output_write_ms")) {
+      write->Read("min", scenario.server_output_write_ms_min);
+      write->Read("max", scenario.server_output_write_ms_max);
+      write->Read("pct", scenario.server_output_write_pct);
+      write->RejectUnknown();
+      core::ConfigCheck check;
+      check.Range("min", scenario.server_output_write_ms_min, 0.0, 1000.0)
+          .Range("max", scenario.server_output_write_ms_max, 0.0, 1000.0)
+          .Range("pct", scenario.server_output_write_pct, 0.0, 100.0)
+          .Require(scenario.server_output_write_ms_max >= scenario.server_output_write_ms_min,
+                   "max", "must be at least min");
+      write->Check(check.problems());
+    }
     server->RejectUnknown();
   }
   if (auto network = top.Child("network")) {

@@ -219,6 +219,28 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
 
   // Start everything at true time 0, then sample the clients' sync error once per cycle.
   server.Start();
+  // The server writing its output after a cycle's fusion (server.output_write_ms, as the
+  // paper's server did): in pct percent of cycles its loop is busy for a time uniform in
+  // [min, max] from just after the fusion time on (its own clock), so a measurement arriving
+  // meanwhile waits (and, with receive_stamp_in_loop, is stamped late). On the loop's own
+  // timers: deterministic.
+  core::Rng write_rng = core::Rng::Derive(scenario.seed, "server_output_write");
+  std::function<void(std::int64_t)> write_after_fusion;
+  if (scenario.server_output_write_ms_max > 0.0) {
+    write_after_fusion = [&](std::int64_t cycle) {
+      if (write_rng.Bernoulli(scenario.server_output_write_pct * 0.01)) {
+        server_host.host_loop().BusyFor(
+            std::llround(write_rng.Uniform(scenario.server_output_write_ms_min,
+                                           scenario.server_output_write_ms_max) *
+                         1e6));
+      }
+      server_host.loop().CallAt(server.schedule().FusionTime(cycle + 1) + 1,
+                                [&, cycle] { write_after_fusion(cycle + 1); });
+    };
+    const std::int64_t first = server.schedule().CycleAt(server_host.clock().NowNs()) + 1;
+    server_host.loop().CallAt(server.schedule().FusionTime(first) + 1,
+                              [&, first] { write_after_fusion(first); });
+  }
   for (auto& client : clients) client->Start();
   const rig::Schedule schedule(scenario.schedule, sensor_count);
   std::function<void()> sample_sync = [&]() {

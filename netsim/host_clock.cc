@@ -26,7 +26,14 @@ core::ConfigProblems ClockConfig::Problems() const {
       .Range("timer_tick_us", timer_tick_us, 0.0, 1e9)
       .Range("stall_pct", stall_pct, 0.0, 100.0)
       .Range("stall_ms_mean", stall_ms_mean, 0.0, 1e6)
-      .Range("stall_ms_std", stall_ms_std, 0.0, 1e6);
+      .Range("stall_ms_std", stall_ms_std, 0.0, 1e6)
+      .Range("coarse_timer_tick_us", coarse_timer_tick_us, 0.0, 1e9)
+      .Range("coarse_tick_pct", coarse_tick_pct, 0.0, 100.0)
+      .Range("coarse_tick_period_s", coarse_tick_period_s, 0.0, 1e6);
+  check.Require(!(coarse_tick_pct > 0.0 && coarse_tick_period_s <= 0.0), "coarse_tick_period_s",
+                "a share of coarse ticks (coarse_tick_pct > 0) needs a period > 0");
+  check.Require(!(coarse_tick_pct > 0.0 && coarse_timer_tick_us <= 0.0), "coarse_timer_tick_us",
+                "a share of coarse ticks (coarse_tick_pct > 0) needs the coarse tick > 0");
   // A log-normal with a spread needs a mean (lognormal.h).
   check.Require(!(stall_ms_mean == 0.0 && stall_ms_std > 0.0), "stall_ms_std",
                 "a spread (> 0) needs stall_ms_mean > 0");

@@ -35,6 +35,18 @@ struct ClockConfig {
   double stall_pct = 0.0;
   double stall_ms_mean = 0.0;
   double stall_ms_std = 0.0;
+  /// Windows' global timer resolution, which other processes change (TIMING.md): for
+  /// coarse_tick_pct percent of the time, in periods of exponentially distributed length with
+  /// mean coarse_tick_period_s, timers are armed on this coarser tick in us (15625: the default
+  /// tick when no process holds timeBeginPeriod(1)) instead of timer_tick_us. 0 = never.
+  double coarse_timer_tick_us = 0.0;
+  double coarse_tick_pct = 0.0;
+  double coarse_tick_period_s = 0.0;
+  /// The receive time of a datagram is read by the loop when it handles it, as without kernel
+  /// timestamps (the paper's C# server): a datagram that arrives while the loop is busy
+  /// (HostEventLoop::BusyFor) waits, and is stamped, when the loop is free. False: the arrival
+  /// time (a kernel timestamp), busy or not.
+  bool receive_stamp_in_loop = false;
 
   /// Every field finite and in its range; a spread only with a mean.
   core::ConfigProblems Problems() const;

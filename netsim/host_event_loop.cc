@@ -38,7 +38,51 @@ HostEventLoop::HostEventLoop(Simulator& simulator, const HostClock& clock, core:
                                          clock.config().wakeup_latency_us_std)),
       stall_probability_(clock.config().stall_pct * 0.01),
       stall_ms_(LogNormal::FromMeanStd(clock.config().stall_ms_mean, clock.config().stall_ms_std)),
-      tick_ns_(std::llround(clock.config().timer_tick_us * 1e3)) {}
+      tick_ns_(std::llround(clock.config().timer_tick_us * 1e3)),
+      // Its own stream (a copy's draw: the wake-up stream is not advanced, so hosts without
+      // coarse ticks keep their sequences).
+      tick_rng_([&wakeup_rng] {
+        core::Rng copy = wakeup_rng;
+        return copy.NextU64() ^ 0x7469636b5f726e67ULL;
+      }()) {
+  const ClockConfig& c = clock.config();
+  if (c.coarse_tick_pct > 0.0) {
+    coarse_tick_ns_ = std::llround(c.coarse_timer_tick_us * 1e3);
+    coarse_mean_s_ = c.coarse_tick_period_s;
+    fine_mean_s_ = c.coarse_tick_pct >= 100.0
+                       ? 0.0
+                       : c.coarse_tick_period_s * (100.0 - c.coarse_tick_pct) / c.coarse_tick_pct;
+    // The first state drawn by its share, then its remaining length.
+    coarse_ = tick_rng_.Uniform01() * 100.0 < c.coarse_tick_pct;
+    const double mean_s = coarse_ ? coarse_mean_s_ : fine_mean_s_;
+    tick_state_end_true_ns_ = std::llround(-std::log(1.0 - tick_rng_.Uniform01()) * mean_s * 1e9);
+  }
+}
+
+bool HostEventLoop::CoarseTickAt(core::TimeNs true_ns) {
+  if (coarse_tick_ns_ == 0) return false;
+  if (fine_mean_s_ == 0.0) return true;  // always coarse
+  // Alternate states, each lasting an exponential time of its mean, until true_ns.
+  while (tick_state_end_true_ns_ <= true_ns) {
+    coarse_ = !coarse_;
+    const double mean_s = coarse_ ? coarse_mean_s_ : fine_mean_s_;
+    tick_state_end_true_ns_ += std::max<core::TimeNs>(
+        1, std::llround(-std::log(1.0 - tick_rng_.Uniform01()) * mean_s * 1e9));
+  }
+  return coarse_;
+}
+
+void HostEventLoop::BusyFor(core::TimeNs duration_ns) {
+  busy_until_true_ns_ =
+      std::max(busy_until_true_ns_,
+               SaturatingAdd(simulator_.now_ns(), std::max<core::TimeNs>(0, duration_ns)));
+  // Timers due meanwhile wait for it: re-arm no earlier than its end.
+  if (armed_ && armed_true_ns_ < busy_until_true_ns_) {
+    armed_ = false;
+    ++wake_generation_;
+  }
+  if (!running_timers_) Arm();
+}
 
 core::TimerId HostEventLoop::CallAt(core::TimeNs deadline_ns, std::function<void()> callback) {
   if (!callback) throw std::invalid_argument("netsim::HostEventLoop::CallAt: empty callback");
@@ -60,11 +104,12 @@ core::TimerId HostEventLoop::CallAt(core::TimeNs deadline_ns, std::function<void
   slot.id = (static_cast<core::TimerId>(slot.generation) << 32) | slot_index;
   slot.callback = std::move(callback);
   const core::TimerId id = slot.id;
-  // Queue it on its (tick-rounded) deadline.
+  // Queue it on its (tick-rounded) deadline: the tick in force now.
+  const core::TimeNs tick_ns = CoarseTickAt(simulator_.now_ns()) ? coarse_tick_ns_ : tick_ns_;
   const core::TimeNs effective_deadline_ns =
-      tick_ns_ > 0
+      tick_ns > 0
           ? CeilToStep(std::clamp(deadline_ns, -HostClock::kTimeLimitNs, HostClock::kTimeLimitNs),
-                       tick_ns_)
+                       tick_ns)
           : deadline_ns;
   heap_.push_back(Entry{effective_deadline_ns, next_sequence_++, id});
   std::push_heap(heap_.begin(), heap_.end(), FiresAfter{});
@@ -119,8 +164,9 @@ void HostEventLoop::Arm() {
   // When the earliest timer may fire: at once if already due, else after sleeping + latency.
   const core::TimeNs now_ns = simulator_.now_ns();
   const core::TimeNs due_true_ns = clock_.FirstTrueTimeReading(heap_.front().deadline_ns);
-  const core::TimeNs wake_true_ns =
+  core::TimeNs wake_true_ns =
       due_true_ns <= now_ns ? now_ns : SaturatingAdd(due_true_ns, SampleLatencyNs());
+  wake_true_ns = std::max(wake_true_ns, busy_until_true_ns_);  // not while busy
   // Keep an earlier wake-up already scheduled (it re-arms after running what is due).
   if (armed_ && armed_true_ns_ <= wake_true_ns) return;
   armed_ = true;
@@ -140,6 +186,7 @@ void HostEventLoop::OnWakeup(std::uint64_t wake_generation) {
   } reset{running_timers_};
   const core::TimeNs host_now_ns = clock_.NowNs();
   for (int run = 0; run < kMaxTimersPerWakeup; ++run) {
+    if (busy_until_true_ns_ > simulator_.now_ns()) break;  // a callback made the loop busy
     DropStaleTop();
     if (heap_.empty() || heap_.front().deadline_ns > host_now_ns) break;
     std::pop_heap(heap_.begin(), heap_.end(), FiresAfter{});

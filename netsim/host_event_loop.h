@@ -8,6 +8,10 @@
 //   latency ~ LogNormal(wakeup_latency_us_mean, _std), stall ~ LogNormal(stall_ms_mean, _std)
 // Latency is only added when the loop has to sleep: a timer that is already due when it is
 // added (a deadline in the past) runs at the current true time, after events already queued.
+// The tick is timer_tick_us, or coarse_timer_tick_us while the host is in a coarse period (a
+// two-state process with exponential periods: coarse ones of mean coarse_tick_period_s, fine
+// ones of mean coarse_tick_period_s (100 - pct) / pct), read when the timer is armed. BusyFor
+// holds the loop (its timers, and with receive_stamp_in_loop its datagrams) until it is done.
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -41,6 +45,15 @@ class HostEventLoop final : public core::EventLoop {
   const core::Clock& clock() const override { return clock_; }
   core::TimerId CallAt(core::TimeNs deadline_ns, std::function<void()> callback) override;
   bool Cancel(core::TimerId timer_id) override;
+
+  /// Occupies the loop for `duration_ns` of true time from now (work that blocks it, e.g. a
+  /// synchronous file write): no timer runs before it ends.
+  void BusyFor(core::TimeNs duration_ns);
+  /// The true time the loop is busy until (<= now: not busy).
+  core::TimeNs busy_until_true_ns() const { return busy_until_true_ns_; }
+  /// Whether the tick is the coarse one at true time `true_ns` (advances the tick process; times
+  /// must not decrease).
+  bool CoarseTickAt(core::TimeNs true_ns);
 
   /// Timers added and not yet fired or cancelled.
   std::size_t pending_timers() const { return pending_count_; }
@@ -76,6 +89,14 @@ class HostEventLoop final : public core::EventLoop {
   double stall_probability_;
   LogNormal stall_ms_;
   core::TimeNs tick_ns_;  // 0 = no tick
+  // The coarse-tick process: its tick, the mean period lengths, the current state's end.
+  core::TimeNs coarse_tick_ns_ = 0;
+  double coarse_mean_s_ = 0.0;
+  double fine_mean_s_ = 0.0;
+  core::Rng tick_rng_;
+  bool coarse_ = false;
+  core::TimeNs tick_state_end_true_ns_ = 0;
+  core::TimeNs busy_until_true_ns_ = 0;
   // Timers: a min-heap on (deadline, sequence) plus slots holding the callbacks. A TimerId is
   // (generation << 32) | slot, with generation >= 1, so ids are never 0 and a reused slot
   // never matches an old id.

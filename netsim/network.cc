@@ -195,16 +195,30 @@ bool Network::Send(Host& from, std::uint16_t from_port, const core::Endpoint& de
                      std::vector<std::uint8_t>(payload.begin(), payload.end()), 0}]() mutable {
         --link_state->in_flight;
         --in_flight_;
-        HostTransport* transport = host->FindTransport(port);
-        if (transport == nullptr || !transport->handler_) {
-          ++stats_.undeliverable;
-          return;
-        }
-        ++stats_.delivered;
-        datagram.receive_time_ns = host->clock_.NowNs();
-        transport->Deliver(datagram);
+        DeliverWhenFree(*host, port, std::move(datagram));
       });
   return true;
+}
+
+void Network::DeliverWhenFree(Host& host, std::uint16_t port, core::Datagram datagram) {
+  // A host that stamps in its loop takes the datagram only when the loop is free (and stamps
+  // it then); otherwise the arrival is the stamp.
+  if (host.clock_.config().receive_stamp_in_loop &&
+      host.loop_.busy_until_true_ns() > simulator_.now_ns()) {
+    simulator_.ScheduleAt(host.loop_.busy_until_true_ns(),
+                          [this, h = &host, port, d = std::move(datagram)]() mutable {
+                            DeliverWhenFree(*h, port, std::move(d));
+                          });
+    return;
+  }
+  HostTransport* transport = host.FindTransport(port);
+  if (transport == nullptr || !transport->handler_) {
+    ++stats_.undeliverable;
+    return;
+  }
+  ++stats_.delivered;
+  datagram.receive_time_ns = host.clock_.NowNs();
+  transport->Deliver(datagram);
 }
 
 }  // namespace trigait::netsim

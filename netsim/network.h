@@ -165,6 +165,9 @@ class Network {
 
  private:
   friend class HostTransport;
+  // Hands `datagram` to the socket at `port` of `host` (or counts it undeliverable), stamped
+  // now; for a host that stamps in its loop, once its loop is free.
+  void DeliverWhenFree(Host& host, std::uint16_t port, core::Datagram datagram);
   // The state of one direction; created on first use, never moved (unordered_map nodes).
   struct Link {
     core::Rng rng;

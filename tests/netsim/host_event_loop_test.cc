@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -321,6 +322,73 @@ std::vector<TimeNs> FireTimes(std::uint64_t seed) {
 TEST(HostEventLoopTest, DeterministicBySeed) {
   EXPECT_EQ(FireTimes(5), FireTimes(5));
   EXPECT_NE(FireTimes(5), FireTimes(6));
+}
+
+// Windows' timer resolution switching (coarse_tick_*): over 2000 s, periods of mean 2 s at the
+// 15.625 ms tick for 10 % of the time. A timer re-armed 7.123 ms after each firing fires on the
+// 1 ms tick in fine periods and waits up to 15.625 ms in coarse ones. The time spent in
+// firings that waited over 1 ms (each firing counts the time since the previous one) is ~10 %
+// of the run less the ~6 % of coarse waits under 1 ms: bounds 6-14 % (about 100 coarse
+// periods, so the share's sd is ~1.3 points).
+TEST(HostEventLoopTest, TheTickSwitchesBetweenFineAndCoarse) {
+  Fixture f(ClockConfig{.timer_tick_us = 1000.0,
+                        .coarse_timer_tick_us = 15625.0,
+                        .coarse_tick_pct = 10.0,
+                        .coarse_tick_period_s = 2.0});
+  int fired = 0;
+  TimeNs coarse_time = 0;
+  TimeNs previous = 0;
+  TimeNs max_delay = 0;
+  std::function<void()> arm = [&] {
+    const TimeNs deadline = f.simulator.now_ns() + 7 * kNsPerMs + 123 * kNsPerUs;
+    f.loop.CallAt(deadline, [&, deadline] {
+      const TimeNs now = f.simulator.now_ns();
+      const TimeNs delay = now - deadline;
+      max_delay = std::max(max_delay, delay);
+      ++fired;
+      if (delay > kNsPerMs) coarse_time += now - previous;
+      previous = now;
+      if (now < 2000 * kNsPerS) arm();
+    });
+  };
+  arm();
+  f.simulator.RunUntil(2001 * kNsPerS);
+  ASSERT_GT(fired, 100000);
+  const double coarse_pct =
+      100.0 * static_cast<double>(coarse_time) / static_cast<double>(previous);
+  RecordProperty("coarse_time_pct", std::to_string(coarse_pct));
+  EXPECT_GT(coarse_pct, 6.0);
+  EXPECT_LT(coarse_pct, 14.0);
+  EXPECT_LE(max_delay, 15625 * kNsPerUs);
+  EXPECT_GT(max_delay, 10 * kNsPerMs);
+  // Without a coarse share: never beyond the 1 ms tick.
+  Fixture fine(ClockConfig{.timer_tick_us = 1000.0});
+  TimeNs fine_max = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const TimeNs deadline = i * 7 * kNsPerMs + 123 * kNsPerUs;
+    fine.loop.CallAt(deadline, [&, deadline] {
+      fine_max = std::max(fine_max, fine.simulator.now_ns() - deadline);
+    });
+  }
+  fine.simulator.RunUntil(8 * kNsPerS);
+  EXPECT_LE(fine_max, kNsPerMs);
+}
+
+// BusyFor holds the loop: a timer due while it is busy fires when it is done; one due after it,
+// on time.
+TEST(HostEventLoopTest, ABusyLoopRunsNoTimer) {
+  Fixture f(ClockConfig{});
+  std::vector<TimeNs> fired;
+  f.loop.CallAt(1 * kNsPerMs, [&] {
+    fired.push_back(f.simulator.now_ns());
+    f.loop.BusyFor(5 * kNsPerMs);  // until 6 ms
+  });
+  f.loop.CallAt(1 * kNsPerMs, [&] { fired.push_back(f.simulator.now_ns()); });  // same deadline
+  f.loop.CallAt(3 * kNsPerMs, [&] { fired.push_back(f.simulator.now_ns()); });
+  f.loop.CallAt(8 * kNsPerMs, [&] { fired.push_back(f.simulator.now_ns()); });
+  f.simulator.RunUntil(kNsPerS);
+  EXPECT_EQ(fired, (std::vector<TimeNs>{kNsPerMs, 6 * kNsPerMs, 6 * kNsPerMs, 8 * kNsPerMs}));
+  EXPECT_EQ(f.loop.busy_until_true_ns(), 6 * kNsPerMs);
 }
 
 }  // namespace

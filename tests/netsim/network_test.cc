@@ -430,5 +430,29 @@ TEST(NetworkTest, LinkConfigProblemsNameTheField) {
   EXPECT_THROW(link.Validate(), std::invalid_argument);
 }
 
+// receive_stamp_in_loop: a datagram arriving while the receiver's loop is busy waits for it and
+// is stamped then (a user-space stamp); without it, the arrival is the stamp, busy or not.
+TEST(NetworkTest, ABusyLoopDelaysAUserSpaceReceiveStamp) {
+  for (const bool in_loop : {true, false}) {
+    Simulator simulator;
+    Network network(simulator, 1);
+    network.SetDefaultLink(LinkConfig{.delay_ms_mean = 0.5, .delay_ms_jitter = 0.0});
+    Host& a = network.AddHost("a", ClockConfig{});
+    Host& b = network.AddHost("b", ClockConfig{.receive_stamp_in_loop = in_loop});
+    core::Transport& from = a.OpenTransport(7000);
+    core::Transport& to = b.OpenTransport(8000);
+    std::vector<TimeNs> stamps;
+    to.SetReceiveHandler([&](const core::Datagram& d) { stamps.push_back(d.receive_time_ns); });
+    b.host_loop().CallAt(kNsPerMs, [&] { b.host_loop().BusyFor(4 * kNsPerMs); });  // 1-5 ms
+    a.loop().CallAt(2 * kNsPerMs, [&] { from.SendTo({"b", 8000}, Bytes("x")); });  // at 2.5
+    a.loop().CallAt(6 * kNsPerMs, [&] { from.SendTo({"b", 8000}, Bytes("y")); });  // at 6.5
+    simulator.RunUntil(kNsPerS);
+    ASSERT_EQ(stamps.size(), 2u);
+    EXPECT_EQ(stamps[0], in_loop ? 5 * kNsPerMs : 2 * kNsPerMs + 500 * kNsPerUs) << in_loop;
+    EXPECT_EQ(stamps[1], 6 * kNsPerMs + 500 * kNsPerUs) << in_loop;
+    EXPECT_EQ(network.stats().delivered, 2u);
+  }
+}
+
 }  // namespace
 }  // namespace trigait::netsim
