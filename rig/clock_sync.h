@@ -59,6 +59,8 @@ struct ClockSyncConfig {
   /// A persistent error of more than max(this, 6 x the window's delay spread) over
   /// step_after_samples low-delay samples in a row restarts the estimator (the server clock
   /// stepped, or the client's did). (At 5 ms a 4 ms step was fitted as drift for ~15 s.)
+  /// Until the drift is fitted, max_drift_ppm times a sample's distance from the model's
+  /// reference is allowed on top (an untracked drift is no step).
   double step_threshold_ms = 1.0;
   int step_after_samples = 3;
 

@@ -32,8 +32,10 @@
 //    (y up the bone, x the parent's); the lumbar point sits a quarter of the way from the
 //    pelvis to the shoulders. Each joint's rotation is its segment's frame relative to its
 //    parent's, as Z-Y-X Euler angles (the CMU clips' channel order). Bone lengths are the
-//    trial's medians. Without shoulder markers the clip has legs and pelvis only; without an
-//    elbow or wrist marker that arm hangs straight; the head and hands follow their parents.
+//    trial's medians. The toe joint is the metatarsal heads' markers' midpoint, or without
+//    them three quarters of the way from the ankle to the toe marker. Without shoulder markers
+//    the clip has legs and pelvis only; without an elbow or wrist marker that arm hangs
+//    straight; the head and hands follow their parents.
 #include <array>
 #include <map>
 #include <string>
