@@ -47,6 +47,8 @@ find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 # libdeflate: the wire format's CRC-32 (zlib's checksum, computed with PCLMUL).
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+# SQLite: the sweep's resumable store (harness/sweep.cc).
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 
 # trigait_library(NAME FOLDER DEPS...): a static library of every .cc file in FOLDER (and
 # FOLDER/os for core).
@@ -80,7 +82,7 @@ trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion 
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco Eigen3::Eigen
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_gait trigait_netsim
-                trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json opencv_core
+                trigait_rig trigait_sim yaml-cpp nlohmann_json::nlohmann_json PkgConfig::SQLITE3 opencv_core
                 opencv_imgproc opencv_imgcodecs)
 # The sim folder needs the project's data folder (mocap clip) at run time; its path is baked in
 # as the default and can be overridden with TRIGAIT_DATA_DIR.

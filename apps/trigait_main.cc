@@ -27,6 +27,7 @@
 #include "harness/scenario.h"
 #include "harness/simulation_run.h"
 #include "harness/summary.h"
+#include "harness/sweep.h"
 
 namespace {
 
@@ -454,6 +455,17 @@ int main(int argc, char** argv) {
                                      ->check(CLI::Range(0.1, 86400.0));
   add_set_option(client);
 
+  // trigait sweep SWEEP.yaml [--out DIR] [--jobs N]
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "Run a what-if study: a base scenario over varied parameters, resumable");
+  std::string sweep_path;
+  std::string sweep_out;
+  int sweep_jobs = 0;
+  sweep->add_option("sweep", sweep_path, "Sweep file (YAML)")->required();
+  sweep->add_option("--out", sweep_out, "Output folder (default: out/sweep_<file name>)");
+  sweep->add_option("--jobs", sweep_jobs, "Points run at once (default: the cores)")
+      ->check(CLI::Range(1, 256));
+
   // trigait ntp query HOST:PORT [--count N] [--interval S] [--timeout S] [--json]
   CLI::App* ntp =
       app.add_subcommand("ntp", "NTP tools: measure an NTP server as the rig's client does");
@@ -513,6 +525,25 @@ int main(int argc, char** argv) {
       return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
     if (*compare) return Compare(baseline_path, results_path, report_files);
+    if (*sweep) {
+      const trigait::harness::SweepSpec spec = trigait::harness::LoadSweep(sweep_path);
+      trigait::harness::SweepOptions options;
+      options.out_dir = sweep_out.empty()
+                            ? "out/sweep_" + std::filesystem::path(sweep_path).stem().string()
+                            : sweep_out;
+      PrepareOutputDir(options.out_dir);
+      options.jobs = sweep_jobs > 0
+                         ? sweep_jobs
+                         : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+      options.trigait_binary = std::filesystem::read_symlink("/proc/self/exe").string();
+      options.progress = isatty(STDERR_FILENO) != 0;
+      const trigait::harness::SweepSummary summary = trigait::harness::RunSweep(spec, options);
+      std::cout << "sweep " << sweep_path << ": " << summary.points << " points, " << summary.done
+                << " done (" << summary.resumed << " from an earlier run), " << summary.errors
+                << " with an error" << (summary.interrupted ? "; interrupted" : "") << "\n"
+                << "results: " << options.out_dir << "/sweep.csv, sweep.json" << std::endl;
+      return summary.interrupted ? 130 : kExitPass;
+    }
     if (*ntp) {
       ntp_options.server = EndpointOption("server", ntp_server_text).value();
       const trigait::harness::NtpQueryResult result = trigait::harness::QueryNtpServer(ntp_options);
