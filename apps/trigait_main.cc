@@ -542,7 +542,11 @@ int main(int argc, char** argv) {
                 << " done (" << summary.resumed << " from an earlier run), " << summary.errors
                 << " with an error" << (summary.interrupted ? "; interrupted" : "") << "\n"
                 << "results: " << options.out_dir << "/sweep.csv, sweep.json" << std::endl;
-      return summary.interrupted ? 130 : kExitPass;
+      // The maps (tools/sweep_report.py): a report that cannot be made loses nothing else.
+      const trigait::harness::ReportOutcome maps =
+          trigait::harness::MakeReport(options.out_dir, "sweep_report.py");
+      if (!maps.ok()) std::cerr << "error: no sweep report: " << maps.error << std::endl;
+      return summary.interrupted ? kExitInterrupted : (maps.ok() ? kExitPass : kExitInternal);
     }
     if (*ntp) {
       ntp_options.server = EndpointOption("server", ntp_server_text).value();

@@ -22,10 +22,10 @@ std::string FromEnvironment(const char* name, const std::string& fallback) {
 
 }  // namespace
 
-ReportOutcome MakeReport(const std::string& run_dir) {
+ReportOutcome MakeReport(const std::string& run_dir, const std::string& script_name) {
   ReportOutcome outcome;
   const std::string script =
-      FromEnvironment("TRIGAIT_TOOLS_DIR", TRIGAIT_SOURCE_TOOLS_DIR) + "/report.py";
+      FromEnvironment("TRIGAIT_TOOLS_DIR", TRIGAIT_SOURCE_TOOLS_DIR) + "/" + script_name;
   if (!std::filesystem::exists(script)) {
     outcome.error = "the report script " + script + " is missing (set TRIGAIT_TOOLS_DIR)";
     return outcome;

@@ -14,9 +14,10 @@ struct ReportOutcome {
 };
 
 /// Runs the report script on `run_dir` and waits for it. The script is
-/// $TRIGAIT_TOOLS_DIR/report.py (default: the source tree's tools/ the binary was built from);
-/// the interpreter $TRIGAIT_PYTHON, else Debian's /usr/bin/python3 (where python3-matplotlib
-/// is), else python3 on the PATH. Its messages go to this process's stdout and stderr.
-ReportOutcome MakeReport(const std::string& run_dir);
+/// $TRIGAIT_TOOLS_DIR/<script> (report.py for a run, sweep_report.py for a sweep) (default: the
+/// source tree's tools/ the binary was built from); the interpreter $TRIGAIT_PYTHON, else Debian's
+/// /usr/bin/python3 (where python3-matplotlib is), else python3 on the PATH. Its messages go to
+/// this process's stdout and stderr.
+ReportOutcome MakeReport(const std::string& run_dir, const std::string& script = "report.py");
 
 }  // namespace trigait::harness

@@ -207,6 +207,25 @@ SweepSpec LoadSweep(const std::string& path) {
         parameter.values.push_back(n == 1 ? from : from + (to - from) * k / (n - 1));
       }
     }
+    if (const YAML::Node choices = p.Take("choices")) {
+      ++kinds;
+      if (!choices.IsSequence() || choices.size() == 0) {
+        p.Fail(p.KeyPath("choices"), choices, "expected a list of {value, set}");
+      }
+      for (std::size_t c = 0; c < choices.size(); ++c) {
+        YamlMap choice(choices[c], p.KeyPath("choices[" + std::to_string(c) + "]"), path);
+        double value = 0.0;
+        choice.ReadNumber("value", value, -1e12, 1e12);
+        std::vector<std::string> sets;
+        if (const YAML::Node set = choice.Take("set")) {
+          if (!set.IsSequence()) choice.Fail(choice.KeyPath("set"), set, "expected a list");
+          for (const YAML::Node& item : set) sets.push_back(item.as<std::string>());
+        }
+        choice.RejectUnknown();
+        parameter.values.push_back(value);
+        parameter.choice_sets.push_back(sets);
+      }
+    }
     if (auto random = p.Child("random")) {
       ++kinds;
       parameter.random = true;
@@ -218,9 +237,12 @@ SweepSpec LoadSweep(const std::string& path) {
       }
     }
     if (kinds != 1) {
-      p.Fail(p.KeyPath("values"), parameters[i], "give exactly one of values, grid and random");
+      p.Fail(p.KeyPath("values"), parameters[i],
+             "give exactly one of values, grid, random and choices");
     }
-    if (const YAML::Node set = p.Take("set")) {
+    if (!parameter.choice_sets.empty()) {
+      if (p.Has("set")) p.Fail(p.KeyPath("set"), parameters[i], "choices carry their own set");
+    } else if (const YAML::Node set = p.Take("set")) {
       if (!set.IsSequence() || set.size() == 0) {
         p.Fail(p.KeyPath("set"), set, "expected a list of PATH=VALUE, {} for the value");
       }
@@ -291,9 +313,14 @@ std::vector<SweepPoint> SweepPoints(const SweepSpec& spec) {
       point.values = values;
       point.seed = seed;
       for (std::size_t i = 0; i < spec.parameters.size(); ++i) {
-        for (const std::string& set : spec.parameters[i].set) {
-          point.sets.push_back(Replaced(set, ValueText(values[i])));
+        const SweepParameter& p = spec.parameters[i];
+        std::vector<std::string> sets = p.set;
+        // A choice's own --set values (the value's index among the choices).
+        for (std::size_t c = 0; c < p.choice_sets.size(); ++c) {
+          if (p.values[c] == values[i]) sets = p.choice_sets[c];
         }
+        for (const std::string& set : sets)
+          point.sets.push_back(Replaced(set, ValueText(values[i])));
       }
       for (const std::string& set : point.sets) point.key += set + "\n";
       point.key += "seed=" + std::to_string(seed);
@@ -459,9 +486,13 @@ SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options) {
     if (status == "error") ++summary.errors;
   }
   WriteFileAtomically(options.out_dir + "/sweep.csv", csv.str());
+  nlohmann::json parameter_names = nlohmann::json::array();
+  for (const SweepParameter& p : spec.parameters) parameter_names.push_back(p.name);
   const nlohmann::json sweep = {{"sweep", spec.source_path},
                                 {"base", spec.base_path},
                                 {"mode", spec.check_mode ? "check" : "run"},
+                                {"parameters", parameter_names},
+                                {"metrics", spec.metrics},
                                 {"points", json_points},
                                 {"done", summary.done},
                                 {"errors", summary.errors},

@@ -22,6 +22,10 @@
 //       grid: {from: 1.8, to: 2.6, steps: 5},   # evenly spaced, ends included, or
 //       random: {min: 0, max: 5},     # uniform draws (one per sample)
 //       set: ["rig.sensors[0].pitch_deg={}", "rig.sensors[1].pitch_deg={}"]   # {} = the value
+//     - name: sensors                 # or choices: each value with --set values of its own
+//       choices:
+//         - {value: 3, set: []}
+//         - {value: 4, set: ["rig.sensors[3]={name: k4, position_m: [1.8, -1.0, 2.2]}"]}
 // Points: the product of the list and grid parameters, times `samples` draws of the random ones
 // (when there are any), times the seeds; numbered in that order.
 #include <nlohmann/json.hpp>
@@ -33,7 +37,9 @@ namespace trigait::harness {
 struct SweepParameter {
   std::string name;
   std::vector<std::string> set;  ///< PATH=VALUE templates, {} replaced by the value
-  std::vector<double> values;    ///< list or grid (empty for random)
+  std::vector<double> values;    ///< list, grid or choices (empty for random)
+  /// For choices: the --set values of each value (instead of `set`).
+  std::vector<std::vector<std::string>> choice_sets;
   bool random = false;
   double random_min = 0.0;
   double random_max = 0.0;

@@ -73,6 +73,31 @@ def read_csv(path, columns):
         return rows
 
 
+def write_page(folder, title, summary, sections):
+    """FOLDER/report.html: the page with its sections, written whole or not at all."""
+    page = PAGE.format(title=html.escape(title), summary=html.escape(summary),
+                       sections="\n".join(s for s in sections if s))
+    out_path = os.path.join(folder, "report.html")
+    with open(out_path + ".partial", "w") as file:
+        file.write(page)
+    os.replace(out_path + ".partial", out_path)
+    print(f"report: {out_path}")
+
+
+def read_json(path, key, folder_kind, file_kind):
+    """A JSON object file that must have `key`; BadInput naming the file (and line) if not."""
+    try:
+        with open(path) as file:
+            data = json.load(file)
+    except FileNotFoundError:
+        raise BadInput(f"{path}: missing (not {folder_kind}?)")
+    except json.JSONDecodeError as e:
+        raise BadInput(f"{path}:{e.lineno}: not valid JSON ({e.msg})")
+    if not isinstance(data, dict) or key not in data:
+        raise BadInput(f"{path}: not a trigait {file_kind} (no \"{key}\")")
+    return data
+
+
 def png(figure):
     """The figure as an <img> with its PNG embedded."""
     buffer = io.BytesIO()
@@ -409,15 +434,7 @@ def main(argv):
     try:
         if not os.path.isdir(run_dir):
             raise BadInput(f"{run_dir}: no such run folder")
-        try:
-            with open(results_path) as file:
-                results = json.load(file)
-        except FileNotFoundError:
-            raise BadInput(f"{results_path}: missing (not a trigait run folder?)")
-        except json.JSONDecodeError as e:
-            raise BadInput(f"{results_path}:{e.lineno}: not valid JSON ({e.msg})")
-        if not isinstance(results, dict) or "scenario" not in results:
-            raise BadInput(f"{results_path}: not a trigait results file (no \"scenario\")")
+        results = read_json(results_path, "scenario", "a trigait run folder", "results file")
         trajectories = read_csv(os.path.join(run_dir, "trajectories.csv"),
                                 ["time_s", "joint", "method", "x_mm", "y_mm", "z_mm",
                                  "truth_x_mm", "truth_y_mm", "truth_z_mm"])
@@ -438,14 +455,7 @@ def main(argv):
                 plan_figure(results, trajectories),
                 trajectory_figures(results, trajectories), error_figures(trajectories),
                 timing_figures(results, timing), sync_figure(sync)]
-    page = PAGE.format(title=html.escape(title), summary=html.escape(summary),
-                       sections="\n".join(s for s in sections if s))
-    # Written whole or not at all.
-    out_path = os.path.join(run_dir, "report.html")
-    with open(out_path + ".partial", "w") as file:
-        file.write(page)
-    os.replace(out_path + ".partial", out_path)
-    print(f"report: {out_path}")
+    write_page(run_dir, title, summary, sections)
     return 0
 
 

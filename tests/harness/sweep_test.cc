@@ -67,13 +67,29 @@ parameters:
   EXPECT_NEAR(sum / 50.0, 2.5, 0.7);  // the mean of 50 uniform draws: sd 0.2
 }
 
+// Choices: each value with --set values of its own (e.g. 3, 4 or 5 sensors).
+TEST(SweepTest, ChoicesCarryTheirOwnSets) {
+  const SweepSpec spec = LoadSweep(WriteSweep("choices.yaml", R"(base: base.yaml
+parameters:
+  - name: sensors
+    choices:
+      - {value: 3}
+      - {value: 4, set: ["rig.sensors[3]={name: k4}"]}
+  - {name: x, values: [1, 2]}
+)"));
+  const std::vector<SweepPoint> points = SweepPoints(spec);
+  ASSERT_EQ(points.size(), 4u);
+  EXPECT_EQ(points[0].sets, (std::vector<std::string>{"x=1"}));
+  EXPECT_EQ(points[3].sets, (std::vector<std::string>{"rig.sensors[3]={name: k4}", "x=2"}));
+}
+
 // A wrong sweep file names the file, the line and the key.
 TEST(SweepTest, BadSweepFilesNameTheProblem) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"parameters: [{name: a, values: [1]}]\n", "needs its base scenario"},
       {"base: nowhere.yaml\nparameters: [{name: a, values: [1]}]\n", "no scenario file"},
       {"base: base.yaml\n", "expected a list of parameters"},
-      {"base: base.yaml\nparameters: [{name: a}]\n", "give exactly one of values, grid and random"},
+      {"base: base.yaml\nparameters: [{name: a}]\n", "give exactly one of values, grid, random"},
       {"base: base.yaml\nparameters: [{name: a, values: [1], grid: {from: 0, to: 1}}]\n",
        "give exactly one of"},
       {"base: base.yaml\nparameters: [{name: a, values: [1], set: [\"a=1\"]}]\n",
@@ -91,6 +107,30 @@ TEST(SweepTest, BadSweepFilesNameTheProblem) {
       EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
     }
   }
+}
+
+// The shipped studies load, and every point's --set values make a scenario the loader accepts
+// (but smoke's tilt of -95 deg, which it refuses on purpose).
+TEST(SweepTest, TheShippedStudiesGiveValidScenarios) {
+  int files = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/sweeps")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++files;
+    const SweepSpec spec = LoadSweep(entry.path().string());
+    for (const SweepPoint& point : SweepPoints(spec)) {
+      const bool refused_on_purpose =
+          entry.path().filename() == "smoke.yaml" && point.values.back() < -90.0;
+      try {
+        static_cast<void>(LoadScenario(spec.base_path, point.sets));
+        EXPECT_FALSE(refused_on_purpose) << entry.path() << " point " << point.id;
+      } catch (const ScenarioError& e) {
+        EXPECT_TRUE(refused_on_purpose)
+            << entry.path() << " point " << point.id << ": " << e.what();
+      }
+    }
+  }
+  EXPECT_GE(files, 5);
 }
 
 }  // namespace

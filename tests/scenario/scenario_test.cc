@@ -107,66 +107,6 @@ TEST_P(ShippedScenarioTest, PassesEveryCheckInItsFile) {
             results["files"]["trc"]["rows"].get<std::int64_t>() + 6);
 }
 
-// `trigait sweep`: the smoke study's 6 points, 3 of them a tilt the loader refuses (recorded
-// with the loader's message; the sweep goes on); a point's results are those of the same run
-// made by hand; a second run of the sweep runs nothing again, and a larger sweep only its new
-// points (the SQLite store).
-TEST(ScenarioTest, ASweepRunsResumesAndRecordsBadPoints) {
-  const std::string out = OutDir("sweep_smoke");
-  const CommandResult sweep =
-      RunTrigait("sweep " + Scenario("sweeps/smoke.yaml") + " --out " + out + " --jobs 2");
-  ASSERT_EQ(sweep.exit_status, 0) << sweep.output;
-  EXPECT_NE(sweep.output.find("6 points, 6 done (0 from an earlier run), 3 with an error"),
-            std::string::npos)
-      << sweep.output;
-  const nlohmann::json result = ReadJson(out + "/sweep.json");
-  ASSERT_EQ(result["points"].size(), 6u);
-  for (const nlohmann::json& point : result["points"]) {
-    const bool refused = point["values"]["pitch_deg"].get<double>() < -90.0;
-    EXPECT_EQ(point["status"], refused ? "error" : "done") << point.dump();
-    if (refused) {
-      EXPECT_NE(point["error"].get<std::string>().find("must be between -89 and 89, got -95"),
-                std::string::npos)
-          << point.dump();
-    } else {
-      EXPECT_TRUE(point["metrics"]["accuracy.multiview.rmse_mm"].is_number()) << point.dump();
-    }
-  }
-  EXPECT_NE(FileText(out + "/sweep.csv").find("id,height_m,pitch_deg,seed,status,"),
-            std::string::npos);
-  // Point 2 (2.2 m, -28 deg) by hand: the same results.json, wall-clock fields aside.
-  const std::string by_hand = OutDir("sweep_by_hand");
-  std::string sets;
-  for (const auto& [k, x] :
-       {std::pair<int, const char*>{0, "0.0, 0.0"}, {1, "3.6, 0.0"}, {2, "1.8, 4.6"}}) {
-    sets += " --set 'rig.sensors[" + std::to_string(k) + "].position_m=[" + x + ", 2.2]'" +
-            " --set 'rig.sensors[" + std::to_string(k) + "].pitch_deg=-28'";
-  }
-  static_cast<void>(RunTrigait("run " + Scenario("paper_walk.yaml") + sets + " --out " + by_hand +
-                               " --duration 5 --figures-only --threads 1"));
-  EXPECT_EQ(WithoutWallClock(ReadJson(out + "/points/2/results.json")),
-            WithoutWallClock(ReadJson(by_hand + "/results.json")));
-
-  // Again: nothing to run. A larger sweep (one more height): only its two new points.
-  const CommandResult again =
-      RunTrigait("sweep " + Scenario("sweeps/smoke.yaml") + " --out " + out);
-  EXPECT_NE(again.output.find("6 done (6 from an earlier run)"), std::string::npos) << again.output;
-  const std::string larger = out + "/larger.yaml";
-  std::string text = FileText(Scenario("sweeps/smoke.yaml"));
-  text.replace(text.find("base: ../paper_walk.yaml"), 24, "base: " + Scenario("paper_walk.yaml"));
-  text.replace(text.find("[1.8, 2.2, 2.6]"), 15, "[1.8, 2.2, 2.6, 3.0]");
-  std::ofstream(larger) << text;
-  const CommandResult more = RunTrigait("sweep " + larger + " --out " + out);
-  EXPECT_NE(more.output.find("8 points, 8 done (6 from an earlier run), 4 with an error"),
-            std::string::npos)
-      << more.output;
-  // A bad sweep file: exit 2, naming it.
-  std::ofstream(out + "/bad.yaml") << "base: nowhere.yaml\nparameters: [{name: a, values: [1]}]\n";
-  const CommandResult bad = RunTrigait("sweep " + out + "/bad.yaml --out " + out + "/bad");
-  EXPECT_EQ(bad.exit_status, 2) << bad.output;
-  EXPECT_NE(bad.output.find("no scenario file"), std::string::npos) << bad.output;
-}
-
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenarioTest, testing::ValuesIn(ShippedScenarioNames()),
                          [](const testing::TestParamInfo<std::string>& param_info) {
                            return param_info.param;
@@ -753,6 +693,76 @@ TEST(ScenarioTest, BadOptionExitsTwo) {
   const CommandResult run = RunTrigait("run " + Scenario("ideal.yaml") + " --duration -5");
   EXPECT_EQ(run.exit_status, 2) << run.output;
   EXPECT_NE(run.output.find("--duration"), std::string::npos) << run.output;
+}
+
+// `trigait sweep`: the smoke study's 6 points, 3 of them a tilt the loader refuses (recorded
+// with the loader's message; the sweep goes on); a point's results are those of the same run
+// made by hand; a second run of the sweep runs nothing again, and a larger sweep only its new
+// points (the SQLite store).
+TEST(ScenarioTest, ASweepRunsResumesAndRecordsBadPoints) {
+  const std::string out = OutDir("sweep_smoke");
+  const CommandResult sweep =
+      RunTrigait("sweep " + Scenario("sweeps/smoke.yaml") + " --out " + out + " --jobs 2");
+  ASSERT_EQ(sweep.exit_status, 0) << sweep.output;
+  EXPECT_NE(sweep.output.find("6 points, 6 done (0 from an earlier run), 3 with an error"),
+            std::string::npos)
+      << sweep.output;
+  const nlohmann::json result = ReadJson(out + "/sweep.json");
+  ASSERT_EQ(result["points"].size(), 6u);
+  for (const nlohmann::json& point : result["points"]) {
+    const bool refused = point["values"]["pitch_deg"].get<double>() < -90.0;
+    EXPECT_EQ(point["status"], refused ? "error" : "done") << point.dump();
+    if (refused) {
+      EXPECT_NE(point["error"].get<std::string>().find("must be between -89 and 89, got -95"),
+                std::string::npos)
+          << point.dump();
+    } else {
+      EXPECT_TRUE(point["metrics"]["accuracy.multiview.rmse_mm"].is_number()) << point.dump();
+    }
+  }
+  EXPECT_NE(FileText(out + "/sweep.csv").find("id,height_m,pitch_deg,seed,status,"),
+            std::string::npos);
+  // Its maps (tools/sweep_report.py): a curve per metric over the one height that varies among
+  // the done points (the refused tilt has none), the best points, the refused ones; it renders
+  // in a browser with every image loaded.
+  const std::string report = FileText(out + "/report.html");
+  EXPECT_NE(report.find("<h2>accuracy.multiview.rmse_mm</h2>"), std::string::npos);
+  EXPECT_NE(report.find("Best points (lowest first)"), std::string::npos);
+  EXPECT_NE(report.find("Points with an error"), std::string::npos);
+  const std::string body = RenderedBody(out + "/report.html");
+  EXPECT_NE(body.find("data-images=\"4\""), std::string::npos) << body;
+  EXPECT_NE(body.find("data-images-loaded=\"4\""), std::string::npos) << body;
+  // Point 2 (2.2 m, -28 deg) by hand: the same results.json, wall-clock fields aside.
+  const std::string by_hand = OutDir("sweep_by_hand");
+  std::string sets;
+  for (const auto& [k, x] :
+       {std::pair<int, const char*>{0, "0.0, 0.0"}, {1, "3.6, 0.0"}, {2, "1.8, 4.6"}}) {
+    sets += " --set 'rig.sensors[" + std::to_string(k) + "].position_m=[" + x + ", 2.2]'" +
+            " --set 'rig.sensors[" + std::to_string(k) + "].pitch_deg=-28'";
+  }
+  static_cast<void>(RunTrigait("run " + Scenario("paper_walk.yaml") + sets + " --out " + by_hand +
+                               " --duration 5 --figures-only --threads 1"));
+  EXPECT_EQ(WithoutWallClock(ReadJson(out + "/points/2/results.json")),
+            WithoutWallClock(ReadJson(by_hand + "/results.json")));
+
+  // Again: nothing to run. A larger sweep (one more height): only its two new points.
+  const CommandResult again =
+      RunTrigait("sweep " + Scenario("sweeps/smoke.yaml") + " --out " + out);
+  EXPECT_NE(again.output.find("6 done (6 from an earlier run)"), std::string::npos) << again.output;
+  const std::string larger = out + "/larger.yaml";
+  std::string text = FileText(Scenario("sweeps/smoke.yaml"));
+  text.replace(text.find("base: ../paper_walk.yaml"), 24, "base: " + Scenario("paper_walk.yaml"));
+  text.replace(text.find("[1.8, 2.2, 2.6]"), 15, "[1.8, 2.2, 2.6, 3.0]");
+  std::ofstream(larger) << text;
+  const CommandResult more = RunTrigait("sweep " + larger + " --out " + out);
+  EXPECT_NE(more.output.find("8 points, 8 done (6 from an earlier run), 4 with an error"),
+            std::string::npos)
+      << more.output;
+  // A bad sweep file: exit 2, naming it.
+  std::ofstream(out + "/bad.yaml") << "base: nowhere.yaml\nparameters: [{name: a, values: [1]}]\n";
+  const CommandResult bad = RunTrigait("sweep " + out + "/bad.yaml --out " + out + "/bad");
+  EXPECT_EQ(bad.exit_status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("no scenario file"), std::string::npos) << bad.output;
 }
 
 }  // namespace
