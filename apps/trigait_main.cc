@@ -465,6 +465,25 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sweep_out, "Output folder (default: out/sweep_<file name>)");
   sweep->add_option("--jobs", sweep_jobs, "Points run at once (default: the cores)")
       ->check(CLI::Range(1, 256));
+  std::string sweep_slice;
+  bool sweep_slurm = false;
+  bool sweep_no_submit = false;
+  std::string sweep_partition;
+  int sweep_tasks = 0;
+  sweep->add_option("--slice", sweep_slice, "Run only points id % N == I, as I/N (a Slurm task)");
+  sweep->add_flag(
+      "--slurm", sweep_slurm,
+      "Write an sbatch job array into DIR/slurm/ and submit it (then: sweep collect DIR)");
+  sweep->add_flag("--no-submit", sweep_no_submit, "With --slurm: write the job script only");
+  sweep->add_option("--partition", sweep_partition, "With --slurm: the partition");
+  sweep->add_option("--tasks", sweep_tasks, "With --slurm: array tasks (default: up to 16)")
+      ->check(CLI::Range(1, 10000));
+  // trigait sweep collect DIR: the array tasks' stores merged into DIR's.
+  CLI::App* collect = sweep->add_subcommand("collect", "Merge a Slurm sweep's task stores");
+  std::string collect_dir;
+  collect->add_option("dir", collect_dir, "The sweep's output folder")->required();
+  sweep->require_subcommand(0, 1);
+  sweep->get_option("sweep")->required(false);
 
   // trigait ntp query HOST:PORT [--count N] [--interval S] [--timeout S] [--json]
   CLI::App* ntp =
@@ -525,7 +544,21 @@ int main(int argc, char** argv) {
       return Calibrate(scenario_path, overrides, out_dir, options, reference);
     }
     if (*compare) return Compare(baseline_path, results_path, report_files);
+    if (*sweep && *collect) {
+      trigait::harness::SweepSpec spec;
+      const trigait::harness::SweepSummary summary =
+          trigait::harness::CollectSweep(collect_dir, &spec);
+      std::cout << "sweep collect " << collect_dir << ": " << summary.points << " points, "
+                << summary.done << " done, " << summary.errors << " with an error, "
+                << summary.points - summary.done << " pending\n"
+                << "results: " << collect_dir << "/sweep.csv, sweep.json" << std::endl;
+      const trigait::harness::ReportOutcome maps =
+          trigait::harness::MakeReport(collect_dir, "sweep_report.py");
+      if (!maps.ok()) std::cerr << "error: no sweep report: " << maps.error << std::endl;
+      return maps.ok() ? kExitPass : kExitInternal;
+    }
     if (*sweep) {
+      if (sweep_path.empty()) throw CLI::ValidationError("sweep", "needs a sweep file");
       const trigait::harness::SweepSpec spec = trigait::harness::LoadSweep(sweep_path);
       trigait::harness::SweepOptions options;
       options.out_dir = sweep_out.empty()
@@ -537,6 +570,34 @@ int main(int argc, char** argv) {
                          : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
       options.trigait_binary = std::filesystem::read_symlink("/proc/self/exe").string();
       options.progress = isatty(STDERR_FILENO) != 0;
+      if (!sweep_slice.empty()) {
+        int index = -1, count = 0;
+        if (std::sscanf(sweep_slice.c_str(), "%d/%d", &index, &count) != 2 || count < 1 ||
+            index < 0 || index >= count) {
+          throw CLI::ValidationError("--slice",
+                                     "expected I/N with 0 <= I < N, got '" + sweep_slice + "'");
+        }
+        options.slice_index = index;
+        options.slice_count = count;
+      }
+      if (sweep_slurm) {
+        const int points = static_cast<int>(trigait::harness::SweepPoints(spec).size());
+        const int tasks = sweep_tasks > 0 ? sweep_tasks : std::min(points, 16);
+        const std::string script = trigait::harness::WriteSlurmJob(
+            spec, options.out_dir, tasks, sweep_partition, options.trigait_binary);
+        std::cout << "slurm job array: " << script << " (" << tasks << " tasks, " << points
+                  << " points)" << std::endl;
+        if (sweep_no_submit) return kExitPass;
+        const int status = std::system(("sbatch " + script).c_str());
+        if (status != 0) {
+          std::cerr << "error: sbatch " << script << " failed (status " << status
+                    << "); the script is written: submit it yourself, or use --no-submit"
+                    << std::endl;
+          return kExitInternal;
+        }
+        std::cout << "then: trigait sweep collect " << options.out_dir << std::endl;
+        return kExitPass;
+      }
       const trigait::harness::SweepSummary summary = trigait::harness::RunSweep(spec, options);
       std::cout << "sweep " << sweep_path << ": " << summary.points << " points, " << summary.done
                 << " done (" << summary.resumed << " from an earlier run), " << summary.errors

@@ -343,7 +343,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options) {
   for (const SweepPoint& point : points) {
     if (finished.count(point.key) != 0) {
       ++summary.resumed;
-    } else {
+    } else if (options.run_points && point.id % options.slice_count == options.slice_index) {
       todo.push_back(&point);
     }
   }
@@ -499,6 +499,61 @@ SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options) {
                                 {"interrupted", summary.interrupted}};
   WriteFileAtomically(options.out_dir + "/sweep.json", sweep.dump(2) + "\n");
   return summary;
+}
+
+std::string WriteSlurmJob(const SweepSpec& spec, const std::string& out_dir, int task_count,
+                          const std::string& partition, const std::string& trigait_binary) {
+  const std::string slurm_dir = std::filesystem::absolute(out_dir + "/slurm").string();
+  std::filesystem::create_directories(slurm_dir);
+  const std::string sweep_file = std::filesystem::absolute(spec.source_path).string();
+  WriteFileAtomically(slurm_dir + "/sweep_file", sweep_file + "\n");
+  // One array task per slice; each runs its share into its own folder and store, on the
+  // cores Slurm gives it.
+  std::ostringstream script;
+  script << "#!/bin/bash\n"
+         << "# trigait sweep " << sweep_file << ": " << task_count
+         << " array tasks, each a slice of\n"
+         << "# the points into its own store; then: trigait sweep collect "
+         << std::filesystem::absolute(out_dir).string() << "\n"
+         << "#SBATCH --job-name=trigait-sweep\n"
+         << "#SBATCH --array=0-" << task_count - 1 << "\n"
+         << "#SBATCH --output=" << slurm_dir << "/task_%a.log\n";
+  if (!partition.empty()) script << "#SBATCH --partition=" << partition << "\n";
+  script << "set -euo pipefail\n"
+         << ShellQuoted(trigait_binary) << " sweep " << ShellQuoted(sweep_file) << " --out "
+         << ShellQuoted(slurm_dir) << "/task_${SLURM_ARRAY_TASK_ID} --slice "
+         << "${SLURM_ARRAY_TASK_ID}/" << task_count << " --jobs ${SLURM_CPUS_ON_NODE:-1}\n";
+  const std::string path = slurm_dir + "/job.sh";
+  WriteFileAtomically(path, script.str());
+  std::filesystem::permissions(path, std::filesystem::perms::owner_exec,
+                               std::filesystem::perm_options::add);
+  return path;
+}
+
+SweepSummary CollectSweep(const std::string& out_dir, SweepSpec* spec) {
+  const std::string slurm_dir = out_dir + "/slurm";
+  std::string sweep_file = FileText(slurm_dir + "/sweep_file");
+  while (!sweep_file.empty() && (sweep_file.back() == '\n' || sweep_file.back() == '\r')) {
+    sweep_file.pop_back();
+  }
+  if (sweep_file.empty()) {
+    throw std::runtime_error(slurm_dir + "/sweep_file: missing (not a Slurm sweep's folder?)");
+  }
+  *spec = LoadSweep(sweep_file);
+  // Every task's rows into the sweep's own store.
+  {
+    Store merged(out_dir + "/sweep.db");
+    for (const auto& entry : std::filesystem::directory_iterator(slurm_dir)) {
+      const std::string task_store = entry.path().string() + "/sweep.db";
+      if (!entry.is_directory() || !std::filesystem::exists(task_store)) continue;
+      Store task(task_store);
+      for (const auto& [key, row] : task.All()) merged.Put(key, row);
+    }
+  }
+  SweepOptions options;
+  options.out_dir = out_dir;
+  options.run_points = false;
+  return RunSweep(*spec, options);
 }
 
 }  // namespace trigait::harness

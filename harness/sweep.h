@@ -79,6 +79,11 @@ struct SweepOptions {
   int jobs = 1;                ///< points run at once
   std::string trigait_binary;  ///< the program each point runs
   bool progress = false;       ///< a progress line with the ETA on stderr
+  /// Only the points whose id % slice_count == slice_index (a Slurm array task's share).
+  int slice_index = 0;
+  int slice_count = 1;
+  /// False: run nothing, list what the store has (sweep collect).
+  bool run_points = true;
 };
 
 struct SweepSummary {
@@ -92,5 +97,17 @@ struct SweepSummary {
 /// Runs (or resumes) the sweep, then writes sweep.csv and sweep.json. Throws std::runtime_error
 /// for a store that cannot be opened.
 SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options);
+
+/// Slurm (`trigait sweep ... --slurm`): writes DIR/slurm/job.sh, an sbatch job array of
+/// `task_count` tasks, task i running `trigait sweep SWEEP --slice i/N` into DIR/slurm/task_i/
+/// (its own store), and DIR/slurm/sweep_file (the sweep file's absolute path, for collect).
+/// Returns the script's path.
+std::string WriteSlurmJob(const SweepSpec& spec, const std::string& out_dir, int task_count,
+                          const std::string& partition, const std::string& trigait_binary);
+
+/// `trigait sweep collect DIR`: merges the array tasks' stores (DIR/slurm/task_*/sweep.db) into
+/// DIR/sweep.db and writes sweep.csv and sweep.json as a local sweep does (points no task
+/// finished stay pending). Returns the sweep file it read DIR/slurm/sweep_file from.
+SweepSummary CollectSweep(const std::string& out_dir, SweepSpec* spec);
 
 }  // namespace trigait::harness

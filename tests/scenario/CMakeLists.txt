@@ -24,3 +24,9 @@ gtest_discover_tests(live_tests PROPERTIES LABELS scenario RUN_SERIAL TRUE TIMEO
 trigait_end_to_end_test(interop)
 gtest_discover_tests(interop_tests PROPERTIES LABELS interop RUN_SERIAL TRUE TIMEOUT 180
                      DISCOVERY_TIMEOUT 60)
+
+# A one-node Slurm from Debian's packages (taken out of them in the test's set-up, never
+# installed) runs a sweep's job array: alone, like the other real-time tests.
+trigait_end_to_end_test(slurm)
+gtest_discover_tests(slurm_tests PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT 300
+                     DISCOVERY_TIMEOUT 60)
