@@ -18,6 +18,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/config_check.h"
 #include "core/random.h"
 #include "harness/checks.h"
 #include "harness/results.h"
@@ -27,16 +28,6 @@ extern char** environ;
 
 namespace trigait::harness {
 namespace {
-
-// A value as --set writes it: integers without a fraction, others with up to 10 digits.
-std::string ValueText(double value) {
-  if (std::abs(value - std::round(value)) < 1e-12 && std::abs(value) < 1e15) {
-    return std::to_string(static_cast<long long>(std::llround(value)));
-  }
-  char text[64];
-  std::snprintf(text, sizeof text, "%.10g", value);
-  return text;
-}
 
 std::string Replaced(std::string text, const std::string& value) {
   for (std::size_t at = text.find("{}"); at != std::string::npos; at = text.find("{}", at)) {
@@ -321,7 +312,7 @@ std::vector<SweepPoint> SweepPoints(const SweepSpec& spec) {
           if (p.values[c] == values[i]) sets = p.choice_sets[c];
         }
         for (const std::string& set : sets)
-          point.sets.push_back(Replaced(set, ValueText(values[i])));
+          point.sets.push_back(Replaced(set, core::FormatNumber(values[i])));
       }
       for (const std::string& set : point.sets) point.key += set + "\n";
       point.key += "seed=" + std::to_string(seed);
@@ -373,7 +364,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options) {
     if (!spec.check_mode) {
       command += " --out " + ShellQuoted(dir);
       if (point.seed != 0) command += " --seed " + std::to_string(point.seed);
-      if (spec.duration_s > 0) command += " --duration " + ValueText(spec.duration_s);
+      if (spec.duration_s > 0) command += " --duration " + core::FormatNumber(spec.duration_s);
       if (spec.figures_only) command += " --figures-only";
       command += " --threads 1";
     }
@@ -454,7 +445,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options) {
     csv << point.id;
     nlohmann::json values = nlohmann::json::object();
     for (std::size_t i = 0; i < spec.parameters.size(); ++i) {
-      csv << "," << ValueText(point.values[i]);
+      csv << "," << core::FormatNumber(point.values[i]);
       values[spec.parameters[i].name] = point.values[i];
     }
     csv << "," << point.seed;
@@ -470,7 +461,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const SweepOptions& options) {
       double value = 0.0;
       const bool found =
           !results.is_discarded() && results.is_object() && LookUpMetric(results, metric, value);
-      csv << "," << (found ? ValueText(value) : "");
+      csv << "," << (found ? core::FormatNumber(value) : "");
       metrics[metric] = found ? nlohmann::json(value) : nlohmann::json(nullptr);
     }
     std::string error = row == finished.end() ? "" : row->second.error;

@@ -21,6 +21,16 @@ std::uint32_t GetU32(const std::uint8_t* in) {
   for (int i = 0; i < 4; ++i) v = (v << 8) | in[i];
   return v;
 }
+// A reference id's four bytes as ASCII (a kiss code, a reference clock's name), the printable
+// ones only.
+std::string AsciiOf(std::uint32_t id) {
+  std::string text;
+  for (int shift = 24; shift >= 0; shift -= 8) {
+    const char c = static_cast<char>((id >> shift) & 0xFF);
+    if (c >= 0x20 && c < 0x7F) text += c;
+  }
+  return text;
+}
 std::uint64_t GetU64(const std::uint8_t* in) {
   std::uint64_t v = 0;
   for (int i = 0; i < 8; ++i) v = (v << 8) | in[i];
@@ -122,13 +132,7 @@ std::uint32_t NtpShortFromSeconds(double seconds) {
 }
 
 std::string NtpKissCode(const NtpPacket& packet) {
-  if (packet.stratum != 0) return "";
-  std::string code;
-  for (int shift = 24; shift >= 0; shift -= 8) {
-    const char c = static_cast<char>((packet.reference_id >> shift) & 0xFF);
-    if (c >= 0x20 && c < 0x7F) code += c;
-  }
-  return code;
+  return packet.stratum == 0 ? AsciiOf(packet.reference_id) : "";
 }
 
 std::string NtpReferenceIdText(const NtpPacket& packet) {
@@ -139,12 +143,11 @@ std::string NtpReferenceIdText(const NtpPacket& packet) {
                   id & 0xFF);
     return text;
   }
-  std::string code;
-  for (int shift = 24; shift >= 0; shift -= 8) {
-    const char c = static_cast<char>((id >> shift) & 0xFF);
-    if (c >= 0x20 && c < 0x7F) code += c;
-  }
-  return "\"" + code + "\"";
+  // (Appended, not "\"" + ... + "\"": GCC 12 warns falsely of overlapping copies there.)
+  std::string quoted(1, '"');
+  quoted += AsciiOf(id);
+  quoted += '"';
+  return quoted;
 }
 
 NtpPacket NtpClientRequest(core::TimeNs t1_ns, std::int8_t poll_log2_s) {

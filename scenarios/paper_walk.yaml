@@ -58,7 +58,7 @@ network:
 
 schedule: {fusion_slots: 1}   # the paper: 15 ms slots (the default), 3 client slots + 1 fusion slot = 60 ms
 # The clock sync (NTPv4, docs/timing.md): on the LAN, 20 exchanges a second per client (48-byte
-# packets, ~2 KB/s) after a 1 s burst of 100, and a 512-exchange window (~25 s): sync error p99
+# packets: ~1.9 KB/s of NTP payload) after a 1 s burst of 100, and a 512-exchange window (~25 s): sync error p99
 # 0.026 ms where 1 s polls and a 16-exchange window gave 0.148 ms (docs/timing.md).
 sync: {burst_count: 100, burst_interval_ms: 10, poll_interval_s: 0.05, window_size: 512}
 measurement: {patch_px: 20, depth_source: depth_patch}   # the paper's D: 20x20 patch mean
