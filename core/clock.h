@@ -1,4 +1,6 @@
 #pragma once
+#include <cstdint>
+
 #include "core/time.h"
 
 namespace trigait::core {
@@ -9,8 +11,13 @@ namespace trigait::core {
 class Clock {
  public:
   virtual ~Clock() = default;
-  /// Returns this host's current time in nanoseconds. Monotonic, never steps backward.
+  /// Returns this host's current time in nanoseconds. Monotonic, never steps backward, unless
+  /// the clock is set (step_count() then counts it).
   virtual TimeNs NowNs() const = 0;
+  /// How many times this clock has been set discontinuously (stepped, forward or back) since it
+  /// was made: what an OS reports to a process (Linux: a timerfd with TFD_TIMER_CANCEL_ON_SET
+  /// fails with ECANCELED; Windows: WM_TIMECHANGE). The steady clock is never set: 0.
+  virtual std::uint64_t step_count() const { return 0; }
 };
 
 }  // namespace trigait::core

@@ -4,7 +4,14 @@
 //   NowNs()   = floor(host_time / granularity) * granularity          (what a read returns)
 // A linear model: constant offset and constant frequency error, as a free-running crystal
 // oscillator over a minute (PC crystals are within +/- 100 ppm, ~1 ppm per deg C; see
-// ../shared/TIMING.md and the chrony FAQ).
+// ../shared/TIMING.md and the chrony FAQ). Faults make it piecewise linear: Step() sets the clock
+// discontinuously (an administrator, a VM resumed, a wall clock set by another time service), and
+// SetDriftPpm() changes the frequency error from now on (a thermal jump, a VM migrated to another
+// host); each starts a new segment
+//   host_time = host_start_k + (t - true_start_k) + round((t - true_start_k) * drift_k * 1e-6).
+#include <cstdint>
+#include <vector>
+
 #include "core/clock.h"
 #include "core/config_check.h"
 #include "core/time.h"
@@ -54,8 +61,8 @@ struct ClockConfig {
   void Validate() const;
 };
 
-/// One host's clock: reads the simulator's true time through the linear model above.
-/// Monotonic (never steps backward). Thread: the simulator's.
+/// One host's clock: reads the simulator's true time through the (piecewise) linear model above.
+/// Monotonic unless stepped backward by Step(). Thread: the simulator's.
 class HostClock final : public core::Clock {
  public:
   /// The largest |true time| or |host time| the conversions handle, in ns (~31.7 years);
@@ -68,11 +75,26 @@ class HostClock final : public core::Clock {
   /// This host's time now, with the read granularity applied.
   core::TimeNs NowNs() const override { return ReadAt(NowTrueNs()); }
 
-  /// The exact host time at a true time: offset + true + round(true * drift), no granularity.
+  /// How often Step() set this clock (core::Clock: what the OS reports).
+  std::uint64_t step_count() const override { return step_count_; }
+
+  /// The exact host time at a true time: offset + true + round(true * drift), no granularity
+  /// (in the segment that true time lies in).
   core::TimeNs TrueToHost(core::TimeNs true_time_ns) const;
   /// The inverse of TrueToHost, rounded up: the smallest true time whose host time is >=
   /// `host_time_ns`. So TrueToHost(HostToTrue(h)) >= h (never early) and it is the first such.
+  /// After steps, within the latest segment whose host times reach `host_time_ns` (a host time
+  /// in the gap of a forward step: the step's instant).
   core::TimeNs HostToTrue(core::TimeNs host_time_ns) const;
+
+  /// Sets the clock `step_ns` ahead (negative: back) at the current true time. Its loop must
+  /// be told (Host::StepClock does both).
+  void Step(core::TimeNs step_ns);
+  /// From the current true time on, the clock's frequency error is `drift_ppm` (|drift| < 1e5).
+  /// Throws std::invalid_argument out of range.
+  void SetDriftPpm(double drift_ppm);
+  /// The frequency error in force now, ppm.
+  double drift_ppm_now() const { return segments_.back().rate_error * 1e6; }
 
   /// What NowNs() returns at `true_time_ns` (granularity applied).
   core::TimeNs ReadAt(core::TimeNs true_time_ns) const;
@@ -86,11 +108,24 @@ class HostClock final : public core::Clock {
 
  private:
   core::TimeNs NowTrueNs() const;
+  // One linear piece of the model, from true_start_ns on (the first: from -kTimeLimitNs, with
+  // the configuration's offset as its host time at true time 0).
+  struct Segment {
+    core::TimeNs true_start_ns = 0;
+    core::TimeNs host_start_ns = 0;  // exact host time at true_start_ns (segment 0: the offset)
+    double rate_error = 0.0;         // drift_ppm * 1e-6
+  };
+  // The host time at true time `t` on segment `k` (t clamped to the modelled range).
+  core::TimeNs SegmentTrueToHost(std::size_t k, core::TimeNs t) const;
+  // The smallest true time on segment k (>= its start) whose host time is >= h.
+  core::TimeNs SegmentHostToTrue(std::size_t k, core::TimeNs h) const;
+  // A new segment from now on, `step_ns` ahead of where the current one is, with `rate_error`.
+  void StartSegment(core::TimeNs step_ns, double rate_error);
 
   const Simulator& simulator_;
   ClockConfig config_;
-  core::TimeNs offset_ns_;
-  double rate_error_;  // drift_ppm * 1e-6
+  std::vector<Segment> segments_;
+  std::uint64_t step_count_ = 0;
   core::TimeNs granularity_ns_;
   // TrueToHost(+/- kTimeLimitNs): the host times beyond which the conversions clamp.
   core::TimeNs host_limit_high_ns_ = 0;

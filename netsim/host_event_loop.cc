@@ -72,6 +72,20 @@ bool HostEventLoop::CoarseTickAt(core::TimeNs true_ns) {
   return coarse_;
 }
 
+void HostEventLoop::OnClockChanged(core::TimeNs step_ns) {
+  // A uniform shift keeps the heap's order.
+  for (Entry& entry : heap_) {
+    const core::TimeNs deadline_ns =
+        std::clamp(entry.deadline_ns, -HostClock::kTimeLimitNs, HostClock::kTimeLimitNs);
+    entry.deadline_ns =
+        std::clamp(deadline_ns + step_ns, -HostClock::kTimeLimitNs, HostClock::kTimeLimitNs);
+  }
+  // The armed wake-up was computed on the old model: arm again.
+  armed_ = false;
+  ++wake_generation_;
+  if (!running_timers_) Arm();
+}
+
 void HostEventLoop::BusyFor(core::TimeNs duration_ns) {
   busy_until_true_ns_ =
       std::max(busy_until_true_ns_,

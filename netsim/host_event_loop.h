@@ -46,6 +46,12 @@ class HostEventLoop final : public core::EventLoop {
   core::TimerId CallAt(core::TimeNs deadline_ns, std::function<void()> callback) override;
   bool Cancel(core::TimerId timer_id) override;
 
+  /// Tells the loop its clock was just stepped by `step_ns` (0: its rate changed). Pending
+  /// timers keep their true-time wake-ups, as OS timers on a monotonic base do when the wall
+  /// clock is set (Linux's CLOCK_MONOTONIC timers ignore settimeofday): their deadlines move
+  /// by the step, so after a backward step a timer's callback may see a clock reading before
+  /// the deadline it asked for. Then the loop re-arms on the clock's new model.
+  void OnClockChanged(core::TimeNs step_ns);
   /// Occupies the loop for `duration_ns` of true time from now (work that blocks it, e.g. a
   /// synchronous file write): no timer runs before it ends.
   void BusyFor(core::TimeNs duration_ns);

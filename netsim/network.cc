@@ -18,6 +18,37 @@ core::ConfigProblems LinkConfig::Problems() const {
 
 void LinkConfig::Validate() const { core::ThrowIfInvalid("netsim::LinkConfig", Problems()); }
 
+core::ConfigProblems LinkFault::Problems() const {
+  core::ConfigCheck check;
+  check.Require(end_true_ns > start_true_ns, "end_s", "must be after start_s")
+      .Range("good_to_bad_pct", good_to_bad_pct, 0.0, 100.0)
+      .Range("bad_to_good_pct", bad_to_good_pct, 0.0, 100.0)
+      .Range("loss_good_pct", loss_good_pct, 0.0, 100.0)
+      .Range("loss_bad_pct", loss_bad_pct, 0.0, 100.0)
+      .Range("duplicate_pct", duplicate_pct, 0.0, 100.0)
+      .Range("reorder_pct", reorder_pct, 0.0, 100.0)
+      .Range("extra_delay_ms", extra_delay_ms, 0.0, 1e6)
+      .Range("rate_kbit_s", rate_kbit_s, 1.0, 1e9)
+      .Require(queue_bytes >= 1, "queue_bytes", "must be at least 1");
+  return check.problems();
+}
+
+const char* LinkFaultKindName(LinkFault::Kind kind) {
+  switch (kind) {
+    case LinkFault::Kind::kPartition:
+      return "partition";
+    case LinkFault::Kind::kBurstLoss:
+      return "burst_loss";
+    case LinkFault::Kind::kDuplicate:
+      return "duplicate";
+    case LinkFault::Kind::kReorder:
+      return "reorder";
+    case LinkFault::Kind::kBandwidth:
+      return "bandwidth";
+  }
+  return "unknown";
+}
+
 // ---- HostTransport ----
 
 bool HostTransport::SendTo(const core::Endpoint& destination,
@@ -76,6 +107,18 @@ core::Transport& Host::OpenTransport(std::uint16_t port) {
 HostTransport* Host::FindTransport(std::uint16_t port) {
   const auto found = transports_.find(port);
   return found == transports_.end() ? nullptr : found->second.get();
+}
+
+bool Host::CloseTransport(std::uint16_t port) { return transports_.erase(port) != 0; }
+
+void Host::StepClock(core::TimeNs step_ns) {
+  clock_.Step(step_ns);
+  loop_.OnClockChanged(step_ns);
+}
+
+void Host::SetClockDriftPpm(double drift_ppm) {
+  clock_.SetDriftPpm(drift_ppm);
+  loop_.OnClockChanged(0);
 }
 
 // ---- Network ----
@@ -184,19 +227,122 @@ bool Network::Send(Host& from, std::uint16_t from_port, const core::Endpoint& de
     ++stats_.lost;
     return true;
   }
-  const core::TimeNs delay_ns = std::llround(delay_ms.Sample(link.rng) * 1e6);
+  core::TimeNs delay_ns = std::llround(delay_ms.Sample(link.rng) * 1e6);
+  // The faults active now (after the link's own draws, so its random sequence is the same
+  // with or without them).
+  int copies = 0;
+  if (!faults_.empty() && !ApplyFaults(from, to, payload.size(), delay_ns, copies)) return true;
+  core::Datagram datagram{core::Endpoint{from.name_, from_port},
+                          std::vector<std::uint8_t>(payload.begin(), payload.end()), 0};
+  for (int copy = 0; copy < copies; ++copy) {
+    // A duplicate travels on its own (a copy's delay drawn from the link's fault stream).
+    ++stats_.duplicated;
+    FaultLinkState& state = FaultStateOf(faults_.size(), from, to);
+    const core::TimeNs copy_delay_ns = std::llround(delay_ms.Sample(state.rng) * 1e6);
+    ScheduleDelivery(link, to, destination.port, datagram, copy_delay_ns);
+  }
+  ScheduleDelivery(link, to, destination.port, std::move(datagram), delay_ns);
+  return true;
+}
+
+void Network::ScheduleDelivery(Link& link, Host& to, std::uint16_t port, core::Datagram datagram,
+                               core::TimeNs delay_ns) {
   ++link.in_flight;
   ++in_flight_;
   // Deliver after the delay; the socket is looked up on arrival, like a real host would.
-  simulator_.ScheduleAfter(
-      delay_ns, [this, link_state = &link, host = &to, port = destination.port,
-                 datagram = core::Datagram{
-                     core::Endpoint{from.name_, from_port},
-                     std::vector<std::uint8_t>(payload.begin(), payload.end()), 0}]() mutable {
-        --link_state->in_flight;
-        --in_flight_;
-        DeliverWhenFree(*host, port, std::move(datagram));
-      });
+  simulator_.ScheduleAfter(delay_ns, [this, link_state = &link, host = &to, port,
+                                      datagram = std::move(datagram)]() mutable {
+    --link_state->in_flight;
+    --in_flight_;
+    DeliverWhenFree(*host, port, std::move(datagram));
+  });
+}
+
+std::size_t Network::AddFault(const LinkFault& fault) {
+  core::ThrowIfInvalid(std::string("netsim fault ") + LinkFaultKindName(fault.kind),
+                       fault.Problems());
+  if (!fault.host.empty()) HostOrThrow(fault.host);
+  faults_.push_back(fault);
+  fault_stats_.emplace_back();
+  return faults_.size() - 1;
+}
+
+Network::FaultLinkState& Network::FaultStateOf(std::size_t fault, const Host& from,
+                                               const Host& to) {
+  const std::uint64_t key = LinkKey(from.index_, to.index_);
+  auto found = fault_links_.find({fault, key});
+  if (found == fault_links_.end()) {
+    // Its own stream per fault and link (index faults_.size(): the duplicates' delays).
+    const std::string name = "fault/" + std::to_string(fault) + "/" + from.name_ + "->" + to.name_;
+    found = fault_links_
+                .emplace(std::make_pair(fault, key),
+                         FaultLinkState{core::Rng::Derive(seed_, name), false, 0})
+                .first;
+  }
+  return found->second;
+}
+
+bool Network::ApplyFaults(const Host& from, const Host& to, std::size_t bytes,
+                          core::TimeNs& delay_ns, int& copies) {
+  const core::TimeNs now = simulator_.now_ns();
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    const LinkFault& fault = faults_[i];
+    if (now < fault.start_true_ns || now >= fault.end_true_ns) continue;
+    if (!fault.host.empty() && fault.host != from.name_ && fault.host != to.name_) continue;
+    FaultStats& counts = fault_stats_[i];
+    ++counts.seen;
+    FaultLinkState& state = FaultStateOf(i, from, to);
+    switch (fault.kind) {
+      case LinkFault::Kind::kPartition:
+        ++counts.dropped;
+        ++stats_.partitioned;
+        return false;
+      case LinkFault::Kind::kBurstLoss: {
+        // Step the chain, then lose by the state's loss rate.
+        state.bad = state.bad ? !state.rng.Bernoulli(fault.bad_to_good_pct * 0.01)
+                              : state.rng.Bernoulli(fault.good_to_bad_pct * 0.01);
+        const double loss_pct = state.bad ? fault.loss_bad_pct : fault.loss_good_pct;
+        if (state.rng.Bernoulli(loss_pct * 0.01)) {
+          ++counts.dropped;
+          ++stats_.burst_lost;
+          return false;
+        }
+        break;
+      }
+      case LinkFault::Kind::kDuplicate:
+        if (state.rng.Bernoulli(fault.duplicate_pct * 0.01)) {
+          ++counts.duplicated;
+          ++copies;
+        }
+        break;
+      case LinkFault::Kind::kReorder:
+        if (state.rng.Bernoulli(fault.reorder_pct * 0.01)) {
+          ++counts.delayed;
+          ++stats_.fault_delayed;
+          delay_ns += core::MsToNs(fault.extra_delay_ms);
+        }
+        break;
+      case LinkFault::Kind::kBandwidth: {
+        // FIFO serialization: the datagram leaves when the ones before it have, taking
+        // bytes * 8 / rate; a backlog beyond the queue's bytes drops it.
+        const double bits_per_ns = fault.rate_kbit_s * 1e3 * 1e-9;
+        const core::TimeNs backlog_ns = std::max<core::TimeNs>(0, state.busy_until_ns - now);
+        const double backlog_bytes = static_cast<double>(backlog_ns) * bits_per_ns / 8.0;
+        if (backlog_bytes + static_cast<double>(bytes) > static_cast<double>(fault.queue_bytes)) {
+          ++counts.dropped;
+          ++stats_.overflow;
+          return false;
+        }
+        const auto transmit_ns =
+            static_cast<core::TimeNs>(std::ceil(static_cast<double>(bytes) * 8.0 / bits_per_ns));
+        state.busy_until_ns = now + backlog_ns + transmit_ns;
+        ++counts.delayed;
+        ++stats_.fault_delayed;
+        delay_ns += backlog_ns + transmit_ns;
+        break;
+      }
+    }
+  }
   return true;
 }
 

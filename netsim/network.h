@@ -11,6 +11,7 @@
 // another's numbers.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -44,6 +45,44 @@ struct LinkConfig {
   /// Throws std::invalid_argument naming the first of Problems().
   void Validate() const;
 };
+
+/// A fault on the network for an interval of true time [start, end): the links from and to one
+/// host (or every link), as a scenario's `faults:` list names them. Plain configuration.
+struct LinkFault {
+  enum class Kind {
+    kPartition,  ///< every datagram from or to the host is dropped (a pulled cable, a dead port)
+    kBurstLoss,  ///< Gilbert-Elliott loss: a two-state Markov chain per link, stepped per datagram
+    kDuplicate,  ///< duplicate_pct percent of datagrams arrive twice (each copy its own delay)
+    kReorder,    ///< reorder_pct percent are held back by extra_delay_ms (later ones overtake)
+    kBandwidth,  ///< the link carries rate_kbit_s; datagrams queue behind each other (FIFO)
+  };
+  Kind kind = Kind::kPartition;
+  core::TimeNs start_true_ns = 0;
+  core::TimeNs end_true_ns = 0;
+  /// kBurstLoss (Gilbert 1960, Elliott 1963): per datagram, good -> bad with good_to_bad_pct,
+  /// bad -> good with bad_to_good_pct; lost with loss_good_pct in the good state and
+  /// loss_bad_pct in the bad one. Mean burst length 100 / bad_to_good_pct datagrams; the
+  /// stationary share of the bad state p / (p + r). The chain starts good.
+  double good_to_bad_pct = 5.0;
+  double bad_to_good_pct = 30.0;
+  double loss_good_pct = 0.0;
+  double loss_bad_pct = 100.0;
+  double duplicate_pct = 10.0;
+  double reorder_pct = 10.0;
+  double extra_delay_ms = 2.0;
+  /// kBandwidth: the link's rate and the bytes its queue holds (a datagram that would exceed it
+  /// is dropped as Stats::overflow). Serialization delay = size * 8 / rate.
+  double rate_kbit_s = 1000.0;
+  std::size_t queue_bytes = 64 * 1024;
+  /// The host whose links (both directions) it affects; empty: every link.
+  std::string host;
+
+  /// Every field in range, the interval not empty.
+  core::ConfigProblems Problems() const;
+};
+
+/// "partition", "burst_loss", "duplicate", "reorder", "bandwidth".
+const char* LinkFaultKindName(LinkFault::Kind kind);
 
 class Host;
 class Network;
@@ -100,6 +139,14 @@ class Host {
   core::Transport& OpenTransport(std::uint16_t port);
   /// The socket bound to `port`, or nullptr.
   HostTransport* FindTransport(std::uint16_t port);
+  /// Closes the socket at `port` (a process that exits): datagrams to it are undeliverable
+  /// from now on, and references to it are invalid. False if none is open there.
+  bool CloseTransport(std::uint16_t port);
+  /// Sets the clock `step_ns` ahead (negative: back) now and tells the loop
+  /// (HostClock::Step, HostEventLoop::OnClockChanged).
+  void StepClock(core::TimeNs step_ns);
+  /// The clock's frequency error is `drift_ppm` from now on (HostClock::SetDriftPpm).
+  void SetClockDriftPpm(double drift_ppm);
 
  private:
   friend class Network;
@@ -121,9 +168,11 @@ class Host {
 /// simulator that could run its events (deliveries and timers capture it).
 class Network {
  public:
-  /// Counters over all links since construction. Every accepted send (SendTo returned true)
-  /// ends as exactly one of delivered, lost, overflow or undeliverable, or is still in flight:
-  ///   sent == delivered + lost + overflow + (undeliverable - unknown_host) + in_flight().
+  /// Counters over all links since construction. Every accepted send (SendTo returned true),
+  /// and every copy a duplicate fault made, ends as exactly one of delivered, lost, burst_lost,
+  /// partitioned, overflow or undeliverable, or is still in flight:
+  ///   sent + duplicated == delivered + lost + burst_lost + partitioned + overflow
+  ///                        + (undeliverable - unknown_host) + in_flight().
   struct Stats {
     std::uint64_t sent = 0;           ///< sends accepted (SendTo returned true)
     std::uint64_t delivered = 0;      ///< handed to a receive handler
@@ -132,6 +181,17 @@ class Network {
     std::uint64_t overflow = 0;       ///< dropped because the link's queue was full
     std::uint64_t rejected = 0;       ///< payload too large (SendTo false)
     std::uint64_t unknown_host = 0;   ///< the part of undeliverable refused at SendTo
+    std::uint64_t burst_lost = 0;     ///< dropped by a burst-loss fault
+    std::uint64_t partitioned = 0;    ///< dropped by a partition fault
+    std::uint64_t duplicated = 0;     ///< extra copies a duplicate fault made
+    std::uint64_t fault_delayed = 0;  ///< held back by a reorder or bandwidth fault
+  };
+  /// What one fault did to the datagrams it saw.
+  struct FaultStats {
+    std::uint64_t seen = 0;     ///< datagrams on its links while it was active
+    std::uint64_t dropped = 0;  ///< lost, partitioned or over its queue
+    std::uint64_t duplicated = 0;
+    std::uint64_t delayed = 0;
   };
 
   /// All randomness of the network derives from `seed`.
@@ -156,6 +216,12 @@ class Network {
   void SetLink(const std::string& from_host, const std::string& to_host, const LinkConfig& link);
   /// The configuration the direction from_host -> to_host uses (throws if a host is unknown).
   LinkConfig link(const std::string& from_host, const std::string& to_host) const;
+
+  /// Adds a fault (its host must exist, unless empty). Returns its index for fault_stats().
+  /// Throws std::invalid_argument for a fault with Problems() or an unknown host.
+  std::size_t AddFault(const LinkFault& fault);
+  const std::vector<LinkFault>& faults() const { return faults_; }
+  FaultStats fault_stats(std::size_t index) const { return fault_stats_.at(index); }
 
   Stats stats() const { return stats_; }
   /// Datagrams sent and not yet delivered or dropped.
@@ -182,6 +248,21 @@ class Network {
   }
   const Host& HostOrThrow(const std::string& name) const;
   Link& LinkBetween(const Host& from, const Host& to);
+  // The state one fault keeps per link: its random stream, the Gilbert-Elliott state, when
+  // the bandwidth-limited link is free again (true time).
+  struct FaultLinkState {
+    core::Rng rng;
+    bool bad = false;
+    core::TimeNs busy_until_ns = 0;
+  };
+  FaultLinkState& FaultStateOf(std::size_t fault, const Host& from, const Host& to);
+  // Applies the active faults to one datagram about to travel from -> to with `delay_ns`:
+  // false if a fault drops it; `delay_ns` may grow; `copies` counts extra copies to send.
+  bool ApplyFaults(const Host& from, const Host& to, std::size_t bytes, core::TimeNs& delay_ns,
+                   int& copies);
+  // Schedules the delivery of one copy after `delay_ns`.
+  void ScheduleDelivery(Link& link, Host& to, std::uint16_t port, core::Datagram datagram,
+                        core::TimeNs delay_ns);
   bool Send(Host& from, std::uint16_t from_port, const core::Endpoint& destination,
             std::span<const std::uint8_t> payload);
 
@@ -194,6 +275,10 @@ class Network {
   std::unordered_map<std::uint64_t, Link> links_;
   Stats stats_;
   std::uint64_t in_flight_ = 0;
+  std::vector<LinkFault> faults_;
+  std::vector<FaultStats> fault_stats_;
+  // (fault index, link key) -> state; std::map: few entries, stable references.
+  std::map<std::pair<std::size_t, std::uint64_t>, FaultLinkState> fault_links_;
 };
 
 }  // namespace trigait::netsim
