@@ -309,6 +309,9 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_duplicate", s.rejected_duplicate},
                        {"rejected_stale", s.rejected_stale},
                        {"rejected_future", s.rejected_future},
+                       {"rejected_implausible_time", s.rejected_implausible_time},
+                       {"measurements_missing", s.measurements_missing},
+                       {"measurements_accepted", s.measurements_accepted},
                        {"fusion_failures", s.fusion_failures},
                        {"sync_answered", s.sync_answered},
                        {"estimates", s.estimates},
@@ -322,6 +325,10 @@ json BuildResults(const RunOutput& output) {
                           {"overflow", n.overflow},
                           {"undeliverable", n.undeliverable},
                           {"rejected", n.rejected},
+                          {"burst_lost", n.burst_lost},
+                          {"partitioned", n.partitioned},
+                          {"duplicated", n.duplicated},
+                          {"fault_delayed", n.fault_delayed},
                           {"in_flight", output.network_in_flight}};
   }
   // What each sensor's tracker said of each joint.
@@ -351,6 +358,8 @@ json BuildResults(const RunOutput& output) {
                                        {"sync_samples_rejected", c.sync_samples_rejected},
                                        {"sync_unsynchronized", c.sync_unsynchronized},
                                        {"sync_kisses", c.sync_kisses},
+                                       {"clock_steps", c.clock_steps},
+                                       {"sends_withheld", c.sends_withheld},
                                        {"time_to_sync_ms", Round(c.time_to_sync_ms, 3)},
                                        {"rejected", c.rejected}};
   }

@@ -41,6 +41,11 @@ class Row {
     size_ = result.ec == std::errc() ? static_cast<std::size_t>(result.ptr - buffer_) : size_;
     return *this;
   }
+  Row& Signed(long long value) {
+    const auto result = std::to_chars(next(), end(), value);
+    size_ = result.ec == std::errc() ? static_cast<std::size_t>(result.ptr - buffer_) : size_;
+    return *this;
+  }
   Row& Unsigned(unsigned long long value) {
     const auto result = std::to_chars(next(), end(), value);
     size_ = result.ec == std::errc() ? static_cast<std::size_t>(result.ptr - buffer_) : size_;
@@ -394,7 +399,7 @@ void RunRecorder::AddReception(const rig::ReceptionRecord& record) {
     return;
   }
   Row row;
-  row.Text(record.sensor).Char(',').Unsigned(record.sequence).Char(',');
+  row.Text(record.sensor).Char(',').Signed(record.sequence).Char(',');
   if (record.has_interval) {
     row.Fixed(record.interval_ms, 4).Char(',').Fixed(record.error_ms, 4).Char(',');
   } else {

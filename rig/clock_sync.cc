@@ -146,6 +146,19 @@ void ClockSyncEstimator::Restart() {
   ++restarts_;
 }
 
+void ClockSyncEstimator::Reset() {
+  window_.clear();
+  has_base_ = false;
+  base_offset_ns_ = 0;
+  ref_host_ns_ = 0;
+  a_ns_ = 0.0;
+  drift_ = 0.0;
+  drift_fitted_ = false;
+  synchronized_ = false;
+  consecutive_far_ = 0;
+  ++restarts_;
+}
+
 double ClockSyncEstimator::min_delay_ms() const {
   if (window_.empty()) return 0.0;
   core::TimeNs min_delay = window_.front().delay_ns;

@@ -85,6 +85,13 @@ class ClockSyncEstimator {
 
   /// True once min_samples samples have been accepted (since the last restart).
   bool synchronized() const { return synchronized_; }
+  /// A low-delay sample disagreed with the model by more than the step threshold, and no
+  /// agreeing one has come since: the clocks may have stepped (a restart follows after
+  /// step_after_samples in a row). A client sends nothing meanwhile.
+  bool step_suspected() const { return consecutive_far_ > 0; }
+  /// Forgets every sample: unsynchronized until min_samples new ones (a client whose own clock
+  /// was stepped: the old samples describe a clock that is gone). Counts as a restart.
+  void Reset();
   /// The server time at client host time `host_ns`, from the current fit (before
   /// synchronization: the fit of the samples so far; host_ns itself if there is none).
   core::TimeNs ToSynced(core::TimeNs host_ns) const;

@@ -43,9 +43,20 @@ fusion::TrilaterationFrame MakeFrame(const RigGeometry& geometry) {
 // Mean of int64 times without overflow: the first plus the mean of the differences.
 core::TimeNs MeanTime(std::span<const core::TimeNs> times) {
   if (times.empty()) return 0;
+  // Exact in integers about the first time; times so far apart that a difference or the sum
+  // overflows (the server rejects such capture times: it never happens) average in double.
   core::TimeNs sum = 0;
-  for (const core::TimeNs t : times) sum += t - times.front();
-  return times.front() + sum / static_cast<core::TimeNs>(times.size());
+  bool overflow = false;
+  for (const core::TimeNs t : times) {
+    core::TimeNs difference = 0;
+    overflow = overflow || __builtin_sub_overflow(t, times.front(), &difference) ||
+               __builtin_add_overflow(sum, difference, &sum);
+  }
+  if (!overflow) return times.front() + sum / static_cast<core::TimeNs>(times.size());
+  double mean = 0.0;
+  for (const core::TimeNs t : times)
+    mean += static_cast<double>(t) / static_cast<double>(times.size());
+  return static_cast<core::TimeNs>(std::clamp(mean, -9.2e18, 9.2e18));
 }
 
 // Whether `views` fused without gating pass the consistency gate at gate_z (fewer than two

@@ -58,8 +58,35 @@ void RigClient::Start() {
   transport_.SetReceiveHandler([this](const core::Datagram& datagram) { OnDatagram(datagram); });
   // The burst, then the regular polls (SendSyncRequest re-arms itself).
   start_ns_ = loop_.clock().NowNs();
+  clock_steps_seen_ = loop_.clock().step_count();
   burst_remaining_ = config_.sync.burst_count;
   SendSyncRequest();
+}
+
+bool RigClient::HandleClockStep() {
+  if (loop_.clock().step_count() == clock_steps_seen_) return false;
+  clock_steps_seen_ = loop_.clock().step_count();
+  ++stats_.clock_steps;
+  // Every sample, every outstanding request's T1 and the next slot's host time are on the clock
+  // as it was: forget them, and synchronize again at once.
+  sync_.Reset();
+  restarts_seen_ = sync_.restarts();
+  outstanding_.clear();
+  if (send_timer_ != 0) loop_.Cancel(send_timer_);
+  send_timer_ = 0;
+  if (sync_timer_ != 0) loop_.Cancel(sync_timer_);
+  sync_timer_ = 0;
+  burst_remaining_ = config_.sync.burst_count;
+  SendSyncRequest();
+  return true;
+}
+
+void RigClient::StartBurst(int count) {
+  if (burst_remaining_ > 0 || sync_denied_) return;
+  burst_remaining_ = count;
+  if (sync_timer_ != 0) loop_.Cancel(sync_timer_);
+  sync_timer_ =
+      loop_.CallAfter(core::MsToNs(config_.sync.burst_interval_ms), [this] { SendSyncRequest(); });
 }
 
 void RigClient::Stop() {
@@ -74,6 +101,7 @@ void RigClient::Stop() {
 void RigClient::SendSyncRequest() {
   sync_timer_ = 0;
   if (!running_ || sync_denied_) return;
+  if (HandleClockStep()) return;  // it sent the request
   // An NTP request (mode 3); T1 is the client clock at send, remembered with the transmit
   // timestamp the answer must echo.
   const core::TimeNs t1 = loop_.clock().NowNs();
@@ -96,6 +124,8 @@ void RigClient::SendSyncRequest() {
 
 void RigClient::OnDatagram(const core::Datagram& datagram) {
   if (!running_) return;
+  // An answer to a request sent before a step cannot be used (its T1 is on the old clock).
+  HandleClockStep();
   // Only NTP answers are expected (from the sync server), and only to requests still
   // outstanding: their origin timestamp is a transmit timestamp this client sent.
   const DecodeResult decoded = Decode(datagram.payload);
@@ -144,11 +174,12 @@ void RigClient::OnDatagram(const core::Datagram& datagram) {
   // rather than after min_samples polls.
   if (sync_.restarts() != restarts_seen_) {
     restarts_seen_ = sync_.restarts();
-    burst_remaining_ = config_.sync.burst_count;
-    if (sync_timer_ != 0) loop_.Cancel(sync_timer_);
-    sync_timer_ = loop_.CallAfter(core::MsToNs(config_.sync.burst_interval_ms),
-                                  [this] { SendSyncRequest(); });
+    burst_remaining_ = 0;
+    StartBurst(config_.sync.burst_count);
   }
+  // A step suspected: confirm or clear it within a few burst intervals, not polls (nothing is
+  // sent meanwhile).
+  if (sync_.step_suspected()) StartBurst(config_.sync.step_after_samples + 1);
   if (!sync_.synchronized()) return;
   if (stats_.time_to_sync_ms < 0.0) {
     stats_.time_to_sync_ms = core::NsToMs(loop_.clock().NowNs() - start_ns_);
@@ -177,8 +208,20 @@ void RigClient::ScheduleNextSend() {
 void RigClient::OnSendSlot(std::int64_t cycle) {
   send_timer_ = 0;
   if (!running_) return;
+  // This slot is handled (sent or not): the next one scheduled is a later cycle's.
   has_last_cycle_ = true;
   last_cycle_ = cycle;
+  // Out of sync (the clock was set, the sync restarted, or a step is suspected): nothing is
+  // sent; a restarted sync schedules the next slot once it is synchronized again.
+  if (HandleClockStep() || !sync_.synchronized()) {
+    ++stats_.sends_withheld;
+    return;
+  }
+  if (sync_.step_suspected()) {
+    ++stats_.sends_withheld;
+    ScheduleNextSend();
+    return;
+  }
   const core::TimeNs host_now = loop_.clock().NowNs();
   const core::TimeNs synced_now = sync_.ToSynced(host_now);
   // A timer that fired after the server fused this cycle: nothing useful to send.

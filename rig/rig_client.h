@@ -86,6 +86,12 @@ class RigClient {
     /// Slots whose newest frame had been sent already (a cycle shorter than the frame period,
     /// e.g. fusion.rate frame with a device clock slower than the synchronized clock).
     std::uint64_t frames_repeated = 0;
+    /// Times its own clock was set (core::Clock::step_count): each restarts the sync from
+    /// scratch, and nothing is sent until it is synchronized again.
+    std::uint64_t clock_steps = 0;
+    /// Slots in which nothing was sent because the clock was out of sync: the sync restarted,
+    /// or a step is suspected (ClockSyncEstimator::step_suspected).
+    std::uint64_t sends_withheld = 0;
     /// From Start() to the first usable sync (synchronized), on this client's clock, ms; -1
     /// before it.
     double time_to_sync_ms = -1.0;
@@ -94,6 +100,10 @@ class RigClient {
 
  private:
   void SendSyncRequest();
+  // Whether the host clock was set since last seen; if so, starts the sync over (a burst now).
+  bool HandleClockStep();
+  // A burst of `count` requests from now on (unless one is under way).
+  void StartBurst(int count);
   void OnDatagram(const core::Datagram& datagram);
   void ScheduleNextSend();
   void OnSendSlot(std::int64_t cycle);
@@ -111,11 +121,12 @@ class RigClient {
     core::TimeNs t1_ns = 0;
   };
   std::deque<Outstanding> outstanding_;
-  core::Endpoint sync_server_;  // config_.sync_server, or the server
-  double poll_interval_s_ = 0;  // grows on a RATE kiss
-  bool sync_denied_ = false;    // a DENY or RSTR kiss: no more requests
-  std::uint64_t restarts_seen_ = 0;
-  core::TimeNs start_ns_ = 0;  // when Start() ran (this client's clock)  // the estimator restarts answered with a new burst
+  core::Endpoint sync_server_;       // config_.sync_server, or the server
+  double poll_interval_s_ = 0;       // grows on a RATE kiss
+  bool sync_denied_ = false;         // a DENY or RSTR kiss: no more requests
+  std::uint64_t restarts_seen_ = 0;  // the estimator restarts answered with a new burst
+  std::uint64_t clock_steps_seen_ = 0;
+  core::TimeNs start_ns_ = 0;  // when Start() ran (this client's clock)
   core::TimerId sync_timer_ = 0;
   core::TimerId send_timer_ = 0;
   std::int64_t next_cycle_ = 0;  // the cycle send_timer_ is for

@@ -15,7 +15,9 @@ core::ConfigProblems ServerConfig::Problems() const {
   check.Require(geometry_problem.empty(), "geometry", geometry_problem)
       .Nested("schedule", schedule.Problems())
       .Nested("multiview", multiview.Problems())
-      .Nested("filter", FilterProblems(filter));
+      .Nested("filter", FilterProblems(filter))
+      .Range("max_capture_age_ms", max_capture_age_ms, 0.0, 1e6)
+      .Range("max_capture_lead_ms", max_capture_lead_ms, 0.0, 1e6);
   return check.problems();
 }
 
@@ -49,7 +51,7 @@ RigServer::~RigServer() {
 
 std::uint64_t RigServer::rejected_total() const {
   return stats_.rejected_malformed + stats_.rejected_unknown_sensor + stats_.rejected_duplicate +
-         stats_.rejected_stale + stats_.rejected_future;
+         stats_.rejected_stale + stats_.rejected_future + stats_.rejected_implausible_time;
 }
 
 void RigServer::Start() {
@@ -138,6 +140,13 @@ void RigServer::OnMeasurement(MeasurementMessage&& message, core::TimeNs receive
     ++stats_.rejected_future;
     return;
   }
+  // A capture time its cycle cannot have (in ns, without overflow: the cycle is near now).
+  const core::TimeNs instant_ns = schedule_.CaptureInstant(message.cycle);
+  if (message.capture_time_ns < instant_ns - core::MsToNs(config_.max_capture_age_ms) ||
+      message.capture_time_ns > instant_ns + core::MsToNs(config_.max_capture_lead_ms)) {
+    ++stats_.rejected_implausible_time;
+    return;
+  }
   auto& cycle_measurements = pending_[message.cycle];
   const int sensor = message.sensor_index;
   if (cycle_measurements.count(sensor) != 0) {
@@ -154,7 +163,7 @@ void RigServer::OnMeasurement(MeasurementMessage&& message, core::TimeNs receive
   SensorState& state = sensor_state_[static_cast<std::size_t>(sensor)];
   ReceptionRecord record;
   record.sensor = config_.geometry.sensors[static_cast<std::size_t>(sensor)].name;
-  record.sequence = static_cast<std::uint64_t>(kept.cycle);
+  record.sequence = kept.cycle;
   record.receive_time_ns = receive_time_ns;
   if (state.has_previous) {
     record.has_interval = true;
@@ -186,6 +195,7 @@ void RigServer::Fuse(std::int64_t cycle) {
   std::map<int, MeasurementMessage> inputs;
   if (auto it = pending_.find(cycle); it != pending_.end()) inputs = std::move(it->second);
   pending_.erase(pending_.begin(), pending_.upper_bound(cycle));
+  stats_.measurements_missing += config_.geometry.sensors.size() - inputs.size();
   // This cycle to the runner, then the estimates of the cycles it has fused so far (this one,
   // inline; earlier ones, from another thread).
   runner_->Submit(cycle, std::move(inputs));

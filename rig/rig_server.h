@@ -30,7 +30,7 @@ namespace trigait::rig {
 struct ReceptionRecord {
   std::string sensor;
   /// The datagram's cycle number.
-  std::uint64_t sequence = 0;
+  std::int64_t sequence = 0;
   /// Server clock.
   core::TimeNs receive_time_ns = 0;
   /// Since the previous accepted datagram of that sensor, milliseconds (0 for its first).
@@ -51,6 +51,12 @@ struct ServerConfig {
   fusion::TrackingFilterConfig filter;
   /// What the server says of itself in its NTP answers (rig/ntp.h).
   NtpServerIdentity ntp;
+  /// A measurement's capture time must lie within [capture instant - max_capture_age_ms,
+  /// capture instant + max_capture_lead_ms] of its cycle (a client takes the newest frame
+  /// received by the instant, at most its max_frame_age_ms old; the lead allows for its sync
+  /// error); else it is rejected_implausible_time.
+  double max_capture_age_ms = 250.0;
+  double max_capture_lead_ms = 20.0;
 
   /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
   /// (fields prefixed "schedule.").
@@ -90,7 +96,11 @@ class RigServer {
     std::uint64_t rejected_duplicate = 0;  ///< Same sensor and cycle again.
     std::uint64_t rejected_stale = 0;      ///< Cycle already fused or older than current - 2.
     std::uint64_t rejected_future = 0;     ///< Cycle more than 2 ahead of the server's.
-    std::uint64_t fusion_failures = 0;     ///< Readings the math had no answer for.
+    /// A capture time outside its cycle's window (ServerConfig::max_capture_age_ms).
+    std::uint64_t rejected_implausible_time = 0;
+    /// Measurements that never came: per fused cycle, the sensors without one.
+    std::uint64_t measurements_missing = 0;
+    std::uint64_t fusion_failures = 0;  ///< Readings the math had no answer for.
     std::uint64_t sync_answered = 0;
     std::uint64_t send_failures = 0;
     std::uint64_t measurements_accepted = 0;

@@ -27,7 +27,9 @@ std::map<int, MeasurementMessage> NoisyCycle(const RigGeometry& geometry, std::i
     MeasurementMessage m;
     m.sensor_index = static_cast<std::uint16_t>(sensor);
     m.cycle = cycle;
-    m.capture_time_ns = cycle * 33 * kNsPerMs + static_cast<core::TimeNs>(rng.Uniform(0, 3e7));
+    // Up to 30 ms before the cycle's capture instant (the default schedule: 60 ms cycles).
+    m.capture_time_ns = Schedule(ScheduleConfig{}, 3).CaptureInstant(cycle) -
+                        static_cast<core::TimeNs>(rng.Uniform(0, 3e7));
     m.send_time_ns = m.capture_time_ns;
     for (const auto& [joint, p] : testing::KnownJoints()) {
       const core::Vec3 p_W{p.x + 0.01 * static_cast<double>(cycle), p.y, p.z};

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <stdexcept>
 #include <variant>
 
@@ -172,6 +173,7 @@ TEST(RigServerTest, SpheresThatDoNotMeetCountAFusionFailure) {
     MeasurementMessage m;
     m.sensor_index = static_cast<std::uint16_t>(i);
     m.cycle = cycle;
+    m.capture_time_ns = s.CaptureInstant(cycle);
     WireJoint j;
     j.joint = core::JointId::kTarget;
     j.state = core::TrackingState::kInferred;
@@ -210,24 +212,24 @@ TEST(RigServerTest, EveryRejectionPathIsCounted) {
   // Malformed: garbage, a truncated datagram, and an NTP server's answer (mode 4: never for a
   // server).
   f.SendBytes({1, 2, 3});
-  auto truncated = Encode(ExactMessage(f.geometry, 0, cycle, 0));
+  auto truncated = Encode(ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle)));
   truncated.resize(truncated.size() - 1);
   f.SendBytes(truncated);
   f.Send(*NtpServerReply(NtpClientRequest(1, 0), 2, 3));
   // Unknown sensor.
-  f.Send(ExactMessage(f.geometry, 0, cycle, 0));
-  MeasurementMessage unknown = ExactMessage(f.geometry, 0, cycle, 0);
+  f.Send(ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle)));
+  MeasurementMessage unknown = ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle));
   unknown.sensor_index = 3;
   f.Send(unknown);
   // Duplicate: sensor 0 and this cycle again.
-  f.Send(ExactMessage(f.geometry, 0, cycle, 5));
+  f.Send(ExactMessage(f.geometry, 0, cycle, s.CaptureInstant(cycle) + 5));
   // Too old (current - 3) and too far ahead (current + 3).
-  f.Send(ExactMessage(f.geometry, 1, cycle - 3, 0));
-  f.Send(ExactMessage(f.geometry, 1, cycle + 3, 0));
+  f.Send(ExactMessage(f.geometry, 1, cycle - 3, s.CaptureInstant(cycle - 3)));
+  f.Send(ExactMessage(f.geometry, 1, cycle + 3, s.CaptureInstant(cycle + 3)));
   f.world.RunFor(kNsPerMs);
   // Stale: after the cycle was fused.
   f.RunUntilServer(s.FusionTime(cycle) + 1);
-  f.Send(ExactMessage(f.geometry, 2, cycle, 0));
+  f.Send(ExactMessage(f.geometry, 2, cycle, s.CaptureInstant(cycle)));
   f.world.RunFor(kNsPerMs);
 
   const RigServer::Stats stats = f.server->stats();
@@ -241,6 +243,45 @@ TEST(RigServerTest, EveryRejectionPathIsCounted) {
   EXPECT_EQ(stats.measurements_accepted, 1u);
   EXPECT_EQ(f.receptions.size(), 1u);
   EXPECT_EQ(f.estimates.size(), 6u);  // single_k1 of the one accepted message
+}
+
+TEST(RigServerTest, ImplausibleCaptureTimesAreRejectedAndNeverOverflow) {
+  ServerFixture f;
+  const Schedule& s = f.server->schedule();
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  f.RunUntilServer(s.SlotStart(cycle, 0));
+  // The extremes a hostile sender might pick, and times just outside the window (250 ms before
+  // the capture instant, 20 ms after: ServerConfig's defaults).
+  const core::TimeNs instant = s.CaptureInstant(cycle);
+  f.Send(ExactMessage(f.geometry, 0, cycle, std::numeric_limits<core::TimeNs>::min()));
+  f.Send(ExactMessage(f.geometry, 0, cycle, std::numeric_limits<core::TimeNs>::max()));
+  f.Send(ExactMessage(f.geometry, 0, cycle, instant - 251 * kNsPerMs));
+  f.Send(ExactMessage(f.geometry, 0, cycle, instant + 21 * kNsPerMs));
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.server->stats().rejected_implausible_time, 4u);
+  EXPECT_EQ(f.server->stats().measurements_accepted, 0u);
+  // Inside it, all three: accepted and fused (no slot taken by the rejected ones).
+  f.Send(ExactMessage(f.geometry, 0, cycle, instant - 249 * kNsPerMs));
+  f.Send(ExactMessage(f.geometry, 1, cycle, instant + 19 * kNsPerMs));
+  f.Send(ExactMessage(f.geometry, 2, cycle, instant));
+  f.RunUntilServer(s.FusionTime(cycle) + 1);
+  EXPECT_EQ(f.server->stats().measurements_accepted, 3u);
+  EXPECT_EQ(f.server->stats().trilaterations, 6u);
+  EXPECT_EQ(f.server->rejected_total(), 4u);
+}
+
+TEST(RigServerTest, MissingMeasurementsAreCountedPerFusedCycle) {
+  ServerFixture f;
+  const Schedule& s = f.server->schedule();
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  f.RunUntilServer(s.SlotStart(cycle, 0));
+  const std::uint64_t missing_before = f.server->stats().measurements_missing;
+  const std::uint64_t fused_before = f.server->stats().cycles_fused;
+  // One of three in this cycle, none in the next.
+  f.Send(ExactMessage(f.geometry, 1, cycle, s.CaptureInstant(cycle)));
+  f.RunUntilServer(s.FusionTime(cycle + 1) + 1);
+  EXPECT_EQ(f.server->stats().cycles_fused - fused_before, 2u);
+  EXPECT_EQ(f.server->stats().measurements_missing - missing_before, 2u + 3u);
 }
 
 TEST(RigServerTest, ReceptionRecordsMeasureIntervalAgainstTheDesign) {
@@ -259,7 +300,7 @@ TEST(RigServerTest, ReceptionRecordsMeasureIntervalAgainstTheDesign) {
   ASSERT_EQ(r.size(), 3u);
   EXPECT_EQ(r[0].sensor, "k2");
   EXPECT_FALSE(r[0].has_interval);
-  EXPECT_EQ(r[0].sequence, static_cast<std::uint64_t>(first));
+  EXPECT_EQ(r[0].sequence, first);
   EXPECT_TRUE(r[1].has_interval);
   EXPECT_NEAR(r[1].interval_ms, 61.0, 1e-6);
   EXPECT_NEAR(r[1].error_ms, 1.0, 1e-6);
