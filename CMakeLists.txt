@@ -16,6 +16,7 @@ option(TRIGAIT_WERROR "Treat warnings as errors (on in CI)" OFF)
 set(TRIGAIT_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(TRIGAIT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TRIGAIT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(TRIGAIT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang 16+ only; scripts/fuzz)" OFF)
 
 # Warnings for the project's own code only.
 set(TRIGAIT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
@@ -26,6 +27,20 @@ endif()
 if(TRIGAIT_SANITIZE)
   add_compile_options(-fsanitize=${TRIGAIT_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${TRIGAIT_SANITIZE})
+endif()
+# Fuzzing (tests/fuzz/CMakeLists.txt): every library instrumented for libFuzzer's coverage and
+# built with address and undefined-behaviour sanitizers, so the fuzzers reach into them.
+if(TRIGAIT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
+    message(FATAL_ERROR "TRIGAIT_FUZZ needs clang 16 or newer (libFuzzer; clang 14 lacks C++20's "
+                        "parenthesized aggregate initialization): configure with CC=clang-19 "
+                        "CXX=clang++-19, or use scripts/fuzz; the compiler is "
+                        "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(tests/fuzz)
 endif()
 
 find_package(Eigen3 REQUIRED NO_MODULE)
