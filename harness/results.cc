@@ -331,6 +331,32 @@ json BuildResults(const RunOutput& output) {
                           {"fault_delayed", n.fault_delayed},
                           {"in_flight", output.network_in_flight}};
   }
+  // The faults injected, and how the rig came back from each.
+  if (!output.faults.empty()) {
+    json faults = json::array();
+    for (const FaultRecord& f : output.faults) {
+      json entry = {{"kind", f.kind},
+                    {"host", f.host},
+                    {"start_s", f.start_s},
+                    {"end_s", f.end_s},
+                    {"reached", f.reached},
+                    {"recovered_after_cycles", f.recovered_after_cycles},
+                    {"cycles_incomplete", f.cycles_incomplete},
+                    {"measurements_missing", f.measurements_missing}};
+      if (!f.host.empty() && f.host != "server") {
+        entry["accepted_during"] = f.accepted_during;
+        entry["max_send_clock_error_ms"] = Round(f.max_send_clock_error_ms, 3);
+      }
+      if (f.has_network) {
+        entry["datagrams"] = {{"seen", f.network.seen},
+                              {"dropped", f.network.dropped},
+                              {"duplicated", f.network.duplicated},
+                              {"delayed", f.network.delayed}};
+      }
+      faults.push_back(entry);
+    }
+    results["faults"] = faults;
+  }
   // What each sensor's tracker said of each joint.
   json tracking = json::object();
   for (const auto& [key, count] : output.state_counts) {
@@ -427,6 +453,14 @@ json ResultsSchema(const Scenario& scenario) {
         output.state_counts[{static_cast<int>(i), joint, state}] = 1;
       }
     }
+  }
+  // One record per fault, with what its kind reports.
+  for (const FaultSpec& fault : scenario.faults) {
+    FaultRecord record;
+    record.kind = FaultKindName(fault.kind);
+    record.host = fault.host;
+    record.has_network = fault.IsNetworkFault();
+    output.faults.push_back(record);
   }
   output.metrics = recorder.metrics();
   output.geometry_preview.sensor_names = output.sensor_names;

@@ -3,6 +3,30 @@
 #include <sstream>
 
 namespace trigait::harness {
+
+const char* FaultKindName(FaultSpec::Kind kind) {
+  switch (kind) {
+    case FaultSpec::Kind::kPartition:
+      return "partition";
+    case FaultSpec::Kind::kBurstLoss:
+      return "burst_loss";
+    case FaultSpec::Kind::kDuplicate:
+      return "duplicate";
+    case FaultSpec::Kind::kReorder:
+      return "reorder";
+    case FaultSpec::Kind::kBandwidth:
+      return "bandwidth";
+    case FaultSpec::Kind::kClockStep:
+      return "clock_step";
+    case FaultSpec::Kind::kFrequencyJump:
+      return "frequency_jump";
+    case FaultSpec::Kind::kClientCrash:
+      return "client_crash";
+    case FaultSpec::Kind::kSensorOutage:
+      return "sensor_outage";
+  }
+  return "unknown";
+}
 namespace {
 
 std::string FormatError(const std::string& file, int line, const std::string& key,

@@ -53,6 +53,40 @@ struct Check {
   int line = 0;  ///< where the check is in the scenario file (1-based), for messages
 };
 
+/// A fault injected into a simulated run at given times (the scenario's `faults:` list;
+/// docs/reliability.md says what the rig must do under each).
+struct FaultSpec {
+  enum class Kind {
+    kPartition,      ///< the host's links drop everything (netsim::LinkFault)
+    kBurstLoss,      ///< Gilbert-Elliott loss on the host's links (or every link)
+    kDuplicate,      ///< datagrams arrive twice
+    kReorder,        ///< datagrams held back, overtaken by later ones
+    kBandwidth,      ///< a rate limit with a bounded queue
+    kClockStep,      ///< the host's clock is set step_ms ahead (negative: back), at start_s
+    kFrequencyJump,  ///< the host's clock runs drift_ppm fast from start_s on
+    kClientCrash,   ///< the sensor's client process dies at start_s (state lost), restarts at end_s
+    kSensorOutage,  ///< the sensor delivers no frames in [start_s, end_s)
+  };
+  Kind kind = Kind::kPartition;
+  /// A sensor's name, or "server" (the server's host); empty: every link (the network kinds).
+  std::string host;
+  double start_s = 0.0;
+  /// When it ends; the instantaneous kinds (clock_step, frequency_jump): start_s.
+  double end_s = 0.0;
+  /// The network kinds' parameters (times and host are taken from above).
+  netsim::LinkFault link;
+  double step_ms = 0.0;
+  double drift_ppm = 0.0;
+  int line = 0;  ///< where it is in the scenario file (1-based), for messages
+
+  bool IsNetworkFault() const { return kind <= Kind::kBandwidth; }
+  bool IsInstantaneous() const { return kind == Kind::kClockStep || kind == Kind::kFrequencyJump; }
+};
+
+/// "partition", "burst_loss", "duplicate", "reorder", "bandwidth", "clock_step",
+/// "frequency_jump", "client_crash", "sensor_outage".
+const char* FaultKindName(FaultSpec::Kind kind);
+
 /// A figure from elsewhere (the paper) to print beside the run's value of the same metric.
 struct ReferenceFigure {
   std::string metric;
@@ -89,7 +123,7 @@ struct Scenario {
   rig::ScheduleConfig schedule;
   rig::ClockSyncConfig sync;
   rig::MeasurementConfig measurement;
-  rig::MultiviewModel multiview;  ///< fusion.multiview: the server's view error model
+  rig::MultiviewModel multiview;        ///< fusion.multiview: the server's view error model
   fusion::TrackingFilterConfig filter;  ///< fusion.filter: the "filtered" method's filter
   /// fusion.rate: `cycle` (the paper: one output per cycle of the schedule's slots) or `frame`
   /// (one per frame of the sensors: the cycle is set to their frame period, the slots share it).
@@ -103,6 +137,9 @@ struct Scenario {
   /// The SDK tracker's errors on top of the exact joints (sensor_model.tracker_errors; off
   /// unless the section is given).
   sim::TrackerErrorConfig tracker_errors;
+
+  /// Faults injected in the run, in the file's order.
+  std::vector<FaultSpec> faults;
 
   std::vector<Check> checks;
 

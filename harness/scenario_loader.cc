@@ -267,6 +267,103 @@ void ReadChecks(YamlMap& map, std::vector<Check>& checks) {
   }
 }
 
+// faults: a list of {kind, host, start_s, end_s (or at_s), parameters}. Hosts are the sensors'
+// names or "server"; the times lie within the run.
+void ReadFaults(YamlMap& map, Scenario& scenario) {
+  const YAML::Node list = map.Take("faults");
+  if (!list) return;
+  if (!list.IsSequence()) map.Fail("faults", list, "expected a list of faults");
+  const std::vector<std::string> kinds = {"partition",      "burst_loss",   "duplicate",
+                                          "reorder",        "bandwidth",    "clock_step",
+                                          "frequency_jump", "client_crash", "sensor_outage"};
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    YamlMap item(list[i], "faults[" + std::to_string(i) + "]", map.file());
+    FaultSpec fault;
+    fault.line = item.Line(list[i]);
+    const int kind = item.ReadChoice("kind", kinds);
+    if (kind < 0) item.Fail(item.KeyPath("kind"), list[i], "every fault needs a kind");
+    fault.kind = static_cast<FaultSpec::Kind>(kind);
+    // Where: a host of the run.
+    item.Read("host", fault.host);
+    const bool on_sensor =
+        std::any_of(scenario.sensors.begin(), scenario.sensors.end(),
+                    [&](const SensorSetup& sensor) { return sensor.placement.name == fault.host; });
+    const bool sensor_kind =
+        fault.kind == FaultSpec::Kind::kClientCrash || fault.kind == FaultSpec::Kind::kSensorOutage;
+    if (fault.host.empty() && !fault.IsNetworkFault()) {
+      item.Fail(item.KeyPath("host"), list[i],
+                std::string("a ") + kinds[static_cast<std::size_t>(kind)] + " fault needs a host");
+    }
+    if (!fault.host.empty() && !on_sensor && (sensor_kind || fault.host != kServerHostName)) {
+      item.Fail(item.KeyPath("host"), item.node()["host"],
+                "no " + std::string(sensor_kind ? "sensor" : "host") + " is called '" + fault.host +
+                    "'" + (sensor_kind ? "" : " (a sensor's name, or server)"));
+    }
+    // When: an instant, or an interval within the run.
+    if (fault.IsInstantaneous()) {
+      if (!item.Has("at_s")) item.Fail(item.KeyPath("at_s"), list[i], "needs at_s, the instant");
+      item.ReadNumber("at_s", fault.start_s, 0.0, scenario.duration_s);
+      fault.end_s = fault.start_s;
+    } else {
+      if (!item.Has("start_s") || !item.Has("end_s")) {
+        item.Fail(item.KeyPath("start_s"), list[i], "needs start_s and end_s");
+      }
+      item.ReadNumber("start_s", fault.start_s, 0.0, scenario.duration_s);
+      item.ReadNumber("end_s", fault.end_s, 0.0, kMaxDurationS);
+      if (fault.end_s <= fault.start_s) {
+        item.Fail(item.KeyPath("end_s"), item.node()["end_s"],
+                  "must be after start_s (" + core::FormatNumber(fault.start_s) + ")");
+      }
+    }
+    // What: each kind's parameters (a parameter of another kind is an unknown key).
+    netsim::LinkFault& link = fault.link;
+    switch (fault.kind) {
+      case FaultSpec::Kind::kBurstLoss:
+        item.Read("good_to_bad_pct", link.good_to_bad_pct);
+        item.Read("bad_to_good_pct", link.bad_to_good_pct);
+        item.Read("loss_good_pct", link.loss_good_pct);
+        item.Read("loss_bad_pct", link.loss_bad_pct);
+        break;
+      case FaultSpec::Kind::kDuplicate:
+        item.Read("duplicate_pct", link.duplicate_pct);
+        break;
+      case FaultSpec::Kind::kReorder:
+        item.Read("reorder_pct", link.reorder_pct);
+        item.Read("extra_delay_ms", link.extra_delay_ms);
+        break;
+      case FaultSpec::Kind::kBandwidth:
+        item.Read("rate_kbit_s", link.rate_kbit_s);
+        item.Read("queue_bytes", link.queue_bytes);
+        break;
+      case FaultSpec::Kind::kClockStep:
+        if (!item.Has("step_ms")) item.Fail(item.KeyPath("step_ms"), list[i], "needs step_ms");
+        item.ReadNumber("step_ms", fault.step_ms, -1e7, 1e7);
+        if (fault.step_ms == 0.0) {
+          item.Fail(item.KeyPath("step_ms"), item.node()["step_ms"], "a step of 0 is no fault");
+        }
+        break;
+      case FaultSpec::Kind::kFrequencyJump:
+        if (!item.Has("drift_ppm")) {
+          item.Fail(item.KeyPath("drift_ppm"), list[i], "needs drift_ppm, the new drift");
+        }
+        item.ReadNumber("drift_ppm", fault.drift_ppm, -1000.0, 1000.0);
+        break;
+      case FaultSpec::Kind::kPartition:
+      case FaultSpec::Kind::kClientCrash:
+      case FaultSpec::Kind::kSensorOutage:
+        break;
+    }
+    item.RejectUnknown();
+    if (fault.IsNetworkFault()) {
+      // The times are checked above; the parameters as netsim checks them.
+      link.start_true_ns = 0;
+      link.end_true_ns = 1;
+      item.Check(link.Problems());
+    }
+    scenario.faults.push_back(fault);
+  }
+}
+
 // rig.calibration: the rig is told the poses in a `trigait calibrate` calibration.json
 // (sensors.NAME.{position_m, yaw_deg, pitch_deg, roll_deg}) instead of the file's; the
 // simulated sensors stay where they really are (the file's pose plus its mounting error), so
@@ -637,6 +734,7 @@ Scenario ReadScenarioTree(const YAML::Node& root, const std::string& source_name
     ReadScene(*scene, scenario.scene);
   }
   ReadSensorModel(top, scenario);
+  ReadFaults(top, scenario);
 
   // Checks and reference figures.
   ReadChecks(top, scenario.checks);

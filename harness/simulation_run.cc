@@ -23,6 +23,27 @@ namespace {
 constexpr char kServerHostName[] = "server";
 constexpr std::uint16_t kClientPort = 7601;
 
+// A client's counts over two lives (a crash and a restart): summed; the time to the first sync
+// is the first life's.
+rig::RigClient::Stats Combined(const rig::RigClient::Stats& a, const rig::RigClient::Stats& b) {
+  rig::RigClient::Stats sum = a;
+  sum.sent += b.sent;
+  sum.frames_missing += b.frames_missing;
+  sum.sync_requests += b.sync_requests;
+  sum.sync_responses += b.sync_responses;
+  sum.rejected += b.rejected;
+  sum.sync_samples_rejected += b.sync_samples_rejected;
+  sum.sync_unsynchronized += b.sync_unsynchronized;
+  sum.sync_kisses += b.sync_kisses;
+  sum.send_failures += b.send_failures;
+  sum.late_skipped += b.late_skipped;
+  sum.frames_repeated += b.frames_repeated;
+  sum.clock_steps += b.clock_steps;
+  sum.sends_withheld += b.sends_withheld;
+  if (sum.time_to_sync_ms < 0.0) sum.time_to_sync_ms = b.time_to_sync_ms;
+  return sum;
+}
+
 }  // namespace
 
 Scenario WithOptions(Scenario scenario, const RunOptions& options) {
@@ -159,7 +180,18 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
     const core::Vec3 truth_W_m = world.TruePointAt(estimate.joint, true_time_ns);
     recorder.AddEstimate(estimate, &truth_W_m);
   };
-  server.on_reception = [&](const rig::ReceptionRecord& record) { recorder.AddReception(record); };
+  // The faults' monitor sees every accepted measurement (a cycle's completeness).
+  const rig::Schedule server_schedule(scenario.schedule, sensor_count);
+  std::optional<FaultMonitor> fault_monitor;
+  if (!scenario.faults.empty()) {
+    fault_monitor.emplace(scenario.faults, output.sensor_names, [&](core::TimeNs true_ns) {
+      return server_schedule.CycleAt(server_host.clock().TrueToHost(true_ns));
+    });
+  }
+  server.on_reception = [&](const rig::ReceptionRecord& record) {
+    recorder.AddReception(record);
+    if (fault_monitor) fault_monitor->OnReception(record, simulator.now_ns());
+  };
   if (control.on_measurement) server.on_measurement = control.on_measurement;
 
   // --save-frames: every rendered frame to out_dir/frames/<sensor>/.
@@ -196,6 +228,7 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         simulator.true_clock(), host.clock(), sensor_seed,
         sim::TrackerErrorModel(scenario.tracker_errors, scenario.seed, sensor_seed)));
     sensors.back()->SetInterference(InterferenceOn(scenario, i));
+    sensors.back()->SetOutages(SensorOutages(scenario, name));
     if (frame_pool) sensors.back()->SetFramePool(&*frame_pool);
     if (frame_writer || control.on_frame) {
       // Whole frames for the writer (every frame) and for on_frame (those it picks).
@@ -216,6 +249,31 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         scenario.ClientConfig(i, {kServerHostName, scenario.server_address.port}), host.loop(),
         host.OpenTransport(kClientPort), *sensors.back()));
   }
+
+  // The faults: on the network now, the rest at their times. A crashed client's process is
+  // gone (its state, its socket); a new one starts at the restart.
+  std::vector<rig::RigClient::Stats> earlier_lives(static_cast<std::size_t>(sensor_count));
+  const FaultActions fault_actions{
+      [&](int i) {
+        auto& client = clients[static_cast<std::size_t>(i)];
+        if (!client) return;
+        client->Stop();
+        earlier_lives[static_cast<std::size_t>(i)] =
+            Combined(earlier_lives[static_cast<std::size_t>(i)], client->stats());
+        client.reset();
+        network.FindHost(output.sensor_names[static_cast<std::size_t>(i)])
+            ->CloseTransport(kClientPort);
+      },
+      [&](int i) {
+        auto& client = clients[static_cast<std::size_t>(i)];
+        if (client) return;
+        netsim::Host& host = *network.FindHost(output.sensor_names[static_cast<std::size_t>(i)]);
+        client = std::make_unique<rig::RigClient>(
+            scenario.ClientConfig(i, {kServerHostName, scenario.server_address.port}), host.loop(),
+            host.OpenTransport(kClientPort), *sensors[static_cast<std::size_t>(i)]);
+        client->Start();
+      }};
+  const std::vector<int> network_fault_index = InjectFaults(scenario, network, fault_actions);
 
   // Start everything at true time 0, then sample the clients' sync error once per cycle.
   server.Start();
@@ -245,6 +303,7 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
   const rig::Schedule schedule(scenario.schedule, sensor_count);
   std::function<void()> sample_sync = [&]() {
     for (int i = 0; i < sensor_count; ++i) {
+      if (!clients[static_cast<std::size_t>(i)]) continue;  // crashed
       const rig::RigClient& client = *clients[static_cast<std::size_t>(i)];
       if (!client.synchronized()) continue;
       recorder.AddSyncSample(i, core::NsToSeconds(simulator.now_ns()),
@@ -267,11 +326,21 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
       control.on_progress(core::NsToSeconds(simulator.now_ns()), scenario.duration_s);
     }
   }
-  for (auto& client : clients) {
-    client->Stop();
-    output.client_stats.push_back(client->stats());
+  for (std::size_t i = 0; i < clients.size(); ++i) {
+    rig::RigClient::Stats stats = earlier_lives[i];
+    if (clients[i]) {
+      clients[i]->Stop();
+      stats = Combined(stats, clients[i]->stats());
+    }
+    output.client_stats.push_back(stats);
   }
   server.Stop();  // the estimates still with the fusion worker, to the recorder
+  if (fault_monitor) {
+    const std::int64_t last_fused =
+        server_schedule.NextFusionCycle(server_host.clock().NowNs()) - 1;
+    output.faults =
+        fault_monitor->Finish(simulator.now_ns(), last_fused, network, network_fault_index);
+  }
 
   // Close the files and collect what the rig produced.
   recorder.Finish();

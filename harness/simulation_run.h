@@ -12,6 +12,7 @@
 
 #include "core/joint.h"
 #include "core/vec3.h"
+#include "harness/fault_run.h"
 #include "harness/geometry_preview.h"
 #include "harness/run_recorder.h"
 #include "harness/scenario.h"
@@ -73,7 +74,10 @@ struct RunOutput {
 
   rig::RigServer::Stats server_stats;
   /// Each client's counters, in sensor order (empty in live server runs).
+  /// Per sensor, its client's counts (summed over a client that crashed and restarted).
   std::vector<rig::RigClient::Stats> client_stats;
+  /// The scenario's faults: what each did and how the rig came back (results.json `faults`).
+  std::vector<FaultRecord> faults;
   /// What the simulated network did with the datagrams (simulated runs only): every datagram
   /// sent is delivered, lost (loss_pct), dropped by a full link queue, undeliverable, or still
   /// in flight when the run ended.

@@ -153,6 +153,30 @@ std::string SummaryTable(const json& results, const std::vector<CheckOutcome>& c
     }
   }
   out << "\n";
+  // The faults injected, and how the rig came back from each.
+  if (results.contains("faults")) {
+    out << "faults (recovered: cycles from the fault's end to full fusion)\n";
+    for (const auto& fault : results["faults"]) {
+      const int recovered = fault.value("recovered_after_cycles", -1);
+      const std::string status = !fault.value("reached", false) ? "not reached"
+                                 : recovered < 0                ? "NOT RECOVERED"
+                                                 : "recovered " + std::to_string(recovered);
+      const std::string host = fault.value("host", "");
+      std::snprintf(line, sizeof line,
+                    "  %-15s %-7s %7.2f-%-7.2f s  %s, %llu cycles incomplete, %llu missing",
+                    fault.value("kind", "").c_str(), host.empty() ? "all" : host.c_str(),
+                    fault.value("start_s", 0.0), fault.value("end_s", 0.0), status.c_str(),
+                    static_cast<unsigned long long>(fault.value("cycles_incomplete", 0ULL)),
+                    static_cast<unsigned long long>(fault.value("measurements_missing", 0ULL)));
+      out << line;
+      if (fault.contains("datagrams")) {
+        out << ", datagrams dropped " << fault["datagrams"].value("dropped", 0ULL) << " duplicated "
+            << fault["datagrams"].value("duplicated", 0ULL) << " delayed "
+            << fault["datagrams"].value("delayed", 0ULL);
+      }
+      out << "\n";
+    }
+  }
   // Why the trilateration made no position (the paper's method has no answer near the plane).
   if (results.contains("fusion_failures") && results["fusion_failures"].contains("trilateration")) {
     out << "trilateration without an answer:";

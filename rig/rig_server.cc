@@ -165,6 +165,8 @@ void RigServer::OnMeasurement(MeasurementMessage&& message, core::TimeNs receive
   record.sensor = config_.geometry.sensors[static_cast<std::size_t>(sensor)].name;
   record.sequence = kept.cycle;
   record.receive_time_ns = receive_time_ns;
+  record.capture_time_ns = kept.capture_time_ns;
+  record.send_time_ns = kept.send_time_ns;
   if (state.has_previous) {
     record.has_interval = true;
     record.interval_ms = core::NsToMs(receive_time_ns - state.previous_receive_ns);

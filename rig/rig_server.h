@@ -33,6 +33,9 @@ struct ReceptionRecord {
   std::int64_t sequence = 0;
   /// Server clock.
   core::TimeNs receive_time_ns = 0;
+  /// The datagram's own stamps (the client's synchronized clock): capture and send.
+  core::TimeNs capture_time_ns = 0;
+  core::TimeNs send_time_ns = 0;
   /// Since the previous accepted datagram of that sensor, milliseconds (0 for its first).
   double interval_ms = 0.0;
   /// interval_ms minus the designed interval (cycle length x cycle gap); 0 for the first.

@@ -99,7 +99,11 @@ std::shared_ptr<const core::SensorFrame> SimulatedSensor::NewestFrameReceivedBy(
   // The true time of the query (host and true clocks run at the same rate to ~1e-4 over the
   // interval, i.e. ns-accurate for 100 ms).
   const core::TimeNs true_query = true_now - (host_now - host_time_ns);
-  const core::TimeNs capture_by = true_query - latency_ns_;
+  core::TimeNs capture_by = true_query - latency_ns_;
+  // In an outage: nothing captured since it began has arrived.
+  for (const auto& [start_ns, end_ns] : outages_true_ns_) {
+    if (capture_by >= start_ns && capture_by < end_ns) capture_by = start_ns - 1;
+  }
   const std::optional<std::uint64_t> newest = NewestFrameCapturedBy(capture_by);
   if (!newest) return nullptr;
   const std::uint64_t k = *newest;

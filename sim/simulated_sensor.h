@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/camera.h"
@@ -77,6 +78,13 @@ class SimulatedSensor : public core::SensorDriver {
   /// The interference of the other sensors whose views overlap this one's (none by default;
   /// DepthNoiseConfig::interference).
   void SetInterference(Interference interference) { interference_ = std::move(interference); }
+  /// Intervals of true time [start, end) in which the sensor delivers nothing (a USB link
+  /// that drops, a driver that hangs): a query then sees the newest frame captured before the
+  /// outage began, which ages (the client counts it missing once older than its
+  /// max_frame_age_ms). Frames resume at the end.
+  void SetOutages(std::vector<std::pair<core::TimeNs, core::TimeNs>> outages_true_ns) {
+    outages_true_ns_ = std::move(outages_true_ns);
+  }
 
   /// Called with the frames `observed` picks (by sequence; empty: every frame), whole
   /// whatever the client reads, as they are taken (e.g. to save them); none by default.
@@ -173,6 +181,7 @@ class SimulatedSensor : public core::SensorDriver {
   bool has_last_query_ = false;
   core::TimeNs last_capture_by_ = 0;
   Interference interference_;
+  std::vector<std::pair<core::TimeNs, core::TimeNs>> outages_true_ns_;
 };
 
 }  // namespace trigait::sim

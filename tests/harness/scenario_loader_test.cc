@@ -79,6 +79,16 @@ scene:
     fit_script_to_line: true
   board: {center_m: [0.915, 4.055, 0.41], width_m: 0.6, height_m: 0.6, thickness_m: 0.01, yaw_deg: 0.0}
 sensor_model: {depth_noise: true, tracker: occlusion, occlusion_margin_m: 0.15}
+faults:
+  - {kind: burst_loss, start_s: 0.25, end_s: 0.28, good_to_bad_pct: 5, bad_to_good_pct: 30, loss_good_pct: 1, loss_bad_pct: 90}
+  - {kind: partition, host: k2, start_s: 0.25, end_s: 0.27}
+  - {kind: duplicate, host: k1, start_s: 0.25, end_s: 0.28, duplicate_pct: 10}
+  - {kind: reorder, start_s: 0.25, end_s: 0.28, reorder_pct: 10, extra_delay_ms: 2}
+  - {kind: bandwidth, host: server, start_s: 0.25, end_s: 0.28, rate_kbit_s: 500, queue_bytes: 4000}
+  - {kind: clock_step, host: k3, at_s: 0.26, step_ms: 100}
+  - {kind: frequency_jump, host: server, at_s: 0.26, drift_ppm: 50}
+  - {kind: client_crash, host: k1, start_s: 0.26, end_s: 0.28}
+  - {kind: sensor_outage, host: k2, start_s: 0.25, end_s: 0.28}
 reference:
   timing.within_1ms_pct: 98.37
 checks:
@@ -177,7 +187,7 @@ TEST(ScenarioLoaderTest, EveryValueCheckAcceptsTheRunAcceptsToo) {
   // Every section of the scenario was probed, with values both accepted and refused.
   EXPECT_EQ(probed_sections,
             (std::set<std::string>{"seed", "duration_s", "rig", "server", "network", "schedule",
-                                   "sync", "measurement", "scene", "sensor_model"}));
+                                   "sync", "measurement", "scene", "sensor_model", "faults"}));
   EXPECT_GT(accepted, 300);
   EXPECT_GT(fused, accepted / 2);  // most runs got as far as fusing
   EXPECT_GT(refused, 200);
@@ -219,6 +229,44 @@ TEST(ScenarioLoaderTest, ValuesTheRunCannotUseAreRefusedAtLoad) {
   EXPECT_EQ(problem({"sync={window_size: 3}"}),
             "full.yaml: 'sync.window_size': must be at least min_samples (4), got 3 (given with "
             "--set)");
+}
+
+// faults: each names its key when it cannot be used.
+TEST(ScenarioLoaderTest, FaultsThatCannotHappenAreRefusedByKey) {
+  const auto problem = [](const std::vector<std::string>& assignments) {
+    try {
+      ParseScenario(kFullScenario, "full.yaml", assignments);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(problem({}), "accepted");
+  EXPECT_EQ(problem({"faults[1].host=k9"}),
+            "full.yaml: 'faults[1].host': no host is called 'k9' (a sensor's name, or server) "
+            "(given with --set)");
+  EXPECT_EQ(problem({"faults[7].host=server"}),
+            "full.yaml: 'faults[7].host': no sensor is called 'server' (given with --set)");
+  EXPECT_EQ(problem({"faults[1].end_s=0.2"}),
+            "full.yaml: 'faults[1].end_s': must be after start_s (0.25) (given with --set)");
+  EXPECT_EQ(
+      problem({"faults[1].start_s=0.5"}),
+      "full.yaml: 'faults[1].start_s': must be between 0 and 0.3, got 0.5 (given with --set)");
+  EXPECT_EQ(problem({"faults[5].step_ms=0"}),
+            "full.yaml: 'faults[5].step_ms': a step of 0 is no fault (given with --set)");
+  EXPECT_EQ(problem({"faults[0].good_to_bad_pct=150"}),
+            "full.yaml: 'faults[0].good_to_bad_pct': must be between 0 and 100, got 150 (given "
+            "with --set)");
+  EXPECT_EQ(
+      problem({"faults[1].duplicate_pct=5"}),
+      "full.yaml: 'faults[1].duplicate_pct': unknown key (see scenarios/README.md for the keys) "
+      "(given with --set)");
+  EXPECT_EQ(problem({"faults[1].kind=meteor"}).substr(0, 40),
+            std::string("full.yaml: 'faults[1].kind': must be one").substr(0, 40));
+  EXPECT_EQ(problem({"faults[8]={kind: clock_step, host: k1}"}),
+            "full.yaml: 'faults[8].at_s': needs at_s, the instant (given with --set)");
+  EXPECT_EQ(problem({"faults[8]={kind: client_crash, start_s: 0.1, end_s: 0.2}"}),
+            "full.yaml: 'faults[8].host': a client_crash fault needs a host (given with --set)");
 }
 
 // scene.walk.joint_map: trigait's joint names to the clip's; a name trigait does not read is

@@ -30,3 +30,7 @@ gtest_discover_tests(interop_tests PROPERTIES LABELS interop RUN_SERIAL TRUE TIM
 trigait_end_to_end_test(slurm)
 gtest_discover_tests(slurm_tests PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT 300
                      DISCOVERY_TIMEOUT 60)
+
+# The fault scenarios (scenarios/faults/): render-free, about 10 ms of wall time per second.
+trigait_end_to_end_test(fault)
+gtest_discover_tests(fault_tests PROPERTIES LABELS scenario TIMEOUT 300 DISCOVERY_TIMEOUT 60)

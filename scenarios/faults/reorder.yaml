@@ -1,0 +1,60 @@
+# faults/reorder: for 4 s a tenth of all datagrams are held back 3 ms and overtaken by later
+# ones (multipath routes, a busy switch). The rules: a measurement held back still arrives in
+# its cycle (the slots leave 15 ms), a held-back NTP exchange has a long delay and the sync's
+# delay filter drops it, and nothing is lost.
+name: faults_reorder
+seed: 1
+duration_s: 12.0
+
+rig:
+  point_side: below
+  sensors:
+    - name: k1
+      position_m: [0.0, 0.0, 2.2]
+      yaw_deg: 48.01
+      pitch_deg: -28.0
+      clock: {offset_ms: 37.5, drift_ppm: 42.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
+      device: {drift_ppm: 25.0, clock_offset_s: 1.2}
+    - name: k2
+      position_m: [3.6, 0.0, 2.2]
+      yaw_deg: 131.99
+      pitch_deg: -28.0
+      clock: {offset_ms: -120.25, drift_ppm: -18.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
+      device: {drift_ppm: -40.0, clock_offset_s: 4.1}
+    - name: k3
+      position_m: [1.8, 4.6, 2.2]
+      yaw_deg: 270.0
+      pitch_deg: -28.0
+      clock: {offset_ms: 250.0, drift_ppm: 75.0, wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
+      device: {drift_ppm: 60.0, clock_offset_s: 7.4}
+
+server:
+  clock: {wakeup_latency_us_mean: 150, wakeup_latency_us_std: 300}
+
+network:
+  link: {delay_ms_mean: 0.35, delay_ms_jitter: 0.15, loss_pct: 0.0}
+
+schedule: {fusion_slots: 1}
+sync: {burst_count: 100, burst_interval_ms: 10, poll_interval_s: 0.05, window_size: 512}
+measurement: {patch_px: 20, depth_source: tracker_joint}
+
+scene:
+  kind: walk
+  walk:
+    line_start_m: [0.3, 2.0, 0.0]
+    line_end_m: [3.3, 2.0, 0.0]
+
+sensor_model:
+  depth_noise: false
+  flying_pixels: {enabled: false}
+  edge_filter: {enabled: false}
+  tracker: ideal
+
+faults:
+  - {kind: reorder, start_s: 4.0, end_s: 8.0, reorder_pct: 10, extra_delay_ms: 3.0}
+
+checks:
+  - {name: full fusion throughout, metric: faults.0.cycles_incomplete, max: 0}
+  - {name: datagrams were held back, metric: faults.0.datagrams.delayed, min: 40}
+  - {name: held-back exchanges are filtered out, metric: timing.sync_error_ms.max, max: 0.5}
+  - {name: "accuracy as without faults (6.4 mm, from the frames of free-running sensors up to 33 ms apart)", metric: accuracy.trilateration.rmse_mm, max: 10.0}
