@@ -28,6 +28,7 @@
 #include "harness/simulation_run.h"
 #include "harness/summary.h"
 #include "harness/sweep.h"
+#include "rig/datagram_auth.h"
 
 namespace {
 
@@ -436,6 +437,10 @@ int main(int argc, char** argv) {
       ->add_option("--clock-drift-ppm", server_clock_drift_ppm,
                    "Rate error injected into the server's clock, ppm (tests)")
       ->check(CLI::Range(-1000.0, 1000.0));
+  std::string key_file;
+  server->add_option("--key-file", key_file,
+                     "The rig's key (trigait keygen): authenticate every datagram (overrides the "
+                     "scenario's security)");
   add_set_option(server);
 
   // trigait client --scenario F --sensor NAME [--server A:P] [--bind A:P] [--duration S]
@@ -453,7 +458,16 @@ int main(int argc, char** argv) {
                      "The NTP server to sync the clock to, HOST:PORT (default: the rig's server)");
   CLI::Option* client_duration = client->add_option("--duration", duration_s, "Stop after S s")
                                      ->check(CLI::Range(0.1, 86400.0));
+  client->add_option("--key-file", key_file,
+                     "The rig's key (trigait keygen): authenticate every datagram (overrides the "
+                     "scenario's security)");
   add_set_option(client);
+
+  // trigait keygen FILE
+  CLI::App* keygen = app.add_subcommand(
+      "keygen", "Write a new random rig key to FILE (readable by its owner only)");
+  std::string keygen_path;
+  keygen->add_option("file", keygen_path, "The key file to create (never overwritten)")->required();
 
   // trigait sweep SWEEP.yaml [--out DIR] [--jobs N]
   CLI::App* sweep = app.add_subcommand(
@@ -633,6 +647,17 @@ int main(int argc, char** argv) {
       return kExitPass;
     }
     if (*report) return Report(report_dir);
+    if (*keygen) {
+      try {
+        trigait::rig::WriteNewKeyFile(keygen_path);
+      } catch (const std::runtime_error& e) {
+        std::cerr << "error: " << e.what() << std::endl;
+        return kExitBadInput;
+      }
+      std::cout << "wrote a new rig key to " << keygen_path
+                << " (mode 600; give it to the server and to every client)\n";
+      return kExitPass;
+    }
     if (*check) {
       const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
       // The scene too (clip, line, script), and what the rig can see of it.
@@ -650,7 +675,17 @@ int main(int argc, char** argv) {
       std::cout << trigait::harness::GeometryPreviewTable(preview);
       return kExitPass;
     }
-    const Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
+    Scenario scenario = trigait::harness::LoadScenario(scenario_path, overrides);
+    // --key-file: the rig's key from a file only its owner may read.
+    if (!key_file.empty()) {
+      try {
+        scenario.key = trigait::rig::ReadKeyFile(key_file);
+        scenario.key_file = key_file;
+      } catch (const std::runtime_error& e) {
+        std::cerr << "error: " << e.what() << std::endl;
+        return kExitBadInput;
+      }
+    }
     if (*server) {
       PrepareOutputDir(out_dir);
       trigait::harness::LiveServerOptions options;

@@ -178,6 +178,8 @@ std::vector<ToleranceRule> DefaultToleranceRules() {
       Rule("clients.*.sync_unsynchronized", Better::kLower, 2.0, 0.10),
       Rule("clients.*.sync_kisses", Better::kLower, 2.0, 0.10),
       Rule("clients.*.sends_withheld", Better::kLower, 2.0, 0.10),
+      Rule("clients.*.rejected_*", Better::kLower, 2.0, 0.10),
+      Rule("server.sync_rate_limited", Better::kLower, 2.0, 0.10),
       Rule("server.measurements_missing", Better::kLower, 2.0, 0.10),
       Rule("server.measurements_accepted", Better::kHigher, 0.0, 0.01),
       Rule("clients.*.time_to_sync_ms", Better::kLower, 5.0, 0.10),

@@ -2,7 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <optional>
 #include <utility>
+
+#include "core/joint.h"
+#include "rig/datagram_auth.h"
+#include "rig/wire_format.h"
 
 namespace trigait::harness {
 namespace {
@@ -105,17 +111,86 @@ std::vector<FaultRecord> FaultMonitor::Finish(core::TimeNs end_true_ns,
   return records;
 }
 
+namespace {
+
+// The kind netsim models for a network fault.
+netsim::LinkFault::Kind LinkKindOf(FaultSpec::Kind kind) {
+  switch (kind) {
+    case FaultSpec::Kind::kBurstLoss:
+      return netsim::LinkFault::Kind::kBurstLoss;
+    case FaultSpec::Kind::kDuplicate:
+      return netsim::LinkFault::Kind::kDuplicate;
+    case FaultSpec::Kind::kReorder:
+      return netsim::LinkFault::Kind::kReorder;
+    case FaultSpec::Kind::kBandwidth:
+      return netsim::LinkFault::Kind::kBandwidth;
+    case FaultSpec::Kind::kTamper:
+      return netsim::LinkFault::Kind::kTamper;
+    case FaultSpec::Kind::kReplay:
+      return netsim::LinkFault::Kind::kReplay;
+    default:
+      return netsim::LinkFault::Kind::kPartition;
+  }
+}
+
+// One attacker datagram: a measurement in `sensor`'s name for the server's next cycles (the
+// review's attack: the first datagram per cycle and sensor wins), or an NTP request.
+std::vector<std::uint8_t> AttackDatagram(const FaultSpec& fault, int sensor, std::uint64_t count,
+                                         const AttackContext& attack) {
+  std::vector<std::uint8_t> bytes;
+  if (fault.kind == FaultSpec::Kind::kSpoof) {
+    const std::int64_t cycle =
+        attack.schedule->CycleAt(attack.server_clock->NowNs()) + 1 + static_cast<int>(count % 2);
+    rig::MeasurementMessage message;
+    message.sensor_index = static_cast<std::uint16_t>(sensor);
+    message.cycle = cycle;
+    message.capture_time_ns = attack.schedule->CaptureInstant(cycle);
+    message.send_time_ns = message.capture_time_ns;
+    for (const core::JointId joint : core::kGaitJoints) {
+      rig::WireJoint wire;
+      wire.joint = joint;
+      wire.state = core::TrackingState::kTracked;
+      wire.depth_m = 1.0;
+      wire.tracker_depth_m = 1.0;
+      message.joints.push_back(wire);
+    }
+    bytes = rig::Encode(message);
+  } else {
+    const auto ntp = rig::EncodeNtp(rig::NtpClientRequest(attack.server_clock->NowNs(), 0));
+    bytes.assign(ntp.begin(), ntp.end());
+  }
+  return bytes;
+}
+
+}  // namespace
+
 std::vector<int> InjectFaults(const Scenario& scenario, netsim::Network& network,
-                              const FaultActions& actions) {
+                              const FaultActions& actions, AttackContext& attack) {
   std::vector<int> network_index;
   netsim::Simulator& simulator = network.simulator();
+  attack.sent.assign(scenario.faults.size(), 0);
+  // The attacker's host and its own key (the rig's key is what it lacks).
+  netsim::Host* attacker = nullptr;
+  core::Transport* attacker_socket = nullptr;
   for (const FaultSpec& fault : scenario.faults) {
+    if (fault.IsAttack() && attacker == nullptr) {
+      attacker = &network.AddHost("attacker", netsim::ClockConfig{});
+      attacker_socket = &attacker->OpenTransport(0);
+    }
+  }
+  if (scenario.key) {
+    rig::RigKey key = *scenario.key;
+    key.bytes[0] ^= 0xff;
+    attack.attacker_key.emplace(key);
+  }
+  for (std::size_t index = 0; index < scenario.faults.size(); ++index) {
+    const FaultSpec& fault = scenario.faults[index];
     const core::TimeNs start_ns = core::SecondsToNs(fault.start_s);
     const core::TimeNs end_ns = core::SecondsToNs(fault.end_s);
     network_index.push_back(-1);
     if (fault.IsNetworkFault()) {
       netsim::LinkFault link = fault.link;
-      link.kind = static_cast<netsim::LinkFault::Kind>(static_cast<int>(fault.kind));
+      link.kind = LinkKindOf(fault.kind);
       link.start_true_ns = start_ns;
       link.end_true_ns = end_ns;
       link.host = fault.host;
@@ -145,6 +220,30 @@ std::vector<int> InjectFaults(const Scenario& scenario, netsim::Network& network
         simulator.ScheduleAt(start_ns, [&actions, sensor] { actions.crash_client(sensor); });
         simulator.ScheduleAt(end_ns, [&actions, sensor] { actions.restart_client(sensor); });
         break;
+      case FaultSpec::Kind::kSpoof:
+      case FaultSpec::Kind::kSyncFlood: {
+        // Datagrams at rate_hz from start to end, each scheduled by the one before.
+        const auto period_ns = std::max<core::TimeNs>(1, std::llround(1e9 / fault.rate_hz));
+        auto send = std::make_shared<std::function<void()>>();
+        *send = [&simulator, &attack, &fault, sensor, index, end_ns, period_ns, attacker_socket,
+                 key = attack.attacker_key ? &*attack.attacker_key : nullptr,
+                 send_ref = std::weak_ptr(send)] {
+          if (simulator.now_ns() >= end_ns) return;
+          // Sealed with the attacker's own key when the rig authenticates.
+          std::vector<std::uint8_t> bytes =
+              AttackDatagram(fault, sensor, attack.sent[index], attack);
+          if (key != nullptr) {
+            bytes = key->Seal(bytes, static_cast<std::uint16_t>(std::max(sensor, 0)),
+                              attack.sent[index] + 1);
+          }
+          attacker_socket->SendTo(attack.server, bytes);
+          ++attack.sent[index];
+          if (const auto self = send_ref.lock()) simulator.ScheduleAfter(period_ns, *self);
+        };
+        attack.senders.push_back(send);
+        simulator.ScheduleAt(start_ns, *send);
+        break;
+      }
       default:  // sensor_outage: SensorOutages; the network kinds: above
         break;
     }

@@ -6,11 +6,14 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "harness/scenario.h"
 #include "netsim/network.h"
+#include "rig/datagram_auth.h"
 #include "rig/schedule.h"
 #include "rig/server.h"
 
@@ -78,8 +81,24 @@ struct FaultActions {
   std::function<void(int sensor)> crash_client;
   std::function<void(int sensor)> restart_client;
 };
+/// What an attacker (spoof, sync_flood) needs: where the server is, its schedule and clock
+/// (an attacker on the LAN learns both from the traffic), and what it sent per fault.
+struct AttackContext {
+  core::Endpoint server;
+  const rig::Schedule* schedule = nullptr;
+  const netsim::HostClock* server_clock = nullptr;
+  /// Per fault: the attacker's datagrams (filled in as it sends).
+  std::vector<std::uint64_t> sent;
+  /// The attacker's own key (with a rig that authenticates; not the rig's).
+  std::optional<rig::DatagramAuth> attacker_key;
+  /// The attackers' send functions (kept alive for the run).
+  std::vector<std::shared_ptr<std::function<void()>>> senders;
+};
+/// `attack` must outlive the run; the attacker is a host "attacker" added to `network` when a
+/// scenario has attacks. Its datagrams are sealed with a key of its own (not the rig's) when
+/// the rig authenticates, plain when not.
 std::vector<int> InjectFaults(const Scenario& scenario, netsim::Network& network,
-                              const FaultActions& actions);
+                              const FaultActions& actions, AttackContext& attack);
 
 /// The outages of sensor `name` (sensor_outage faults), in true ns.
 std::vector<std::pair<core::TimeNs, core::TimeNs>> SensorOutages(const Scenario& scenario,

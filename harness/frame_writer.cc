@@ -37,8 +37,8 @@ void FrameWriter::Write(const std::string& sensor_name, const core::SensorFrame&
   const std::string dir = frames_dir_ + "/" + sensor_name;
   const std::string stem = dir + "/" + FrameFileStem(frame.sequence);
   if (depth.width_px <= 0 || depth.height_px <= 0 ||
-      depth.depth_mm.size() != static_cast<std::size_t>(depth.width_px) *
-                                   static_cast<std::size_t>(depth.height_px)) {
+      depth.depth_mm.size() !=
+          static_cast<std::size_t>(depth.width_px) * static_cast<std::size_t>(depth.height_px)) {
     Fail(stem + ".png: the frame has no image");
     return;
   }

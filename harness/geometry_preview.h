@@ -56,8 +56,8 @@ std::string GeometryPreviewWarnings(const GeometryPreview& preview);
 
 /// The preview as JSON (results.json's "geometry_preview", `trigait check --json`):
 /// { "sample_interval_s", "samples", "points": { "<joint>": { "in_view_pct": { "<sensor>": % },
-///   "in_view_of_all_three_pct", "in_view_of_two_pct", "plane_distance_min_m", "plane_distance_max_m",
-///   "error_gain" } } }.
+///   "in_view_of_all_three_pct", "in_view_of_two_pct", "plane_distance_min_m",
+///   "plane_distance_max_m", "error_gain" } } }.
 nlohmann::json GeometryPreviewJson(const GeometryPreview& preview);
 
 }  // namespace trigait::harness

@@ -310,6 +310,9 @@ json BuildResults(const RunOutput& output) {
                        {"rejected_stale", s.rejected_stale},
                        {"rejected_future", s.rejected_future},
                        {"rejected_implausible_time", s.rejected_implausible_time},
+                       {"rejected_unauthenticated", s.rejected_unauthenticated},
+                       {"rejected_replayed", s.rejected_replayed},
+                       {"sync_rate_limited", s.sync_rate_limited},
                        {"measurements_missing", s.measurements_missing},
                        {"measurements_accepted", s.measurements_accepted},
                        {"fusion_failures", s.fusion_failures},
@@ -351,7 +354,8 @@ json BuildResults(const RunOutput& output) {
         entry["datagrams"] = {{"seen", f.network.seen},
                               {"dropped", f.network.dropped},
                               {"duplicated", f.network.duplicated},
-                              {"delayed", f.network.delayed}};
+                              {"delayed", f.network.delayed},
+                              {"tampered", f.network.tampered}};
       }
       faults.push_back(entry);
     }
@@ -385,6 +389,8 @@ json BuildResults(const RunOutput& output) {
                                        {"sync_unsynchronized", c.sync_unsynchronized},
                                        {"sync_kisses", c.sync_kisses},
                                        {"clock_steps", c.clock_steps},
+                                       {"rejected_unauthenticated", c.rejected_unauthenticated},
+                                       {"rejected_replayed", c.rejected_replayed},
                                        {"sends_withheld", c.sends_withheld},
                                        {"time_to_sync_ms", Round(c.time_to_sync_ms, 3)},
                                        {"rejected", c.rejected}};
@@ -459,7 +465,7 @@ json ResultsSchema(const Scenario& scenario) {
     FaultRecord record;
     record.kind = FaultKindName(fault.kind);
     record.host = fault.host;
-    record.has_network = fault.IsNetworkFault();
+    record.has_network = fault.IsNetworkFault() || fault.IsAttack();
     output.faults.push_back(record);
   }
   output.metrics = recorder.metrics();

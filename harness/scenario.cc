@@ -24,6 +24,14 @@ const char* FaultKindName(FaultSpec::Kind kind) {
       return "client_crash";
     case FaultSpec::Kind::kSensorOutage:
       return "sensor_outage";
+    case FaultSpec::Kind::kTamper:
+      return "tamper";
+    case FaultSpec::Kind::kReplay:
+      return "replay";
+    case FaultSpec::Kind::kSpoof:
+      return "spoof";
+    case FaultSpec::Kind::kSyncFlood:
+      return "sync_flood";
   }
   return "unknown";
 }
@@ -74,6 +82,7 @@ rig::ServerConfig Scenario::ServerConfig(const core::Endpoint& listen) const {
   config.schedule = schedule;
   config.multiview = multiview;
   config.filter = filter;
+  config.key = key;
   return config;
 }
 
@@ -86,6 +95,7 @@ rig::ClientConfig Scenario::ClientConfig(int index, const core::Endpoint& server
   config.schedule = schedule;
   config.sync = sync;
   config.measurement = measurement;
+  config.key = key;
   return config;
 }
 

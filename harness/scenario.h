@@ -4,6 +4,7 @@
 // run state lives elsewhere. Loaded from YAML by LoadScenario (scenarios/README.md lists every
 // key).
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -66,6 +67,10 @@ struct FaultSpec {
     kFrequencyJump,  ///< the host's clock runs drift_ppm fast from start_s on
     kClientCrash,   ///< the sensor's client process dies at start_s (state lost), restarts at end_s
     kSensorOutage,  ///< the sensor delivers no frames in [start_s, end_s)
+    kTamper,        ///< one bit of tamper_pct % of the host's datagrams flipped in transit
+    kReplay,        ///< replay_pct % of the host's datagrams sent again replay_delay_ms later
+    kSpoof,         ///< an attacker sends measurements in the host's (a sensor's) name
+    kSyncFlood,     ///< an attacker sends NTP requests to the server at rate_hz
   };
   Kind kind = Kind::kPartition;
   /// A sensor's name, or "server" (the server's host); empty: every link (the network kinds).
@@ -77,9 +82,14 @@ struct FaultSpec {
   netsim::LinkFault link;
   double step_ms = 0.0;
   double drift_ppm = 0.0;
+  /// kSpoof, kSyncFlood: the attacker's datagrams per second.
+  double rate_hz = 100.0;
   int line = 0;  ///< where it is in the scenario file (1-based), for messages
 
-  bool IsNetworkFault() const { return kind <= Kind::kBandwidth; }
+  bool IsNetworkFault() const {
+    return kind <= Kind::kBandwidth || kind == Kind::kTamper || kind == Kind::kReplay;
+  }
+  bool IsAttack() const { return kind == Kind::kSpoof || kind == Kind::kSyncFlood; }
   bool IsInstantaneous() const { return kind == Kind::kClockStep || kind == Kind::kFrequencyJump; }
 };
 
@@ -140,6 +150,11 @@ struct Scenario {
 
   /// Faults injected in the run, in the file's order.
   std::vector<FaultSpec> faults;
+  /// security: the rig's key (rig/datagram_auth.h), from `key_file` (live runs: a file only
+  /// its owner can read) or, with `authenticate: true`, made from the seed (simulation: the
+  /// key's secrecy is not what is simulated). None: plain datagrams.
+  std::optional<rig::RigKey> key;
+  std::string key_file;
 
   std::vector<Check> checks;
 

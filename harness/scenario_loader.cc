@@ -14,11 +14,13 @@
 #include <string_view>
 #include <utility>
 
+#include "core/random.h"
 #include "harness/checks.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
 #include "harness/scenario_override.h"
 #include "harness/yaml_map.h"
+#include "rig/datagram_auth.h"
 #include "rig/geometry_check.h"
 #include "sim/bvh.h"
 
@@ -273,9 +275,10 @@ void ReadFaults(YamlMap& map, Scenario& scenario) {
   const YAML::Node list = map.Take("faults");
   if (!list) return;
   if (!list.IsSequence()) map.Fail("faults", list, "expected a list of faults");
-  const std::vector<std::string> kinds = {"partition",      "burst_loss",   "duplicate",
-                                          "reorder",        "bandwidth",    "clock_step",
-                                          "frequency_jump", "client_crash", "sensor_outage"};
+  const std::vector<std::string> kinds = {
+      "partition",  "burst_loss",     "duplicate",    "reorder",       "bandwidth",
+      "clock_step", "frequency_jump", "client_crash", "sensor_outage", "tamper",
+      "replay",     "spoof",          "sync_flood"};
   for (std::size_t i = 0; i < list.size(); ++i) {
     YamlMap item(list[i], "faults[" + std::to_string(i) + "]", map.file());
     FaultSpec fault;
@@ -288,9 +291,11 @@ void ReadFaults(YamlMap& map, Scenario& scenario) {
     const bool on_sensor =
         std::any_of(scenario.sensors.begin(), scenario.sensors.end(),
                     [&](const SensorSetup& sensor) { return sensor.placement.name == fault.host; });
-    const bool sensor_kind =
-        fault.kind == FaultSpec::Kind::kClientCrash || fault.kind == FaultSpec::Kind::kSensorOutage;
-    if (fault.host.empty() && !fault.IsNetworkFault()) {
+    const bool sensor_kind = fault.kind == FaultSpec::Kind::kClientCrash ||
+                             fault.kind == FaultSpec::Kind::kSensorOutage ||
+                             fault.kind == FaultSpec::Kind::kSpoof;
+    if (fault.host.empty() && !fault.IsNetworkFault() &&
+        fault.kind != FaultSpec::Kind::kSyncFlood) {
       item.Fail(item.KeyPath("host"), list[i],
                 std::string("a ") + kinds[static_cast<std::size_t>(kind)] + " fault needs a host");
     }
@@ -348,6 +353,17 @@ void ReadFaults(YamlMap& map, Scenario& scenario) {
         }
         item.ReadNumber("drift_ppm", fault.drift_ppm, -1000.0, 1000.0);
         break;
+      case FaultSpec::Kind::kTamper:
+        item.Read("tamper_pct", link.tamper_pct);
+        break;
+      case FaultSpec::Kind::kReplay:
+        item.Read("replay_pct", link.replay_pct);
+        item.Read("replay_delay_ms", link.replay_delay_ms);
+        break;
+      case FaultSpec::Kind::kSpoof:
+      case FaultSpec::Kind::kSyncFlood:
+        item.ReadNumber("rate_hz", fault.rate_hz, 0.1, 1e6);
+        break;
       case FaultSpec::Kind::kPartition:
       case FaultSpec::Kind::kClientCrash:
       case FaultSpec::Kind::kSensorOutage:
@@ -361,6 +377,39 @@ void ReadFaults(YamlMap& map, Scenario& scenario) {
       item.Check(link.Problems());
     }
     scenario.faults.push_back(fault);
+  }
+}
+
+// security: {authenticate: true} (a key made from the seed) or {key_file: PATH} (relative to
+// the scenario's folder).
+void ReadSecurity(YamlMap& top, Scenario& scenario) {
+  auto security = top.Child("security");
+  if (!security) return;
+  bool authenticate = false;
+  security->Read("authenticate", authenticate);
+  security->Read("key_file", scenario.key_file);
+  security->RejectUnknown();
+  if (!scenario.key_file.empty()) {
+    std::filesystem::path path(scenario.key_file);
+    if (path.is_relative()) {
+      path = std::filesystem::path(scenario.source_path).parent_path() / path;
+    }
+    try {
+      scenario.key = rig::ReadKeyFile(path.string());
+    } catch (const std::exception& e) {
+      security->Fail(security->KeyPath("key_file"), security->node()["key_file"], e.what());
+    }
+    scenario.key_file = path.string();
+  } else if (authenticate) {
+    // Simulation: a key from the seed (the same run, the same key).
+    core::Rng rng = core::Rng::Derive(scenario.seed, "rig_key");
+    rig::RigKey key;
+    for (std::size_t i = 0; i < key.bytes.size(); i += 8) {
+      const std::uint64_t word = rng.NextU64();
+      for (std::size_t b = 0; b < 8; ++b)
+        key.bytes[i + b] = static_cast<std::uint8_t>(word >> (8 * b));
+    }
+    scenario.key = key;
   }
 }
 
@@ -735,6 +784,7 @@ Scenario ReadScenarioTree(const YAML::Node& root, const std::string& source_name
   }
   ReadSensorModel(top, scenario);
   ReadFaults(top, scenario);
+  ReadSecurity(top, scenario);
 
   // Checks and reference figures.
   ReadChecks(top, scenario.checks);

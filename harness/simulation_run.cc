@@ -40,6 +40,8 @@ rig::RigClient::Stats Combined(const rig::RigClient::Stats& a, const rig::RigCli
   sum.frames_repeated += b.frames_repeated;
   sum.clock_steps += b.clock_steps;
   sum.sends_withheld += b.sends_withheld;
+  sum.rejected_unauthenticated += b.rejected_unauthenticated;
+  sum.rejected_replayed += b.rejected_replayed;
   if (sum.time_to_sync_ms < 0.0) sum.time_to_sync_ms = b.time_to_sync_ms;
   return sum;
 }
@@ -273,7 +275,12 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
             host.OpenTransport(kClientPort), *sensors[static_cast<std::size_t>(i)]);
         client->Start();
       }};
-  const std::vector<int> network_fault_index = InjectFaults(scenario, network, fault_actions);
+  AttackContext attack;
+  attack.server = {kServerHostName, scenario.server_address.port};
+  attack.schedule = &server_schedule;
+  attack.server_clock = &server_host.clock();
+  const std::vector<int> network_fault_index =
+      InjectFaults(scenario, network, fault_actions, attack);
 
   // Start everything at true time 0, then sample the clients' sync error once per cycle.
   server.Start();
@@ -340,6 +347,12 @@ RunOutput RunSimulationIn(const Scenario& scenario, sim::World& world, sim::Dept
         server_schedule.NextFusionCycle(server_host.clock().NowNs()) - 1;
     output.faults =
         fault_monitor->Finish(simulator.now_ns(), last_fused, network, network_fault_index);
+    // An attack's record: what the attacker sent.
+    for (std::size_t i = 0; i < output.faults.size() && i < attack.sent.size(); ++i) {
+      if (!scenario.faults[i].IsAttack()) continue;
+      output.faults[i].has_network = true;
+      output.faults[i].network.seen = attack.sent[i];
+    }
   }
 
   // Close the files and collect what the rig produced.

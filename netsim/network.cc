@@ -29,7 +29,10 @@ core::ConfigProblems LinkFault::Problems() const {
       .Range("reorder_pct", reorder_pct, 0.0, 100.0)
       .Range("extra_delay_ms", extra_delay_ms, 0.0, 1e6)
       .Range("rate_kbit_s", rate_kbit_s, 1.0, 1e9)
-      .Require(queue_bytes >= 1, "queue_bytes", "must be at least 1");
+      .Require(queue_bytes >= 1, "queue_bytes", "must be at least 1")
+      .Range("tamper_pct", tamper_pct, 0.0, 100.0)
+      .Range("replay_pct", replay_pct, 0.0, 100.0)
+      .Range("replay_delay_ms", replay_delay_ms, 0.0, 1e6);
   return check.problems();
 }
 
@@ -45,6 +48,10 @@ const char* LinkFaultKindName(LinkFault::Kind kind) {
       return "reorder";
     case LinkFault::Kind::kBandwidth:
       return "bandwidth";
+    case LinkFault::Kind::kTamper:
+      return "tamper";
+    case LinkFault::Kind::kReplay:
+      return "replay";
   }
   return "unknown";
 }
@@ -230,16 +237,24 @@ bool Network::Send(Host& from, std::uint16_t from_port, const core::Endpoint& de
   core::TimeNs delay_ns = std::llround(delay_ms.Sample(link.rng) * 1e6);
   // The faults active now (after the link's own draws, so its random sequence is the same
   // with or without them).
-  int copies = 0;
-  if (!faults_.empty() && !ApplyFaults(from, to, payload.size(), delay_ns, copies)) return true;
   core::Datagram datagram{core::Endpoint{from.name_, from_port},
                           std::vector<std::uint8_t>(payload.begin(), payload.end()), 0};
-  for (int copy = 0; copy < copies; ++copy) {
-    // A duplicate travels on its own (a copy's delay drawn from the link's fault stream).
-    ++stats_.duplicated;
-    FaultLinkState& state = FaultStateOf(faults_.size(), from, to);
-    const core::TimeNs copy_delay_ns = std::llround(delay_ms.Sample(state.rng) * 1e6);
-    ScheduleDelivery(link, to, destination.port, datagram, copy_delay_ns);
+  if (!faults_.empty()) {
+    const FaultEffects effects = ApplyFaults(from, to, payload.size());
+    if (effects.dropped) return true;
+    delay_ns += effects.extra_delay_ns;
+    if (effects.flipped_bit >= 0 && !datagram.payload.empty()) {
+      const auto bit = static_cast<std::size_t>(effects.flipped_bit);
+      datagram.payload[bit / 8] ^= static_cast<std::uint8_t>(1U << (bit % 8));
+    }
+    for (const core::TimeNs copy_extra_ns : effects.copy_delays_ns) {
+      // A copy travels on its own (its delay drawn from the link's fault stream).
+      ++stats_.duplicated;
+      FaultLinkState& state = FaultStateOf(faults_.size(), from, to);
+      const core::TimeNs copy_delay_ns =
+          std::llround(delay_ms.Sample(state.rng) * 1e6) + copy_extra_ns;
+      ScheduleDelivery(link, to, destination.port, datagram, copy_delay_ns);
+    }
   }
   ScheduleDelivery(link, to, destination.port, std::move(datagram), delay_ns);
   return true;
@@ -282,8 +297,8 @@ Network::FaultLinkState& Network::FaultStateOf(std::size_t fault, const Host& fr
   return found->second;
 }
 
-bool Network::ApplyFaults(const Host& from, const Host& to, std::size_t bytes,
-                          core::TimeNs& delay_ns, int& copies) {
+Network::FaultEffects Network::ApplyFaults(const Host& from, const Host& to, std::size_t bytes) {
+  FaultEffects effects;
   const core::TimeNs now = simulator_.now_ns();
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const LinkFault& fault = faults_[i];
@@ -296,7 +311,8 @@ bool Network::ApplyFaults(const Host& from, const Host& to, std::size_t bytes,
       case LinkFault::Kind::kPartition:
         ++counts.dropped;
         ++stats_.partitioned;
-        return false;
+        effects.dropped = true;
+        return effects;
       case LinkFault::Kind::kBurstLoss: {
         // Step the chain, then lose by the state's loss rate.
         state.bad = state.bad ? !state.rng.Bernoulli(fault.bad_to_good_pct * 0.01)
@@ -305,21 +321,34 @@ bool Network::ApplyFaults(const Host& from, const Host& to, std::size_t bytes,
         if (state.rng.Bernoulli(loss_pct * 0.01)) {
           ++counts.dropped;
           ++stats_.burst_lost;
-          return false;
+          effects.dropped = true;
+          return effects;
         }
         break;
       }
       case LinkFault::Kind::kDuplicate:
         if (state.rng.Bernoulli(fault.duplicate_pct * 0.01)) {
           ++counts.duplicated;
-          ++copies;
+          effects.copy_delays_ns.push_back(0);
+        }
+        break;
+      case LinkFault::Kind::kReplay:
+        if (state.rng.Bernoulli(fault.replay_pct * 0.01)) {
+          ++counts.duplicated;
+          effects.copy_delays_ns.push_back(core::MsToNs(fault.replay_delay_ms));
+        }
+        break;
+      case LinkFault::Kind::kTamper:
+        if (bytes > 0 && state.rng.Bernoulli(fault.tamper_pct * 0.01)) {
+          ++counts.tampered;
+          effects.flipped_bit = static_cast<std::int64_t>(state.rng.NextU64() % (bytes * 8));
         }
         break;
       case LinkFault::Kind::kReorder:
         if (state.rng.Bernoulli(fault.reorder_pct * 0.01)) {
           ++counts.delayed;
           ++stats_.fault_delayed;
-          delay_ns += core::MsToNs(fault.extra_delay_ms);
+          effects.extra_delay_ns += core::MsToNs(fault.extra_delay_ms);
         }
         break;
       case LinkFault::Kind::kBandwidth: {
@@ -331,19 +360,20 @@ bool Network::ApplyFaults(const Host& from, const Host& to, std::size_t bytes,
         if (backlog_bytes + static_cast<double>(bytes) > static_cast<double>(fault.queue_bytes)) {
           ++counts.dropped;
           ++stats_.overflow;
-          return false;
+          effects.dropped = true;
+          return effects;
         }
         const auto transmit_ns =
             static_cast<core::TimeNs>(std::ceil(static_cast<double>(bytes) * 8.0 / bits_per_ns));
         state.busy_until_ns = now + backlog_ns + transmit_ns;
         ++counts.delayed;
         ++stats_.fault_delayed;
-        delay_ns += backlog_ns + transmit_ns;
+        effects.extra_delay_ns += backlog_ns + transmit_ns;
         break;
       }
     }
   }
-  return true;
+  return effects;
 }
 
 void Network::DeliverWhenFree(Host& host, std::uint16_t port, core::Datagram datagram) {

@@ -55,6 +55,8 @@ struct LinkFault {
     kDuplicate,  ///< duplicate_pct percent of datagrams arrive twice (each copy its own delay)
     kReorder,    ///< reorder_pct percent are held back by extra_delay_ms (later ones overtake)
     kBandwidth,  ///< the link carries rate_kbit_s; datagrams queue behind each other (FIFO)
+    kTamper,     ///< tamper_pct percent have one random bit flipped (a hostile middlebox)
+    kReplay,     ///< replay_pct percent are sent again replay_delay_ms later (a capture replayed)
   };
   Kind kind = Kind::kPartition;
   core::TimeNs start_true_ns = 0;
@@ -74,6 +76,9 @@ struct LinkFault {
   /// is dropped as Stats::overflow). Serialization delay = size * 8 / rate.
   double rate_kbit_s = 1000.0;
   std::size_t queue_bytes = 64 * 1024;
+  double tamper_pct = 10.0;
+  double replay_pct = 10.0;
+  double replay_delay_ms = 5.0;
   /// The host whose links (both directions) it affects; empty: every link.
   std::string host;
 
@@ -188,10 +193,11 @@ class Network {
   };
   /// What one fault did to the datagrams it saw.
   struct FaultStats {
-    std::uint64_t seen = 0;     ///< datagrams on its links while it was active
-    std::uint64_t dropped = 0;  ///< lost, partitioned or over its queue
-    std::uint64_t duplicated = 0;
+    std::uint64_t seen = 0;        ///< datagrams on its links while it was active
+    std::uint64_t dropped = 0;     ///< lost, partitioned or over its queue
+    std::uint64_t duplicated = 0;  ///< copies made (duplicate, replay)
     std::uint64_t delayed = 0;
+    std::uint64_t tampered = 0;
   };
 
   /// All randomness of the network derives from `seed`.
@@ -256,10 +262,15 @@ class Network {
     core::TimeNs busy_until_ns = 0;
   };
   FaultLinkState& FaultStateOf(std::size_t fault, const Host& from, const Host& to);
-  // Applies the active faults to one datagram about to travel from -> to with `delay_ns`:
-  // false if a fault drops it; `delay_ns` may grow; `copies` counts extra copies to send.
-  bool ApplyFaults(const Host& from, const Host& to, std::size_t bytes, core::TimeNs& delay_ns,
-                   int& copies);
+  // What the active faults do to one datagram: dropped, delayed, copied (each copy's extra
+  // delay: 0 for a duplicate, the replay's delay for a replay), a bit flipped.
+  struct FaultEffects {
+    bool dropped = false;
+    core::TimeNs extra_delay_ns = 0;
+    std::vector<core::TimeNs> copy_delays_ns;
+    std::int64_t flipped_bit = -1;
+  };
+  FaultEffects ApplyFaults(const Host& from, const Host& to, std::size_t bytes);
   // Schedules the delivery of one copy after `delay_ns`.
   void ScheduleDelivery(Link& link, Host& to, std::uint16_t port, core::Datagram datagram,
                         core::TimeNs delay_ns);

@@ -44,6 +44,7 @@ RigClient::RigClient(ClientConfig config, core::EventLoop& loop, core::Transport
       sync_(config_.sync) {
   sync_server_ = config_.sync_server.host.empty() ? config_.server : config_.sync_server;
   poll_interval_s_ = config_.sync.poll_interval_s;
+  if (config_.key) auth_.emplace(*config_.key);
   // The driver may leave out the pixels the measurement never reads.
   driver_.SetDepthDemand(DepthDemandOf(config_.measurement));
 }
@@ -58,6 +59,9 @@ void RigClient::Start() {
   transport_.SetReceiveHandler([this](const core::Datagram& datagram) { OnDatagram(datagram); });
   // The burst, then the regular polls (SendSyncRequest re-arms itself).
   start_ns_ = loop_.clock().NowNs();
+  // Sequences start at the clock's microseconds: above any an earlier process used.
+  next_sequence_ = std::max<std::uint64_t>(
+      next_sequence_, static_cast<std::uint64_t>(std::max<core::TimeNs>(1, start_ns_ / 1000)));
   clock_steps_seen_ = loop_.clock().step_count();
   burst_remaining_ = config_.sync.burst_count;
   SendSyncRequest();
@@ -79,6 +83,14 @@ bool RigClient::HandleClockStep() {
   burst_remaining_ = config_.sync.burst_count;
   SendSyncRequest();
   return true;
+}
+
+bool RigClient::Send(const core::Endpoint& to, std::span<const std::uint8_t> bytes) {
+  if (auth_ && to == config_.server) {
+    return transport_.SendTo(
+        to, auth_->Seal(bytes, static_cast<std::uint16_t>(config_.sensor_index), next_sequence_++));
+  }
+  return transport_.SendTo(to, bytes);
 }
 
 void RigClient::StartBurst(int count) {
@@ -114,7 +126,7 @@ void RigClient::SendSyncRequest() {
   }
   ++stats_.sync_requests;
   const auto bytes = EncodeNtp(request);
-  if (!transport_.SendTo(sync_server_, bytes)) ++stats_.send_failures;
+  if (!Send(sync_server_, bytes)) ++stats_.send_failures;
   // Next request: within the burst, then every poll interval.
   if (burst_remaining_ > 0) --burst_remaining_;
   const core::TimeNs wait_ns = burst_remaining_ > 0 ? core::MsToNs(config_.sync.burst_interval_ms)
@@ -126,9 +138,23 @@ void RigClient::OnDatagram(const core::Datagram& datagram) {
   if (!running_) return;
   // An answer to a request sent before a step cannot be used (its T1 is on the old clock).
   HandleClockStep();
+  // With a key, from the rig's server: its valid seal, a sequence not seen before.
+  std::span<const std::uint8_t> payload = datagram.payload;
+  if (auth_ && sync_server_ == config_.server) {
+    const DatagramAuth::Opened opened = auth_->Open(payload);
+    if (!opened.authentic || opened.sender != kServerSenderId) {
+      ++stats_.rejected_unauthenticated;
+      return;
+    }
+    if (!server_window_.Accept(opened.sequence)) {
+      ++stats_.rejected_replayed;
+      return;
+    }
+    payload = opened.payload;
+  }
   // Only NTP answers are expected (from the sync server), and only to requests still
   // outstanding: their origin timestamp is a transmit timestamp this client sent.
-  const DecodeResult decoded = Decode(datagram.payload);
+  const DecodeResult decoded = Decode(payload);
   const NtpPacket* reply = decoded.ok() ? std::get_if<NtpPacket>(&decoded.message()) : nullptr;
   if (reply == nullptr || CheckNtpReply(*reply) == NtpReplyVerdict::kNotAServer) {
     ++stats_.rejected;
@@ -270,7 +296,7 @@ void RigClient::OnSendSlot(std::int64_t cycle) {
   message.send_time_ns = sync_.ToSynced(loop_.clock().NowNs());
   has_sent_frame_ = true;
   last_sent_frame_sequence_ = frame->sequence;
-  if (transport_.SendTo(config_.server, Encode(message))) {
+  if (Send(config_.server, Encode(message))) {
     ++stats_.sent;
   } else {
     ++stats_.send_failures;

@@ -5,12 +5,15 @@
 // SensorDriver it is given; all protocol decisions are in plain functions of packets and times.
 #include <cstdint>
 #include <deque>
+#include <optional>
+#include <span>
 #include <string>
 
 #include "core/event_loop.h"
 #include "core/sensor_driver.h"
 #include "core/transport.h"
 #include "rig/clock_sync.h"
+#include "rig/datagram_auth.h"
 #include "rig/measurement.h"
 #include "rig/schedule.h"
 #include "rig/wire_format.h"
@@ -40,6 +43,10 @@ struct ClientConfig {
   double frame_latency_ms = 0.0;
   /// Sync requests kept waiting for their answer (older ones are forgotten).
   int max_outstanding_sync = 32;
+  /// The rig's key (rig/datagram_auth.h): measurements and the requests to the rig's server
+  /// are sealed with this sensor's key, and only answers sealed by the server are used. (A
+  /// separate sync_server is plain NTP.) None: plain datagrams.
+  std::optional<RigKey> key;
 
   /// Every field in its range, and the schedule's, sync's and measurement's Problems() (their
   /// fields prefixed "schedule.", "sync.", "measurement.").
@@ -76,6 +83,9 @@ class RigClient {
     std::uint64_t sync_requests = 0;
     std::uint64_t sync_responses = 0;  ///< Responses matched to a request and fed to the filter.
     std::uint64_t rejected = 0;        ///< Datagrams dropped: malformed, unexpected, unmatched.
+    /// With a key: answers without the server's valid seal, or replayed.
+    std::uint64_t rejected_unauthenticated = 0;
+    std::uint64_t rejected_replayed = 0;
     std::uint64_t sync_samples_rejected = 0;  ///< Matched responses the delay filter rejected.
     /// NTP answers of a server without time (leap 3, stratum 16+), and kisses of death
     /// (stratum 0: RATE doubles the poll interval, DENY and RSTR stop the sync).
@@ -100,6 +110,8 @@ class RigClient {
 
  private:
   void SendSyncRequest();
+  // Sends `bytes` to `to`, sealed when the datagram is for the rig's server and there is a key.
+  bool Send(const core::Endpoint& to, std::span<const std::uint8_t> bytes);
   // Whether the host clock was set since last seen; if so, starts the sync over (a burst now).
   bool HandleClockStep();
   // A burst of `count` requests from now on (unless one is under way).
@@ -136,6 +148,10 @@ class RigClient {
   std::uint64_t last_sent_frame_sequence_ = 0;  // the newest frame sent
   int burst_remaining_ = 0;
   Stats stats_;
+  // With a key: the seals, the server's replay window, this client's sequence.
+  std::optional<DatagramAuth> auth_;
+  ReplayWindow server_window_;
+  std::uint64_t next_sequence_ = 0;
 };
 
 }  // namespace trigait::rig

@@ -1,5 +1,6 @@
 #include "rig/rig_server.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -17,7 +18,9 @@ core::ConfigProblems ServerConfig::Problems() const {
       .Nested("multiview", multiview.Problems())
       .Nested("filter", FilterProblems(filter))
       .Range("max_capture_age_ms", max_capture_age_ms, 0.0, 1e6)
-      .Range("max_capture_lead_ms", max_capture_lead_ms, 0.0, 1e6);
+      .Range("max_capture_lead_ms", max_capture_lead_ms, 0.0, 1e6)
+      .Range("sync_rate_per_s", sync_rate_per_s, 0.001, 1e9)
+      .Range("sync_burst", sync_burst, 1.0, 1e9);
   return check.problems();
 }
 
@@ -41,6 +44,11 @@ RigServer::RigServer(ServerConfig config, core::EventLoop& loop, core::Transport
   runner_ = make_runner ? make_runner(std::move(fusion))
                         : std::make_unique<InlineFusion>(std::move(fusion));
   if (runner_ == nullptr) throw std::invalid_argument("rig server: the fusion runner is null");
+  if (config_.key) {
+    auth_.emplace(*config_.key);
+    next_sequence_ =
+        static_cast<std::uint64_t>(std::max<core::TimeNs>(1, loop_.clock().NowNs() / 1000));
+  }
 }
 
 RigServer::~RigServer() {
@@ -51,7 +59,8 @@ RigServer::~RigServer() {
 
 std::uint64_t RigServer::rejected_total() const {
   return stats_.rejected_malformed + stats_.rejected_unknown_sensor + stats_.rejected_duplicate +
-         stats_.rejected_stale + stats_.rejected_future + stats_.rejected_implausible_time;
+         stats_.rejected_stale + stats_.rejected_future + stats_.rejected_implausible_time +
+         stats_.rejected_unauthenticated + stats_.rejected_replayed;
 }
 
 void RigServer::Start() {
@@ -96,7 +105,23 @@ RigServer::Stats RigServer::stats() const {
 void RigServer::OnDatagram(const core::Datagram& datagram) {
   if (!running_) return;
   ++stats_.received;
-  DecodeResult decoded = Decode(datagram.payload);
+  // With a key: a valid seal of a known sensor, a sequence not seen before.
+  std::span<const std::uint8_t> payload = datagram.payload;
+  std::optional<std::uint16_t> sender;
+  if (auth_) {
+    const DatagramAuth::Opened opened = auth_->Open(payload);
+    if (!opened.authentic || opened.sender >= config_.geometry.sensors.size()) {
+      ++stats_.rejected_unauthenticated;
+      return;
+    }
+    if (!replay_windows_[opened.sender].Accept(opened.sequence)) {
+      ++stats_.rejected_replayed;
+      return;
+    }
+    sender = opened.sender;
+    payload = opened.payload;
+  }
+  DecodeResult decoded = Decode(payload);
   if (!decoded.ok()) {
     ++stats_.rejected_malformed;
     return;
@@ -104,25 +129,61 @@ void RigServer::OnDatagram(const core::Datagram& datagram) {
   // Sync (NTP): answer a client at once with t2 = arrival, t3 = now (server clock = the
   // synchronized clock); any other NTP mode is not for a server.
   if (const auto* request = std::get_if<NtpPacket>(&decoded.message())) {
-    const std::optional<NtpPacket> reply =
-        NtpServerReply(*request, datagram.receive_time_ns, loop_.clock().NowNs(), config_.ntp);
-    if (!reply) {
-      ++stats_.rejected_malformed;
-      return;
-    }
-    const auto bytes = EncodeNtp(*reply);
-    if (transport_.SendTo(datagram.source, bytes)) {
-      ++stats_.sync_answered;
-    } else {
-      ++stats_.send_failures;
-    }
+    AnswerSync(*request, datagram.source, datagram.receive_time_ns);
     return;
   }
   if (auto* measurement = std::get_if<MeasurementMessage>(&std::get<Message>(decoded.value))) {
+    // Sealed by one sensor, naming another: spoofed.
+    if (sender && measurement->sensor_index != *sender) {
+      ++stats_.rejected_unauthenticated;
+      return;
+    }
     OnMeasurement(std::move(*measurement), datagram.receive_time_ns);
     return;
   }
   ++stats_.rejected_malformed;
+}
+
+bool RigServer::SyncAllowed(const core::Endpoint& source, core::TimeNs now_ns) {
+  // A token bucket per source: refilled at the rate, up to the burst.
+  auto found = sync_buckets_.find(source);
+  if (found == sync_buckets_.end()) {
+    // Bounded: a flood from many (spoofed) sources forgets the table, not the rate.
+    if (sync_buckets_.size() >= 4096) sync_buckets_.clear();
+    found = sync_buckets_.emplace(source, SyncBucket{config_.sync_burst, now_ns}).first;
+  }
+  SyncBucket& bucket = found->second;
+  const double elapsed_s =
+      core::NsToSeconds(std::max<core::TimeNs>(0, now_ns - bucket.refilled_ns));
+  bucket.tokens = std::min(config_.sync_burst, bucket.tokens + elapsed_s * config_.sync_rate_per_s);
+  bucket.refilled_ns = now_ns;
+  if (bucket.tokens < 1.0) return false;
+  bucket.tokens -= 1.0;
+  return true;
+}
+
+void RigServer::AnswerSync(const NtpPacket& request, const core::Endpoint& source,
+                           core::TimeNs receive_time_ns) {
+  const std::optional<NtpPacket> reply =
+      NtpServerReply(request, receive_time_ns, loop_.clock().NowNs(), config_.ntp);
+  if (!reply) {
+    ++stats_.rejected_malformed;
+    return;
+  }
+  // Without a key anyone may ask: within the source's rate only (no reflector for floods).
+  if (!auth_ && !SyncAllowed(source, receive_time_ns)) {
+    ++stats_.sync_rate_limited;
+    return;
+  }
+  const auto bytes = EncodeNtp(*reply);
+  const bool sent =
+      auth_ ? transport_.SendTo(source, auth_->Seal(bytes, kServerSenderId, next_sequence_++))
+            : transport_.SendTo(source, bytes);
+  if (sent) {
+    ++stats_.sync_answered;
+  } else {
+    ++stats_.send_failures;
+  }
 }
 
 void RigServer::OnMeasurement(MeasurementMessage&& message, core::TimeNs receive_time_ns) {

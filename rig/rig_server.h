@@ -12,6 +12,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "core/event_loop.h"
 #include "core/transport.h"
 #include "rig/cycle_fusion.h"
+#include "rig/datagram_auth.h"
 #include "rig/fusion_runner.h"
 #include "rig/rig_geometry.h"
 #include "rig/schedule.h"
@@ -60,6 +62,16 @@ struct ServerConfig {
   /// error); else it is rejected_implausible_time.
   double max_capture_age_ms = 250.0;
   double max_capture_lead_ms = 20.0;
+  /// The rig's key (rig/datagram_auth.h): every datagram must be sealed by a known sensor's
+  /// key, and a measurement only as the sensor it names; answers are sealed with the server's.
+  /// None: plain datagrams.
+  std::optional<RigKey> key;
+  /// Without a key: NTP answers per source address at most sync_rate_per_s on average, in
+  /// bursts of up to sync_burst (a token bucket per source; a flood of requests, spoofed or
+  /// not, is not answered beyond it: sync_rate_limited). The rig's clients poll 20/s after a
+  /// burst of 100 at 100/s.
+  double sync_rate_per_s = 200.0;
+  double sync_burst = 200.0;
 
   /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
   /// (fields prefixed "schedule.").
@@ -101,6 +113,12 @@ class RigServer {
     std::uint64_t rejected_future = 0;     ///< Cycle more than 2 ahead of the server's.
     /// A capture time outside its cycle's window (ServerConfig::max_capture_age_ms).
     std::uint64_t rejected_implausible_time = 0;
+    /// With a key: no valid seal, an unknown sender, or a sensor naming another's index.
+    std::uint64_t rejected_unauthenticated = 0;
+    /// With a key: a sequence its sender used before (ReplayWindow).
+    std::uint64_t rejected_replayed = 0;
+    /// NTP requests not answered: over the source's rate (ServerConfig::sync_rate_per_s).
+    std::uint64_t sync_rate_limited = 0;
     /// Measurements that never came: per fused cycle, the sensors without one.
     std::uint64_t measurements_missing = 0;
     std::uint64_t fusion_failures = 0;  ///< Readings the math had no answer for.
@@ -141,6 +159,12 @@ class RigServer {
 
  private:
   void OnDatagram(const core::Datagram& datagram);
+  // Answers one NTP request from `source` received at `receive_time_ns`; `sealed_for` is
+  // the authenticated sender (with a key).
+  void AnswerSync(const NtpPacket& request, const core::Endpoint& source,
+                  core::TimeNs receive_time_ns);
+  // Whether `source` may have another NTP answer now (token bucket).
+  bool SyncAllowed(const core::Endpoint& source, core::TimeNs now_ns);
   void OnMeasurement(MeasurementMessage&& message, core::TimeNs receive_time_ns);
   void ArmFusion(std::int64_t cycle);
   void Fuse(std::int64_t cycle);
@@ -172,6 +196,16 @@ class RigServer {
   std::unique_ptr<FusionRunner> runner_;
   // Estimates on their way to on_estimate (kept: its storage is reused).
   std::vector<FusedEstimate> estimates_;
+  // With a key: the seals, each sender's replay window, the server's own sequence.
+  std::optional<DatagramAuth> auth_;
+  std::map<std::uint16_t, ReplayWindow> replay_windows_;
+  std::uint64_t next_sequence_ = 0;
+  // The sync rate limit: tokens and last refill per source (bounded: the oldest forgotten).
+  struct SyncBucket {
+    double tokens = 0.0;
+    core::TimeNs refilled_ns = 0;
+  };
+  std::map<core::Endpoint, SyncBucket> sync_buckets_;
 };
 
 }  // namespace trigait::rig

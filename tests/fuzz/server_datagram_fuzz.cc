@@ -13,7 +13,8 @@
 // Checks, after running on to three cycles past the last datagram:
 //   - stats().received equals the datagrams sent (a lossless, constant-delay link: all arrive);
 //   - every received datagram is counted exactly once: measurements_accepted + rejected_total()
-//     (malformed, unknown sensor, duplicate, stale, future) + sync_answered + send_failures ==
+//     (malformed, unknown sensor, duplicate, stale, future, implausible time) + sync_answered +
+//     sync_rate_limited + send_failures ==
 //     received, with send_failures 0 (an answer to a netsim host that exists cannot fail);
 //   - the sender got exactly sync_answered answers, each a mode 4 NTP packet, and the network
 //     delivered nothing but the datagrams and the answers;
@@ -145,7 +146,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   ExpectEqual("stats().received != datagrams sent", stats.received, sent);
   ExpectEqual("accepted + rejected + sync answered + send failures != received",
               stats.measurements_accepted + server.rejected_total() + stats.sync_answered +
-                  stats.send_failures,
+                  stats.sync_rate_limited + stats.send_failures,
               stats.received);
   ExpectEqual("an answer to an existing host failed", stats.send_failures, 0);
 

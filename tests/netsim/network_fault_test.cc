@@ -2,6 +2,7 @@
 // Host::SetClockDriftPpm). Statistical tests state their bounds; every test is seeded.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <stdexcept>
@@ -185,6 +186,54 @@ TEST(NetworkFaultTest, BandwidthLimitSerializesAndDropsBeyondTheQueue) {
   // 1 s of sending at twice the rate: about half dropped, plus the 20 queued ones carried.
   EXPECT_NEAR(static_cast<double>(t.arrivals_ns.size()), 500.0 + 20.0, 3.0);
   EXPECT_EQ(t.network.stats().overflow, 1000U - t.arrivals_ns.size());
+  t.ExpectStatsIdentity();
+}
+
+TEST(NetworkFaultTest, TamperingFlipsOneBitOfTheChosenDatagrams) {
+  TwoHosts t;
+  t.network.AddFault(MakeFault(LinkFault::Kind::kTamper, 0, 100 * kNsPerS,
+                               [](LinkFault& f) { f.tamper_pct = 25.0; }));
+  std::vector<std::vector<std::uint8_t>> received;
+  t.to.SetReceiveHandler([&](const core::Datagram& d) { received.push_back(d.payload); });
+  const std::vector<std::uint8_t> sent(16, 0x5a);
+  for (int i = 0; i < 2000; ++i) {
+    t.simulator.ScheduleAt(i * kNsPerMs, [&] { t.from.SendTo({"b", 2}, sent); });
+  }
+  t.simulator.RunUntil(10 * kNsPerS);
+  ASSERT_EQ(received.size(), 2000U);
+  int changed = 0;
+  for (const auto& payload : received) {
+    int flipped_bits = 0;
+    for (std::size_t i = 0; i < payload.size(); ++i) {
+      flipped_bits += __builtin_popcount(static_cast<unsigned>(payload[i] ^ sent[i]));
+    }
+    EXPECT_LE(flipped_bits, 1);
+    changed += flipped_bits;
+  }
+  // Binomial(2000, 0.25): 500 +/- 19; bound 5 std.
+  EXPECT_NEAR(changed, 500, 97);
+  EXPECT_EQ(static_cast<std::uint64_t>(changed), t.network.fault_stats(0).tampered);
+}
+
+TEST(NetworkFaultTest, ReplaysArriveAgainLater) {
+  TwoHosts t;
+  t.network.AddFault(MakeFault(LinkFault::Kind::kReplay, 0, 100 * kNsPerS, [](LinkFault& f) {
+    f.replay_pct = 100.0;
+    f.replay_delay_ms = 50.0;
+  }));
+  t.SendEvery(10, 0, 10 * kNsPerMs);
+  t.simulator.RunUntil(kNsPerS);
+  ASSERT_EQ(t.arrivals_ns.size(), 20U);
+  // The copy of datagram i comes 50 ms after the original (both over the 1 ms link).
+  for (int i = 0; i < 10; ++i) {
+    const auto first = std::find(t.numbers.begin(), t.numbers.end(), i) - t.numbers.begin();
+    const auto second =
+        std::find(t.numbers.begin() + first + 1, t.numbers.end(), i) - t.numbers.begin();
+    ASSERT_LT(second, 20);
+    EXPECT_EQ(t.arrivals_ns[static_cast<std::size_t>(second)] -
+                  t.arrivals_ns[static_cast<std::size_t>(first)],
+              50 * kNsPerMs);
+  }
   t.ExpectStatsIdentity();
 }
 

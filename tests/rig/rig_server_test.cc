@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <variant>
 
@@ -43,13 +44,15 @@ struct ServerFixture {
   std::vector<ReceptionRecord> receptions;
 
   explicit ServerFixture(ScheduleConfig schedule = {}, MultiviewModel multiview = {},
-                         RigGeometry rig = testing::PaperLikeGeometry()) {
+                         RigGeometry rig = testing::PaperLikeGeometry(),
+                         std::optional<RigKey> key = std::nullopt) {
     geometry = std::move(rig);
     ServerConfig config;
     config.listen = {"server", 9000};
     config.geometry = geometry;
     config.schedule = schedule;
     config.multiview = multiview;
+    config.key = key;
     server = std::make_unique<RigServer>(config, loop, server_transport);
     server->on_estimate = [this](const FusedEstimate& e) { estimates.push_back(e); };
     server->on_reception = [this](const ReceptionRecord& r) { receptions.push_back(r); };
@@ -268,6 +271,75 @@ TEST(RigServerTest, ImplausibleCaptureTimesAreRejectedAndNeverOverflow) {
   EXPECT_EQ(f.server->stats().measurements_accepted, 3u);
   EXPECT_EQ(f.server->stats().trilaterations, 6u);
   EXPECT_EQ(f.server->rejected_total(), 4u);
+}
+
+RigKey TestKey(std::uint8_t fill) {
+  RigKey key;
+  key.bytes.fill(fill);
+  return key;
+}
+
+TEST(RigServerTest, WithAKeyOnlySealedDatagramsOfTheirOwnSensorCount) {
+  ServerFixture f({}, {}, testing::PaperLikeGeometry(), TestKey(3));
+  const DatagramAuth auth(TestKey(3));
+  const DatagramAuth wrong(TestKey(4));
+  const Schedule& s = f.server->schedule();
+  const std::int64_t cycle = s.CycleAt(f.ServerNow()) + 1;
+  f.RunUntilServer(s.SlotStart(cycle, 0));
+  const auto bytes = [&](int sensor) {
+    return Encode(ExactMessage(f.geometry, sensor, cycle, s.CaptureInstant(cycle)));
+  };
+  // Plain, a wrong key, a forged sender (sensor 1's seal on sensor 0's message), a tampered
+  // byte: all unauthenticated; none takes sensor 0's slot.
+  f.SendBytes(bytes(0));
+  f.SendBytes(wrong.Seal(bytes(0), 0, 1));
+  f.SendBytes(auth.Seal(bytes(0), 1, 1));
+  auto tampered = auth.Seal(bytes(0), 0, 2);
+  tampered[20] ^= 1;
+  f.SendBytes(tampered);
+  f.SendBytes(auth.Seal(bytes(0), 7, 1));  // a sender the rig does not have
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.server->stats().rejected_unauthenticated, 5u);
+  // The genuine ones: accepted; sensor 0's again with its sequence: replayed.
+  const auto genuine = auth.Seal(bytes(0), 0, 10);
+  f.SendBytes(genuine);
+  f.SendBytes(genuine);
+  f.SendBytes(auth.Seal(bytes(1), 1, 10));
+  f.SendBytes(auth.Seal(bytes(2), 2, 10));
+  f.RunUntilServer(s.FusionTime(cycle) + 1);
+  EXPECT_EQ(f.server->stats().rejected_replayed, 1u);
+  EXPECT_EQ(f.server->stats().measurements_accepted, 3u);
+  EXPECT_EQ(f.server->stats().rejected_duplicate, 0u);
+  EXPECT_EQ(f.server->stats().trilaterations, 6u);
+  // An NTP request: answered only sealed, by the server.
+  f.SendBytes(auth.Seal(EncodeNtp(NtpClientRequest(5, 0)), 2, 11));
+  f.Send(NtpClientRequest(6, 0));  // plain: no answer
+  f.world.RunFor(kNsPerMs);
+  ASSERT_EQ(f.peer_inbox.size(), 1u);
+  const DatagramAuth::Opened answer = auth.Open(f.peer_inbox[0].payload);
+  ASSERT_TRUE(answer.authentic);
+  EXPECT_EQ(answer.sender, kServerSenderId);
+  EXPECT_TRUE(Decode(answer.payload).ok());
+  EXPECT_EQ(f.server->stats().sync_answered, 1u);
+  EXPECT_EQ(f.server->stats().rejected_unauthenticated, 6u);
+}
+
+TEST(RigServerTest, WithoutAKeySyncAnswersAreRateLimitedPerSource) {
+  ServerFixture f;
+  // 1000 requests in 10 ms from one source: the burst of 200 answered, then about 200/s.
+  for (int i = 0; i < 1000; ++i) {
+    f.world.Schedule(f.world.now() + i * 10'000, [&f, i] { f.Send(NtpClientRequest(100 + i, 0)); });
+  }
+  f.world.RunFor(20 * kNsPerMs);
+  const auto stats = f.server->stats();
+  EXPECT_EQ(stats.sync_answered + stats.sync_rate_limited, 1000u);
+  EXPECT_GE(stats.sync_answered, 200u);
+  EXPECT_LE(stats.sync_answered, 203u);
+  // A second later the bucket is full again.
+  f.world.RunFor(core::kNsPerS);
+  f.Send(NtpClientRequest(5000, 0));
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.server->stats().sync_answered, stats.sync_answered + 1);
 }
 
 TEST(RigServerTest, MissingMeasurementsAreCountedPerFusedCycle) {
