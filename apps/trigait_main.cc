@@ -22,6 +22,7 @@
 #include "harness/junit.h"
 #include "harness/live_run.h"
 #include "harness/ntp_query.h"
+#include "harness/relay.h"
 #include "harness/report.h"
 #include "harness/results.h"
 #include "harness/scenario.h"
@@ -463,6 +464,22 @@ int main(int argc, char** argv) {
                      "scenario's security)");
   add_set_option(client);
 
+  // trigait relay --scenario F --listen A:P --server B:Q --duration S [--out DIR]
+  CLI::App* relay = app.add_subcommand(
+      "relay", "Relay live UDP between clients and server through the scenario's link and faults");
+  std::string relay_listen_text;
+  std::string relay_server_text;
+  std::string relay_out;
+  relay->add_option("--scenario", scenario_path, "Scenario file (YAML): seed, link, faults")
+      ->required();
+  relay->add_option("--listen", relay_listen_text, "Where the clients send, A:P")->required();
+  relay->add_option("--server", relay_server_text, "The real server, A:P")->required();
+  relay->add_option("--duration", duration_s, "How long to run, s")
+      ->required()
+      ->check(CLI::Range(0.1, 86400.0));
+  relay->add_option("--out", relay_out, "Write relay.json here");
+  add_set_option(relay);
+
   // trigait keygen FILE
   CLI::App* keygen = app.add_subcommand(
       "keygen", "Write a new random rig key to FILE (readable by its owner only)");
@@ -685,6 +702,15 @@ int main(int argc, char** argv) {
         std::cerr << "error: " << e.what() << std::endl;
         return kExitBadInput;
       }
+    }
+    if (*relay) {
+      trigait::harness::RelayOptions options;
+      options.listen = EndpointOption("--listen", relay_listen_text).value();
+      options.server = EndpointOption("--server", relay_server_text).value();
+      options.duration_s = duration_s;
+      options.out_dir = relay_out;
+      if (!relay_out.empty()) PrepareOutputDir(relay_out);
+      return trigait::harness::RunRelay(scenario, options);
     }
     if (*server) {
       PrepareOutputDir(out_dir);

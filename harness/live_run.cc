@@ -136,7 +136,9 @@ int RunLiveClient(const Scenario& scenario, const LiveClientOptions& options) {
   const rig::RigClient::Stats stats = client.stats();
   std::cout << "client " << setup.placement.name << ": sent " << stats.sent << " measurements, "
             << stats.sync_responses << " sync replies, " << sensor.frames_rendered()
-            << " frames rendered" << std::endl;
+            << " frames rendered; " << stats.sync_requests << " sync requests, rejected "
+            << stats.rejected_unauthenticated << " unauthenticated, " << stats.rejected_replayed
+            << " replayed" << std::endl;
   return 0;
 }
 

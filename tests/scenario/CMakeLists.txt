@@ -34,3 +34,8 @@ gtest_discover_tests(slurm_tests PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT
 # The fault scenarios (scenarios/faults/): render-free, about 10 ms of wall time per second.
 trigait_end_to_end_test(fault)
 gtest_discover_tests(fault_tests PROPERTIES LABELS scenario TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+
+# trigait relay with real processes over loopback (real time: alone).
+trigait_end_to_end_test(relay)
+gtest_discover_tests(relay_tests PROPERTIES LABELS scenario RUN_SERIAL TRUE TIMEOUT 120
+                     DISCOVERY_TIMEOUT 60)
