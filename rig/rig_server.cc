@@ -20,11 +20,23 @@ core::ConfigProblems ServerConfig::Problems() const {
       .Range("max_capture_age_ms", max_capture_age_ms, 0.0, 1e6)
       .Range("max_capture_lead_ms", max_capture_lead_ms, 0.0, 1e6)
       .Range("sync_rate_per_s", sync_rate_per_s, 0.001, 1e9)
-      .Range("sync_burst", sync_burst, 1.0, 1e9);
+      .Range("sync_burst", sync_burst, 1.0, 1e9)
+      .Range("sync_total_rate_per_s", sync_total_rate_per_s, 1.0, 1e9);
   return check.problems();
 }
 
 namespace {
+
+// Takes a token from a bucket refilled at rate_per_s up to burst, if it has one.
+bool TakeToken(double& tokens, core::TimeNs& refilled_ns, double rate_per_s, double burst,
+               core::TimeNs now_ns) {
+  const double elapsed_s = core::NsToSeconds(std::max<core::TimeNs>(0, now_ns - refilled_ns));
+  tokens = std::min(burst, tokens + elapsed_s * rate_per_s);
+  refilled_ns = std::max(refilled_ns, now_ns);
+  if (tokens < 1.0) return false;
+  tokens -= 1.0;
+  return true;
+}
 
 ServerConfig Validated(ServerConfig config) {
   core::ThrowIfInvalid("rig server", config.Problems());
@@ -44,6 +56,7 @@ RigServer::RigServer(ServerConfig config, core::EventLoop& loop, core::Transport
   runner_ = make_runner ? make_runner(std::move(fusion))
                         : std::make_unique<InlineFusion>(std::move(fusion));
   if (runner_ == nullptr) throw std::invalid_argument("rig server: the fusion runner is null");
+  sync_total_bucket_ = {config_.sync_total_rate_per_s, loop_.clock().NowNs()};
   if (config_.key) {
     auth_.emplace(*config_.key);
     next_sequence_ =
@@ -145,21 +158,20 @@ void RigServer::OnDatagram(const core::Datagram& datagram) {
 }
 
 bool RigServer::SyncAllowed(const core::Endpoint& source, core::TimeNs now_ns) {
-  // A token bucket per source: refilled at the rate, up to the burst.
+  // A token bucket per source, and one over all of them.
   auto found = sync_buckets_.find(source);
   if (found == sync_buckets_.end()) {
-    // Bounded: a flood from many (spoofed) sources forgets the table, not the rate.
+    // Bounded: a flood from many (spoofed) sources forgets the table; the total still holds.
     if (sync_buckets_.size() >= 4096) sync_buckets_.clear();
     found = sync_buckets_.emplace(source, SyncBucket{config_.sync_burst, now_ns}).first;
   }
   SyncBucket& bucket = found->second;
-  const double elapsed_s =
-      core::NsToSeconds(std::max<core::TimeNs>(0, now_ns - bucket.refilled_ns));
-  bucket.tokens = std::min(config_.sync_burst, bucket.tokens + elapsed_s * config_.sync_rate_per_s);
-  bucket.refilled_ns = now_ns;
-  if (bucket.tokens < 1.0) return false;
-  bucket.tokens -= 1.0;
-  return true;
+  if (!TakeToken(bucket.tokens, bucket.refilled_ns, config_.sync_rate_per_s, config_.sync_burst,
+                 now_ns)) {
+    return false;
+  }
+  return TakeToken(sync_total_bucket_.tokens, sync_total_bucket_.refilled_ns,
+                   config_.sync_total_rate_per_s, config_.sync_total_rate_per_s, now_ns);
 }
 
 void RigServer::AnswerSync(const NtpPacket& request, const core::Endpoint& source,
@@ -192,7 +204,8 @@ void RigServer::OnMeasurement(MeasurementMessage&& message, core::TimeNs receive
     ++stats_.rejected_unknown_sensor;
     return;
   }
-  const std::int64_t current = schedule_.CycleAt(loop_.clock().NowNs());
+  // Lateness by the arrival (the kernel's receive stamp), not by when the loop got to it.
+  const std::int64_t current = schedule_.CycleAt(receive_time_ns);
   if ((has_fused_ && message.cycle <= last_fused_cycle_) || message.cycle < current - 2) {
     ++stats_.rejected_stale;
     return;

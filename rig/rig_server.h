@@ -72,6 +72,9 @@ struct ServerConfig {
   /// burst of 100 at 100/s.
   double sync_rate_per_s = 200.0;
   double sync_burst = 200.0;
+  /// And over all sources together (a flood from many spoofed addresses): at most this many
+  /// answers a second on average, in bursts of as many.
+  double sync_total_rate_per_s = 5000.0;
 
   /// The geometry's problems (rig::CheckGeometry, as field "geometry") and the schedule's
   /// (fields prefixed "schedule.").
@@ -206,6 +209,7 @@ class RigServer {
     core::TimeNs refilled_ns = 0;
   };
   std::map<core::Endpoint, SyncBucket> sync_buckets_;
+  SyncBucket sync_total_bucket_;
 };
 
 }  // namespace trigait::rig

@@ -168,7 +168,7 @@ void PollEventLoop::HandleWakeUp() {
   }
 }
 
-void PollEventLoop::PollOnce(const TimeNs* wait_until_ns) {
+int PollEventLoop::PollOnce(const TimeNs* wait_until_ns) {
   // The fds to wait on: the wake-up pipe first, then every watch.
   std::vector<pollfd> fds;
   std::vector<std::uint64_t> registrations;
@@ -192,9 +192,9 @@ void PollEventLoop::PollOnce(const TimeNs* wait_until_ns) {
   const int ready = ppoll(fds.data(), static_cast<nfds_t>(fds.size()), timeout_ptr, nullptr);
   if (ready < 0) {
     if (errno != EINTR) ++poll_error_count_;
-    return;
+    return 0;
   }
-  if (ready == 0) return;
+  if (ready == 0) return 0;
 
   if (fds[0].revents != 0) HandleWakeUp();
   // Dispatch in fd order; skip fds unwatched or re-watched by an earlier callback.
@@ -211,6 +211,7 @@ void PollEventLoop::PollOnce(const TimeNs* wait_until_ns) {
     const auto callback = it->second.callback;
     (*callback)();
   }
+  return ready;
 }
 
 void PollEventLoop::RunLoop(const TimeNs* host_deadline_ns) {
@@ -220,8 +221,14 @@ void PollEventLoop::RunLoop(const TimeNs* host_deadline_ns) {
     // be handled after it (the server would call a measurement sent in time stale).
     TimeNs now_ns = clock_.NowNs();
     TimeNs first_deadline_ns = 0;
+    // All of it: a flood must not make a genuine datagram that came before the deadline wait
+    // behind the timer (each round takes a socket's kMaxDatagramsPerWakeUp; the rounds are
+    // bounded, so a flood faster than the loop cannot starve the timers either).
     if (!watches_.empty() && NextDeadline(&first_deadline_ns) && first_deadline_ns <= now_ns) {
-      PollOnce(&now_ns);  // a zero timeout: only what is ready
+      const TimeNs no_wait_ns = now_ns;
+      for (int round = 0; round < kMaxInputRoundsBeforeTimers; ++round) {
+        if (PollOnce(&no_wait_ns) == 0 || stop_requested_.load()) break;  // zero timeout
+      }
       if (stop_requested_.load()) break;
       now_ns = clock_.NowNs();
     }

@@ -101,7 +101,10 @@ class PollEventLoop : public EventLoop {
   // Rebuilds the heap without cancelled entries once they outnumber the live ones.
   void MaybeCompact();
   // Waits in ppoll until `wait_until_ns` (forever if null) and dispatches readable fds.
-  void PollOnce(const TimeNs* wait_until_ns);
+  // Input rounds before due timers (each up to a socket's kMaxDatagramsPerWakeUp).
+  static constexpr int kMaxInputRoundsBeforeTimers = 64;
+  // Returns how many fds were ready (0 on a timeout or an error).
+  int PollOnce(const TimeNs* wait_until_ns);
   // Empties the wake-up pipe and turns a pending signal into a stop.
   void HandleWakeUp();
 

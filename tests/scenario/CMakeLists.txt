@@ -39,3 +39,10 @@ gtest_discover_tests(fault_tests PROPERTIES LABELS scenario TIMEOUT 300 DISCOVER
 trigait_end_to_end_test(relay)
 gtest_discover_tests(relay_tests PROPERTIES LABELS scenario RUN_SERIAL TRUE TIMEOUT 120
                      DISCOVERY_TIMEOUT 60)
+
+# A bounded flood at a live server on loopback (real time: alone). It links the rig library to
+# make its datagrams.
+trigait_end_to_end_test(flood)
+target_link_libraries(flood_tests PRIVATE trigait_rig)
+gtest_discover_tests(flood_tests PROPERTIES LABELS scenario RUN_SERIAL TRUE TIMEOUT 120
+                     DISCOVERY_TIMEOUT 60)
