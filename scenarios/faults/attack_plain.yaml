@@ -56,6 +56,8 @@ faults:
   - {kind: sync_flood, start_s: 4.0, end_s: 8.0, rate_hz: 5000}
 
 checks:
-  - {name: the forgeries took k1's cycles (genuine ones rejected as duplicates), metric: server.rejected_duplicate, min: 50}
+  - {name: "forgeries were taken as k1's (their stamps 100 ms and more off the arrival)", metric: faults.0.max_send_clock_error_ms, min: 50}
+  - {name: the forgeries took k1's slots (the later ones and the genuine rejected as duplicates), metric: server.rejected_duplicate, min: 500}
+  - {name: the forged ranges broke the fusion, metric: server.fusion_failures, min: 100}
   - {name: the flood beyond 200/s is not answered, metric: server.sync_rate_limited, min: 15000}
   - {name: back to full fusion within 2 cycles of the attack's end, metric: faults.0.recovered_after_cycles, min: 0, max: 2}
