@@ -124,6 +124,7 @@ DatagramAuth::Opened DatagramAuth::Open(std::span<const std::uint8_t> datagram) 
   if (datagram.size() < kAuthTrailerBytes) return opened;
   const std::size_t trailer = datagram.size() - kAuthTrailerBytes;
   if (GetUnsigned(datagram, trailer, 4) != kAuthMagic) return opened;
+  opened.has_trailer = true;
   opened.sender = static_cast<std::uint16_t>(GetUnsigned(datagram, trailer + 4, 2));
   opened.sequence = GetUnsigned(datagram, trailer + 6, 8);
   const std::size_t tagged = datagram.size() - kAuthTagBytes;

@@ -53,7 +53,8 @@ class DatagramAuth {
 
   /// What Open found.
   struct Opened {
-    bool authentic = false;  ///< the trailer is there and its tag is the sender's
+    bool has_trailer = false;  ///< long enough, and the trailer's magic is in place
+    bool authentic = false;    ///< the trailer is there and its tag is the sender's
     std::uint16_t sender = 0;
     std::uint64_t sequence = 0;
     std::span<const std::uint8_t> payload;  ///< the bytes before the trailer (if authentic)

@@ -13,6 +13,7 @@ endfunction()
 trigait_fuzz_target(wire_decode_fuzz trigait_rig)
 trigait_fuzz_target(server_datagram_fuzz trigait_rig trigait_netsim)
 trigait_fuzz_target(scenario_fuzz trigait_harness)
+trigait_fuzz_target(auth_trailer_fuzz trigait_rig)
 
 # The wire targets' seed datagrams, made with rig::Encode (not run by scripts/fuzz: the checked-in
 # corpus changes only when someone runs this and commits the files):

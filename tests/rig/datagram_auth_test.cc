@@ -28,6 +28,7 @@ TEST(DatagramAuthTest, SealedDatagramsOpenAsTheirSender) {
   EXPECT_EQ(sealed.size(), Payload().size() + kAuthTrailerBytes);
   const DatagramAuth::Opened opened = auth.Open(sealed);
   ASSERT_TRUE(opened.authentic);
+  EXPECT_TRUE(opened.has_trailer);
   EXPECT_EQ(opened.sender, 2u);
   EXPECT_EQ(opened.sequence, 123456789u);
   EXPECT_EQ(std::vector<std::uint8_t>(opened.payload.begin(), opened.payload.end()), Payload());
@@ -52,6 +53,8 @@ TEST(DatagramAuthTest, AWrongKeyATamperedByteOrAnotherSendersIdFails) {
   EXPECT_FALSE(auth.Open(relabelled).authentic);
   // Short or plain datagrams never authenticate, and are never read beyond their end.
   EXPECT_FALSE(auth.Open(Payload()).authentic);
+  EXPECT_FALSE(auth.Open(Payload()).has_trailer);
+  EXPECT_TRUE(other.Open(sealed).has_trailer);
   EXPECT_FALSE(auth.Open({}).authentic);
   EXPECT_FALSE(auth.Open(std::span(sealed).first(kAuthTrailerBytes - 1)).authentic);
 }

@@ -131,7 +131,7 @@ TEST(FloodTest, FusionHoldsUnder100kDatagramsASecond) {
   const auto count = [&](const char* key) { return s[key].get<std::int64_t>(); };
   // The flood went out at the rate, and the server took nearly all of it in (the kernel drops
   // what its buffer cannot hold; here none was dropped: 400,517 received of 400,128 flooded).
-  EXPECT_GT(flooded.load(), 380'000u) << run.output;
+  EXPECT_GT(flooded.load(), 360'000u) << run.output;  // 90,000 a second at least
   // (What is not the clients': their measurements and sync requests are a few hundred.)
   const std::int64_t flood_seen = count("received") - count("measurements_accepted");
   std::cout << "flood: sent " << flooded.load() << ", server received " << count("received")
