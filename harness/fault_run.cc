@@ -113,26 +113,6 @@ std::vector<FaultRecord> FaultMonitor::Finish(core::TimeNs end_true_ns,
 
 namespace {
 
-// The kind netsim models for a network fault.
-netsim::LinkFault::Kind LinkKindOf(FaultSpec::Kind kind) {
-  switch (kind) {
-    case FaultSpec::Kind::kBurstLoss:
-      return netsim::LinkFault::Kind::kBurstLoss;
-    case FaultSpec::Kind::kDuplicate:
-      return netsim::LinkFault::Kind::kDuplicate;
-    case FaultSpec::Kind::kReorder:
-      return netsim::LinkFault::Kind::kReorder;
-    case FaultSpec::Kind::kBandwidth:
-      return netsim::LinkFault::Kind::kBandwidth;
-    case FaultSpec::Kind::kTamper:
-      return netsim::LinkFault::Kind::kTamper;
-    case FaultSpec::Kind::kReplay:
-      return netsim::LinkFault::Kind::kReplay;
-    default:
-      return netsim::LinkFault::Kind::kPartition;
-  }
-}
-
 // One attacker datagram: a measurement in `sensor`'s name for the server's next cycles (the
 // review's attack: the first datagram per cycle and sensor wins), or an NTP request.
 std::vector<std::uint8_t> AttackDatagram(const FaultSpec& fault, int sensor, std::uint64_t count,
@@ -189,12 +169,7 @@ std::vector<int> InjectFaults(const Scenario& scenario, netsim::Network& network
     const core::TimeNs end_ns = core::SecondsToNs(fault.end_s);
     network_index.push_back(-1);
     if (fault.IsNetworkFault()) {
-      netsim::LinkFault link = fault.link;
-      link.kind = LinkKindOf(fault.kind);
-      link.start_true_ns = start_ns;
-      link.end_true_ns = end_ns;
-      link.host = fault.host;
-      network_index.back() = static_cast<int>(network.AddFault(link));
+      network_index.back() = static_cast<int>(network.AddFault(NetworkFaultOf(fault)));
       continue;
     }
     const int sensor = [&] {
@@ -249,6 +224,33 @@ std::vector<int> InjectFaults(const Scenario& scenario, netsim::Network& network
     }
   }
   return network_index;
+}
+
+netsim::LinkFault NetworkFaultOf(const FaultSpec& fault) {
+  // The kind netsim models it as (the partition, and what is no network kind: never asked).
+  netsim::LinkFault link = fault.link;
+  link.kind = [kind = fault.kind] {
+    switch (kind) {
+      case FaultSpec::Kind::kBurstLoss:
+        return netsim::LinkFault::Kind::kBurstLoss;
+      case FaultSpec::Kind::kDuplicate:
+        return netsim::LinkFault::Kind::kDuplicate;
+      case FaultSpec::Kind::kReorder:
+        return netsim::LinkFault::Kind::kReorder;
+      case FaultSpec::Kind::kBandwidth:
+        return netsim::LinkFault::Kind::kBandwidth;
+      case FaultSpec::Kind::kTamper:
+        return netsim::LinkFault::Kind::kTamper;
+      case FaultSpec::Kind::kReplay:
+        return netsim::LinkFault::Kind::kReplay;
+      default:
+        return netsim::LinkFault::Kind::kPartition;
+    }
+  }();
+  link.start_true_ns = core::SecondsToNs(fault.start_s);
+  link.end_true_ns = core::SecondsToNs(fault.end_s);
+  link.host = fault.host;
+  return link;
 }
 
 std::vector<std::pair<core::TimeNs, core::TimeNs>> SensorOutages(const Scenario& scenario,

@@ -100,6 +100,10 @@ struct AttackContext {
 std::vector<int> InjectFaults(const Scenario& scenario, netsim::Network& network,
                               const FaultActions& actions, AttackContext& attack);
 
+/// A network fault (FaultSpec::IsNetworkFault) as netsim applies it: its kind, parameters,
+/// host and interval (true time from the run's or the relay's start).
+netsim::LinkFault NetworkFaultOf(const FaultSpec& fault);
+
 /// The outages of sensor `name` (sensor_outage faults), in true ns.
 std::vector<std::pair<core::TimeNs, core::TimeNs>> SensorOutages(const Scenario& scenario,
                                                                  const std::string& name);

@@ -9,6 +9,7 @@
 #include "core/os/poll_event_loop.h"
 #include "core/os/steady_clock.h"
 #include "core/os/udp_transport.h"
+#include "harness/fault_run.h"
 #include "harness/results.h"
 #include "netsim/network.h"
 #include "netsim/simulator.h"
@@ -53,11 +54,7 @@ class Relay {
       if (sensor.address.port != 0) AddPeer(sensor.placement.name, sensor.address);
     }
     for (const FaultSpec& fault : scenario.faults) {
-      netsim::LinkFault link = fault.link;
-      link.kind = LinkKindOf(fault.kind);
-      link.start_true_ns = core::SecondsToNs(fault.start_s);
-      link.end_true_ns = core::SecondsToNs(fault.end_s);
-      link.host = fault.host;
+      const netsim::LinkFault link = NetworkFaultOf(fault);
       if (!link.host.empty() && network_.FindHost(link.host) == nullptr) {
         throw ScenarioError(scenario.source_path, fault.line, "faults",
                             "the relay knows no host '" + link.host +
@@ -126,27 +123,6 @@ class Relay {
   }
 
  private:
-  static netsim::LinkFault::Kind LinkKindOf(FaultSpec::Kind kind) {
-    switch (kind) {
-      case FaultSpec::Kind::kPartition:
-        return netsim::LinkFault::Kind::kPartition;
-      case FaultSpec::Kind::kBurstLoss:
-        return netsim::LinkFault::Kind::kBurstLoss;
-      case FaultSpec::Kind::kDuplicate:
-        return netsim::LinkFault::Kind::kDuplicate;
-      case FaultSpec::Kind::kReorder:
-        return netsim::LinkFault::Kind::kReorder;
-      case FaultSpec::Kind::kBandwidth:
-        return netsim::LinkFault::Kind::kBandwidth;
-      case FaultSpec::Kind::kTamper:
-        return netsim::LinkFault::Kind::kTamper;
-      case FaultSpec::Kind::kReplay:
-        return netsim::LinkFault::Kind::kReplay;
-      default:
-        return netsim::LinkFault::Kind::kPartition;  // refused by RunRelay before
-    }
-  }
-
   // The simulated network up to now (its true time is the relay's time since its start).
   void Advance() {
     simulator_.RunUntil(std::max<core::TimeNs>(0, loop_.clock().NowNs() - start_ns_));
