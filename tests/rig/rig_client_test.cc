@@ -34,19 +34,28 @@ struct ClientFixture {
   std::unique_ptr<RigClient> client;
   // Measurements as they arrive at the server: (message, server receive time).
   std::vector<std::pair<MeasurementMessage, TimeNs>> arrivals;
+  std::optional<DatagramAuth> auth;  // to read sealed ones
 
   explicit ClientFixture(ClientConfig config = {}) {
     ServerConfig server_config;
     server_config.geometry = geometry;
+    server_config.key = config.key;
     server = std::make_unique<RigServer>(server_config, server_loop, server_transport);
     config.sensor_name = "k2";
     config.sensor_index = 1;
     config.server = {"server", 9000};
     client = std::make_unique<RigClient>(config, client_loop, client_transport, driver);
+    if (config.key) auth.emplace(*config.key);
     network.tamper = [this](const core::Endpoint&, const core::Endpoint& to,
                             std::vector<std::uint8_t>& bytes) {
       if (to.host == "server") {
-        const DecodeResult d = Decode(bytes);
+        // (With a key: the payload inside the seal.)
+        std::vector<std::uint8_t> payload = bytes;
+        if (auth) {
+          const DatagramAuth::Opened opened = auth->Open(bytes);
+          if (opened.authentic) payload.assign(opened.payload.begin(), opened.payload.end());
+        }
+        const DecodeResult d = Decode(payload);
         if (d.ok() && std::holds_alternative<MeasurementMessage>(d.message())) {
           arrivals.emplace_back(std::get<MeasurementMessage>(d.message()),
                                 server_clock.NowNs() + 100 * kNsPerUs);
@@ -97,6 +106,48 @@ TEST(RigClientTest, BurstSynchronizesThenSendsInItsSlot) {
   EXPECT_EQ(stats.sync_requests, 8u + 3u);  // + one poll per second
   EXPECT_EQ(f.server->stats().measurements_accepted, f.arrivals.size());
   EXPECT_EQ(f.server->rejected_total(), 0u);
+}
+
+TEST(RigClientTest, AClientWhoseClockWasSetSendsNothingUntilItIsInSyncAgain) {
+  ClientFixture f;
+  f.world.RunFor(2'000 * kNsPerMs);
+  ASSERT_TRUE(f.client->synchronized());
+  const std::size_t before = f.arrivals.size();
+  ASSERT_GT(before, 20u);
+  // Set 500 ms ahead, then 1 s more of running.
+  f.client_clock.Step(500 * kNsPerMs);
+  f.world.RunFor(1'000 * kNsPerMs);
+  const RigClient::Stats stats = f.client->stats();
+  EXPECT_EQ(stats.clock_steps, 1u);
+  EXPECT_GE(stats.sends_withheld, 1u);
+  EXPECT_TRUE(f.client->synchronized());
+  // It sent again (the burst took ~140 ms of the second), and never a measurement stamped
+  // out of sync: each one's send stamp within 100 us of the server's clock at its sending.
+  ASSERT_GT(f.arrivals.size(), before + 10);
+  for (const auto& [m, arrival] : f.arrivals) {
+    EXPECT_LE(std::abs(arrival - 100 * kNsPerUs - m.send_time_ns), 100 * kNsPerUs) << m.cycle;
+  }
+  // The server took every one (no cycle twice, no stale, nothing implausible).
+  EXPECT_EQ(f.server->stats().measurements_accepted, f.arrivals.size());
+  EXPECT_EQ(f.server->rejected_total(), 0u);
+}
+
+TEST(RigClientTest, WithTheRigsKeyItsDatagramsAreSealedAndTaken) {
+  ClientConfig config;
+  RigKey key;
+  key.bytes.fill(9);
+  config.key = key;
+  ClientFixture f(config);
+  f.world.RunFor(2'000 * kNsPerMs);
+  ASSERT_TRUE(f.client->synchronized());
+  ASSERT_GT(f.arrivals.size(), 20u);
+  EXPECT_EQ(f.server->stats().measurements_accepted, f.arrivals.size());
+  EXPECT_EQ(f.server->rejected_total(), 0u);
+  EXPECT_EQ(f.client->stats().rejected_unauthenticated, 0u);
+  // A plain datagram to the client is not the server's: rejected unauthenticated.
+  f.server_transport.SendTo({"k2", 5000}, EncodeNtp(NtpClientRequest(1, 0)));
+  f.world.RunFor(kNsPerMs);
+  EXPECT_EQ(f.client->stats().rejected_unauthenticated, 1u);
 }
 
 TEST(RigClientTest, NothingIsSentBeforeSynchronization) {

@@ -79,6 +79,14 @@ class FakeClock : public core::Clock {
   TimeNs HostAt(TimeNs true_ns) const {
     return offset_ns_ + true_ns + std::llround(static_cast<double>(true_ns) * drift_);
   }
+  /// Sets the clock `step_ns` ahead (negative: back), as an administrator would; step_count()
+  /// reports it, as the OS does. Timers already armed keep their true times (FakeLoop arms in
+  /// true time), as monotonic OS timers do.
+  void Step(TimeNs step_ns) {
+    offset_ns_ += step_ns;
+    ++step_count_;
+  }
+  std::uint64_t step_count() const override { return step_count_; }
   /// The earliest true time at which this clock reads at least `host_ns`.
   TimeNs TrueAt(TimeNs host_ns) const {
     TimeNs t = std::llround(static_cast<double>(host_ns - offset_ns_) / (1.0 + drift_));
@@ -91,6 +99,7 @@ class FakeClock : public core::Clock {
   const FakeWorld& world_;
   TimeNs offset_ns_;
   double drift_;
+  std::uint64_t step_count_ = 0;
 };
 
 /// An event loop on a host clock: a timer fires at the first true instant the host clock
