@@ -1,4 +1,4 @@
-#include "rig/drivers/openni2_driver.h"
+#include "drivers/openni2_driver.h"
 
 #include <OpenNI.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-namespace trigait::rig::drivers {
+namespace trigait::drivers {
 
 struct OpenNi2Driver::Device {
   openni::Device device;
@@ -157,4 +157,4 @@ std::shared_ptr<const core::SensorFrame> OpenNi2Driver::NewestFrameReceivedBy(
   return nullptr;
 }
 
-}  // namespace trigait::rig::drivers
+}  // namespace trigait::drivers
