@@ -16,13 +16,8 @@ struct OpenNi2Driver::Device {
 
 namespace {
 
-// OpenNI2 is process-wide: initialized once, by the first driver, and never shut down (the
-// process's end releases it). Shutting it down and initializing it again, as a driver opened
-// after the last one closed would, crashed now and then in its file driver (once in a CI run).
-bool InitializeOpenNiOnce() {
-  static const bool initialized = openni::OpenNI::initialize() == openni::STATUS_OK;
-  return initialized;
-}
+// OpenNI2 is process-wide: initialized by the first driver, shut down after the last.
+int g_open_drivers = 0;
 
 std::string OpenNiError(const std::string& what, const std::string& uri) {
   return "openni2 driver '" + uri + "': " + what + ": " + openni::OpenNI::getExtendedError();
@@ -36,10 +31,11 @@ OpenNi2Driver::OpenNi2Driver(const OpenNi2Config& config, const core::Clock& hos
     throw std::runtime_error("openni2 driver '" + config_.uri +
                              "': timestamp_unit_us must be a positive number");
   }
-  if (!InitializeOpenNiOnce()) {
+  if (g_open_drivers == 0 && openni::OpenNI::initialize() != openni::STATUS_OK) {
     throw std::runtime_error(OpenNiError("OpenNI2 could not be initialized", config_.uri));
   }
-  // From here on a failure must close what was opened (the destructor does not run).
+  ++g_open_drivers;
+  // From here on a failure must undo the count (the destructor does not run).
   try {
     const char* uri = config_.uri.empty() ? openni::ANY_DEVICE : config_.uri.c_str();
     if (device_->device.open(uri) != openni::STATUS_OK) {
@@ -79,6 +75,7 @@ OpenNi2Driver::OpenNi2Driver(const OpenNi2Config& config, const core::Clock& hos
   } catch (...) {
     device_->depth.destroy();
     device_->device.close();
+    if (--g_open_drivers == 0) openni::OpenNI::shutdown();
     throw;
   }
   opened_host_ns_ = host_clock_.NowNs();
@@ -88,6 +85,7 @@ OpenNi2Driver::~OpenNi2Driver() {
   device_->depth.stop();
   device_->depth.destroy();
   device_->device.close();
+  if (--g_open_drivers == 0) openni::OpenNI::shutdown();
 }
 
 std::string OpenNi2Driver::Describe() const {

@@ -88,7 +88,7 @@ TEST(OpenNi2DriverTest, AMissingFileIsAClearError) {
         << e.what();
   }
   EXPECT_THROW(OpenNi2Driver({kRecording, 0.0}, clock), std::runtime_error);
-  // A driver opened after a failure works (the failed one closed what it had opened).
+  // A driver opened after a failure works (OpenNI2's set-up was undone and redone).
   OpenNi2Driver again({kRecording, 1.0}, clock);
   EXPECT_EQ(again.frame_count(), 12);
 }
