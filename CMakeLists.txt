@@ -67,7 +67,7 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 # libsodium: the rig's authenticated datagrams (rig/datagram_auth.cc: HMAC-SHA-512-256, BLAKE2b
 # key derivation).
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
-# OpenNI2 (libopenni2-dev): the openni2 sensor driver (drivers/openni2_driver.cc), devices
+# OpenNI2 (libopenni2-dev): the openni2 sensor driver (rig/drivers/openni2_driver.cc), devices
 # and .oni recordings.
 pkg_check_modules(OPENNI2 REQUIRED IMPORTED_TARGET libopenni2)
 
@@ -98,10 +98,8 @@ target_include_directories(trigait_core SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
 trigait_library(trigait_gait FOLDERS gait DEPS trigait_core trigait_fusion)
-trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
-                PkgConfig::LIBDEFLATE PkgConfig::SODIUM)
-# Real sensor backends of the SensorDriver seam (the only folder with a vendor SDK's headers).
-trigait_library(trigait_drivers FOLDERS drivers DEPS trigait_core PkgConfig::OPENNI2)
+trigait_library(trigait_rig FOLDERS rig rig/os rig/drivers DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
+                PkgConfig::LIBDEFLATE PkgConfig::SODIUM PkgConfig::OPENNI2)
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco Eigen3::Eigen
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_gait trigait_netsim
@@ -127,7 +125,7 @@ if(TRIGAIT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   # One test program per folder, from tests/<folder>/*_test.cc.
-  foreach(folder core fusion netsim rig sim gait harness drivers)
+  foreach(folder core fusion netsim rig sim gait harness)
     file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${folder}/*_test.cc)
     if(test_sources)
       add_executable(${folder}_tests ${test_sources})

@@ -1,4 +1,4 @@
-#include "drivers/openni2_driver.h"
+#include "rig/drivers/openni2_driver.h"
 
 #include <OpenNI.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-namespace trigait::drivers {
+namespace trigait::rig::drivers {
 
 struct OpenNi2Driver::Device {
   openni::Device device;
@@ -157,4 +157,4 @@ std::shared_ptr<const core::SensorFrame> OpenNi2Driver::NewestFrameReceivedBy(
   return nullptr;
 }
 
-}  // namespace trigait::drivers
+}  // namespace trigait::rig::drivers

@@ -18,7 +18,7 @@
 #include "core/clock.h"
 #include "core/sensor_driver.h"
 
-namespace trigait::drivers {
+namespace trigait::rig::drivers {
 
 struct OpenNi2Config {
   /// A device URI ("" : the first device) or an .oni file's path.
@@ -70,4 +70,4 @@ class OpenNi2Driver : public core::SensorDriver {
   std::deque<std::shared_ptr<const core::SensorFrame>> recent_;
 };
 
-}  // namespace trigait::drivers
+}  // namespace trigait::rig::drivers

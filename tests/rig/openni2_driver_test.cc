@@ -1,8 +1,8 @@
-// The openni2 driver (drivers/openni2_driver.h) on a real recording: data/openni/
+// The openni2 driver (rig/drivers/openni2_driver.h) on a real recording: data/openni/
 // 3dj_test.oni (12 depth frames of a room, from a Kinect-v1-class sensor), through Debian's
 // OpenNI2 and its file driver. Frame count, timestamps, resolution, intrinsics and depth
 // statistics; the stream's end; a missing file's error.
-#include "drivers/openni2_driver.h"
+#include "rig/drivers/openni2_driver.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace trigait::drivers {
+namespace trigait::rig::drivers {
 namespace {
 
 const std::string kRecording = std::string(TRIGAIT_SOURCE_DIR) + "/data/openni/3dj_test.oni";
@@ -94,4 +94,4 @@ TEST(OpenNi2DriverTest, AMissingFileIsAClearError) {
 }
 
 }  // namespace
-}  // namespace trigait::drivers
+}  // namespace trigait::rig::drivers
