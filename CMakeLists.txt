@@ -67,9 +67,6 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 # libsodium: the rig's authenticated datagrams (rig/datagram_auth.cc: HMAC-SHA-512-256, BLAKE2b
 # key derivation).
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
-# OpenNI2 (libopenni2-dev): the openni2 sensor driver (rig/drivers/openni2_driver.cc), devices
-# and .oni recordings.
-pkg_check_modules(OPENNI2 REQUIRED IMPORTED_TARGET libopenni2)
 
 # trigait_library(NAME FOLDER DEPS...): a static library of every .cc file in FOLDER (and
 # FOLDER/os for core).
@@ -98,8 +95,8 @@ target_include_directories(trigait_core SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
 trigait_library(trigait_fusion FOLDERS fusion DEPS Eigen3::Eigen)
 trigait_library(trigait_netsim FOLDERS netsim DEPS trigait_core)
 trigait_library(trigait_gait FOLDERS gait DEPS trigait_core trigait_fusion)
-trigait_library(trigait_rig FOLDERS rig rig/os rig/drivers DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
-                PkgConfig::LIBDEFLATE PkgConfig::SODIUM PkgConfig::OPENNI2)
+trigait_library(trigait_rig FOLDERS rig rig/os DEPS trigait_core trigait_fusion Threads::Threads opencv_core opencv_calib3d
+                PkgConfig::LIBDEFLATE PkgConfig::SODIUM)
 trigait_library(trigait_sim FOLDERS sim DEPS trigait_core mujoco::mujoco Eigen3::Eigen
                 PkgConfig::OSMESA Threads::Threads opencv_core opencv_calib3d opencv_imgproc)
 trigait_library(trigait_harness FOLDERS harness DEPS trigait_core trigait_fusion trigait_gait trigait_netsim
