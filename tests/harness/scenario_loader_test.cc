@@ -193,79 +193,73 @@ TEST(ScenarioLoaderTest, EveryValueCheckAcceptsTheRunAcceptsToo) {
   EXPECT_GT(refused, 200);
 }
 
+// What the loader says of the full scenario with `assignments`: its error, or "accepted".
+std::string Problem(const std::vector<std::string>& assignments) {
+  try {
+    ParseScenario(kFullScenario, "full.yaml", assignments);
+  } catch (const ScenarioError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
 // The values the issue found disagreeing: each is now refused at load, with the file's line,
 // the key and the component's own rule.
 TEST(ScenarioLoaderTest, ValuesTheRunCannotUseAreRefusedAtLoad) {
-  const auto problem = [](const std::vector<std::string>& assignments) {
-    try {
-      ParseScenario(kFullScenario, "full.yaml", assignments);
-    } catch (const ScenarioError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
-  EXPECT_EQ(problem({"sync.window_size=3"}),
+  EXPECT_EQ(Problem({"sync.window_size=3"}),
             "full.yaml: 'sync.window_size': must be at least min_samples (4), got 3 (given with "
             "--set)");
-  EXPECT_EQ(problem({"sync.burst_count=2"}),
+  EXPECT_EQ(Problem({"sync.burst_count=2"}),
             "full.yaml: 'sync.burst_count': must be at least min_samples (4): a shorter burst "
             "cannot synchronize the client, which would wait for the polls (given with --set)");
-  EXPECT_EQ(problem({"schedule.fusion_slots=0"}), "accepted");  // the paper's 45 ms design
-  EXPECT_EQ(problem({"network.link.delay_ms_mean=0"}),
+  EXPECT_EQ(Problem({"schedule.fusion_slots=0"}), "accepted");  // the paper's 45 ms design
+  EXPECT_EQ(Problem({"network.link.delay_ms_mean=0"}),
             "full.yaml:34: 'network.link.delay_ms_jitter': a jitter (> 0) needs delay_ms_mean > "
             "0");
-  EXPECT_EQ(problem({"rig.sensors[0].device.drift_ppm=2e5"}),
+  EXPECT_EQ(Problem({"rig.sensors[0].device.drift_ppm=2e5"}),
             "full.yaml: 'rig.sensors[0].device.drift_ppm': must be between -100000 and 100000, "
             "got 200000 (given with --set)");
-  EXPECT_EQ(problem({"rig.sensors[1].name=server"}),
+  EXPECT_EQ(Problem({"rig.sensors[1].name=server"}),
             "full.yaml: 'rig.sensors[1].name': 'server' is the name of the rig's server host; "
             "give the sensor another name (given with --set)");
   EXPECT_EQ(
-      problem({"rig.sensors[0].pitch_deg=-60", "rig.sensors[0].mounting_error.pitch_deg=-40"}),
+      Problem({"rig.sensors[0].pitch_deg=-60", "rig.sensors[0].mounting_error.pitch_deg=-40"}),
       "full.yaml: 'rig.sensors[0].mounting_error.pitch_deg': the real pose (calibration plus "
       "this error) is impossible: its pitch_deg must be between -89 and 89, got -100 "
       "(given with --set)");
   // A problem of a key the file does not give points at its section's line.
-  EXPECT_EQ(problem({"sync={window_size: 3}"}),
+  EXPECT_EQ(Problem({"sync={window_size: 3}"}),
             "full.yaml: 'sync.window_size': must be at least min_samples (4), got 3 (given with "
             "--set)");
 }
 
 // faults: each names its key when it cannot be used.
 TEST(ScenarioLoaderTest, FaultsThatCannotHappenAreRefusedByKey) {
-  const auto problem = [](const std::vector<std::string>& assignments) {
-    try {
-      ParseScenario(kFullScenario, "full.yaml", assignments);
-    } catch (const ScenarioError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
-  EXPECT_EQ(problem({}), "accepted");
-  EXPECT_EQ(problem({"faults[1].host=k9"}),
+  EXPECT_EQ(Problem({}), "accepted");
+  EXPECT_EQ(Problem({"faults[1].host=k9"}),
             "full.yaml: 'faults[1].host': no host is called 'k9' (a sensor's name, or server) "
             "(given with --set)");
-  EXPECT_EQ(problem({"faults[7].host=server"}),
+  EXPECT_EQ(Problem({"faults[7].host=server"}),
             "full.yaml: 'faults[7].host': no sensor is called 'server' (given with --set)");
-  EXPECT_EQ(problem({"faults[1].end_s=0.2"}),
+  EXPECT_EQ(Problem({"faults[1].end_s=0.2"}),
             "full.yaml: 'faults[1].end_s': must be after start_s (0.25) (given with --set)");
   EXPECT_EQ(
-      problem({"faults[1].start_s=0.5"}),
+      Problem({"faults[1].start_s=0.5"}),
       "full.yaml: 'faults[1].start_s': must be between 0 and 0.3, got 0.5 (given with --set)");
-  EXPECT_EQ(problem({"faults[5].step_ms=0"}),
+  EXPECT_EQ(Problem({"faults[5].step_ms=0"}),
             "full.yaml: 'faults[5].step_ms': a step of 0 is no fault (given with --set)");
-  EXPECT_EQ(problem({"faults[0].good_to_bad_pct=150"}),
+  EXPECT_EQ(Problem({"faults[0].good_to_bad_pct=150"}),
             "full.yaml: 'faults[0].good_to_bad_pct': must be between 0 and 100, got 150 (given "
             "with --set)");
   EXPECT_EQ(
-      problem({"faults[1].duplicate_pct=5"}),
+      Problem({"faults[1].duplicate_pct=5"}),
       "full.yaml: 'faults[1].duplicate_pct': unknown key (see scenarios/README.md for the keys) "
       "(given with --set)");
-  EXPECT_EQ(problem({"faults[1].kind=meteor"}).substr(0, 40),
+  EXPECT_EQ(Problem({"faults[1].kind=meteor"}).substr(0, 40),
             std::string("full.yaml: 'faults[1].kind': must be one").substr(0, 40));
-  EXPECT_EQ(problem({"faults[8]={kind: clock_step, host: k1}"}),
+  EXPECT_EQ(Problem({"faults[8]={kind: clock_step, host: k1}"}),
             "full.yaml: 'faults[8].at_s': needs at_s, the instant (given with --set)");
-  EXPECT_EQ(problem({"faults[8]={kind: client_crash, start_s: 0.1, end_s: 0.2}"}),
+  EXPECT_EQ(Problem({"faults[8]={kind: client_crash, start_s: 0.1, end_s: 0.2}"}),
             "full.yaml: 'faults[8].host': a client_crash fault needs a host (given with --set)");
 }
 

@@ -18,14 +18,7 @@ using trigait_test::RunTrigait;
 using trigait_test::Scenario;
 
 // The names of scenarios/faults/*.yaml (a new one is run without an edit here).
-std::vector<std::string> FaultScenarioNames() {
-  std::vector<std::string> names;
-  for (const auto& entry : std::filesystem::directory_iterator(Scenario("faults"))) {
-    if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> FaultScenarioNames() { return trigait_test::ScenarioNamesIn("faults"); }
 
 class FaultScenarioTest : public testing::TestWithParam<std::string> {};
 

@@ -100,12 +100,7 @@ std::uint64_t Flood(int port, double rate_per_s, double duration_s) {
 
 TEST(FloodTest, FusionHoldsUnder100kDatagramsASecond) {
   const std::string out = OutDir("flood");
-  std::string scenario = Scenario("ideal.yaml");
-  for (int k = 0; k < 3; ++k) {
-    scenario += " --set 'rig.sensors[" + std::to_string(k) +
-                "].intrinsics={width_px: 64, height_px: 53, fx_px: 45.68, fy_px: 45.68, "
-                "cx_px: 31.86, cy_px: 25.67}'";
-  }
+  const std::string scenario = trigait_test::SmallImageIdealScenario();
   const int port = FreeLoopbackPort();
   ASSERT_NE(port, 0);
   const std::string server = "127.0.0.1:" + std::to_string(port);

@@ -65,12 +65,7 @@ TEST(LiveTest, ServerAndClientsOverLoopback) {
   // its simulated Kinect inside its send slot, and k3's slot leaves it ~10 ms. At 512 x 424 a
   // Debug (coverage) build beside other jobs took longer: every k3 measurement was stale and no
   // cycle was complete. This test is of the processes and the sockets, not of the rendering.
-  std::string scenario = Scenario("ideal.yaml");
-  for (int k = 0; k < 3; ++k) {
-    scenario += " --set 'rig.sensors[" + std::to_string(k) +
-                "].intrinsics={width_px: 64, height_px: 53, fx_px: 45.68, fy_px: 45.68, "
-                "cx_px: 31.86, cy_px: 25.67}'";
-  }
+  const std::string scenario = trigait_test::SmallImageIdealScenario();
   const int port = FreeLoopbackPort();
   ASSERT_NE(port, 0) << "no free UDP port on 127.0.0.1";
   const std::string server_address = "127.0.0.1:" + std::to_string(port);

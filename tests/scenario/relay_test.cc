@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <iostream>
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -34,12 +34,10 @@ const char* const kSensors[] = {"k1", "k2", "k3"};
 // `extra` settings.
 std::string ScenarioArguments(const std::vector<int>& client_ports, const std::string& extra) {
   std::ostringstream text;
-  text << Scenario("ideal.yaml");
+  text << trigait_test::SmallImageIdealScenario();
   for (int k = 0; k < 3; ++k) {
     text << " --set 'rig.sensors[" << k
-         << "].intrinsics={width_px: 64, height_px: 53, fx_px: 45.68, fy_px: 45.68, cx_px: 31.86, "
-            "cy_px: 25.67}' --set 'rig.sensors["
-         << k << "].address=127.0.0.1:" << client_ports[static_cast<std::size_t>(k)] << "'";
+         << "].address=127.0.0.1:" << client_ports[static_cast<std::size_t>(k)] << "'";
   }
   text << " --set 'sync={burst_count: 100, burst_interval_ms: 10, poll_interval_s: 0.05, "
           "window_size: 512}' "

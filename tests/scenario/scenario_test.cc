@@ -45,14 +45,7 @@ std::string FileText(const std::string& path) {
 }
 
 // Every shipped scenario: the names of scenarios/*.yaml (so a new one cannot be left out).
-std::vector<std::string> ShippedScenarioNames() {
-  std::vector<std::string> names;
-  for (const auto& entry : std::filesystem::directory_iterator(Scenario(""))) {
-    if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> ShippedScenarioNames() { return trigait_test::ScenarioNamesIn(""); }
 
 // The shipped scenarios are regression tests: each runs for its full duration and must pass
 // every check in its file. A failure names each failing check with its value and bounds.

@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -64,6 +65,29 @@ inline CommandResult RunTrigait(const std::string& arguments) {
 
 inline std::string Scenario(const std::string& name) {
   return std::string(TRIGAIT_SOURCE_DIR) + "/scenarios/" + name;
+}
+
+// The names (stems) of the .yaml files in scenarios/`folder` ("" : scenarios/ itself), sorted:
+// a new scenario is run without an edit to the tests.
+inline std::vector<std::string> ScenarioNamesIn(const std::string& folder) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(Scenario(folder))) {
+    if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// ideal.yaml with small images (64 x 53 px, the Kinect's field of view), as the live tests run
+// it: they test processes and sockets, not the rendering, and a client renders in real time.
+inline std::string SmallImageIdealScenario() {
+  std::string scenario = Scenario("ideal.yaml");
+  for (int k = 0; k < 3; ++k) {
+    scenario += " --set 'rig.sensors[" + std::to_string(k) +
+                "].intrinsics={width_px: 64, height_px: 53, fx_px: 45.68, fy_px: 45.68, "
+                "cx_px: 31.86, cy_px: 25.67}'";
+  }
+  return scenario;
 }
 
 // A fresh output directory under the build tree.
